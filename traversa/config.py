@@ -1,0 +1,332 @@
+"""Typed parameters mirroring ``params.yaml``, one frozen dataclass per section.
+
+Every value the pipeline uses comes from here, so a typo in ``params.yaml`` is an error
+that names the field, not a default silently used.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+
+class ConfigError(ValueError):
+    """A parameter file that is not what the pipeline expects; the message names the field."""
+
+
+def _check(condition: bool, where: str, message: str) -> None:
+    if not condition:
+        raise ConfigError(f"{where}: {message}")
+
+
+@dataclass(frozen=True)
+class WorldParams:
+    """Physics of the simulated world: the integrator and the shared object material."""
+
+    time_step_s: float = 1.0 / 240.0
+    """Physics step; Bullet's default, small enough for stable box-on-box stacking."""
+    solver_iterations: int = 50
+    """Constraint solver iterations per step."""
+    gravity_mps2: float = 9.81
+    floor_friction: float = 1.0
+    """Friction coefficient of the floor; Bullet multiplies the two bodies' coefficients."""
+    object_mass_kg: float = 12.0
+    """Every object weighs the same whatever its shape and size, so only shape matters."""
+    object_friction: float = 0.8
+    """Friction coefficient of every object's surface."""
+    object_rolling_friction: float = 0.0005
+    """Rolling resistance of every object (m); small, like a hard ball on a hard floor."""
+    settle_steps: int = 60
+    """Steps simulated after building a scene, before the scan, so objects rest."""
+
+    def validate(self, where: str) -> None:
+        _check(0 < self.time_step_s <= 0.05, f"{where}.time_step_s", "must be in (0, 0.05] s")
+        _check(self.solver_iterations >= 1, f"{where}.solver_iterations", "must be >= 1")
+        _check(self.gravity_mps2 > 0, f"{where}.gravity_mps2", "must be > 0")
+        for name in ("floor_friction", "object_friction", "object_rolling_friction"):
+            _check(getattr(self, name) >= 0, f"{where}.{name}", "must be >= 0")
+        _check(self.object_mass_kg > 0, f"{where}.object_mass_kg", "must be > 0")
+        _check(self.settle_steps >= 0, f"{where}.settle_steps", "must be >= 0")
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """The Kurt3D-like robot: its body, its drive, and where the scanner sits."""
+
+    length_m: float = 0.45
+    width_m: float = 0.33
+    height_m: float = 0.47
+    """Total height including the scanner on top."""
+    body_height_m: float = 0.25
+    """Height of the chassis box; the scanner head stands on it."""
+    ground_clearance_m: float = 0.03
+    mass_kg: float = 20.0
+    max_speed_mps: float = 0.9
+    max_drive_force_n: float = 60.0
+    """Longitudinal force limit: the traction of 20 kg of rubber on the floor (mu ~0.3)."""
+    max_lateral_force_n: float = 150.0
+    """Sideways grip of the wheels, limiting sideways skid."""
+    max_drive_torque_nm: float = 15.0
+    """Yaw torque limit of the skid-steer drive."""
+    scanner_height_m: float = 0.42
+    """Height of the scanner's optical centre above the floor."""
+    scanner_forward_m: float = 0.12
+    """Forward offset of the scanner from the robot's centre."""
+
+    def validate(self, where: str) -> None:
+        for name in ("length_m", "width_m", "height_m", "body_height_m", "mass_kg"):
+            _check(getattr(self, name) > 0, f"{where}.{name}", "must be > 0")
+        for name in ("max_speed_mps", "max_drive_force_n", "max_lateral_force_n"):
+            _check(getattr(self, name) > 0, f"{where}.{name}", "must be > 0")
+        _check(self.max_drive_torque_nm > 0, f"{where}.max_drive_torque_nm", "must be > 0")
+        _check(self.ground_clearance_m >= 0, f"{where}.ground_clearance_m", "must be >= 0")
+        _check(
+            self.ground_clearance_m + self.body_height_m < self.height_m,
+            f"{where}.body_height_m",
+            "chassis must be lower than the total height",
+        )
+        _check(
+            0 < self.scanner_height_m <= self.height_m,
+            f"{where}.scanner_height_m",
+            "must be within the robot's height",
+        )
+        _check(
+            abs(self.scanner_forward_m) < self.length_m / 2,
+            f"{where}.scanner_forward_m",
+            "must be within the robot's length",
+        )
+
+
+@dataclass(frozen=True)
+class ActionParams:
+    """The seven hand-coded actions: arcs whose chord points along each heading."""
+
+    headings_deg: tuple[float, ...] = (0.0, 20.0, -20.0, 40.0, -40.0, 60.0, -60.0)
+    """Direction of each action's displacement from the robot's facing; + is left."""
+    names: tuple[str, ...] = (
+        "forward",
+        "left_20",
+        "right_20",
+        "left_40",
+        "right_40",
+        "left_60",
+        "right_60",
+    )
+    duration_s: float = 1.2
+    displacement_m: float = 0.6
+    """Length of the chord each action travels in free space."""
+    success_fraction: float = 0.9
+    """An action succeeds if the robot gets this share of its expected displacement."""
+
+    def validate(self, where: str) -> None:
+        _check(len(self.headings_deg) >= 1, f"{where}.headings_deg", "needs at least one")
+        _check(
+            len(self.names) == len(self.headings_deg),
+            f"{where}.names",
+            f"has {len(self.names)} names for {len(self.headings_deg)} headings",
+        )
+        _check(len(set(self.names)) == len(self.names), f"{where}.names", "must be unique")
+        for h in self.headings_deg:
+            _check(-90 < h < 90, f"{where}.headings_deg", f"{h} is outside (-90, 90)")
+        _check(self.duration_s > 0, f"{where}.duration_s", "must be > 0")
+        _check(self.displacement_m > 0, f"{where}.displacement_m", "must be > 0")
+        _check(0 < self.success_fraction <= 1, f"{where}.success_fraction", "must be in (0, 1]")
+
+
+@dataclass(frozen=True)
+class ScannerParams:
+    """The pitching SICK LMS200 of Kurt3D: rows are pitch angles, columns fan angles."""
+
+    rows: int = 360
+    cols: int = 360
+    fan_deg: float = 180.0
+    """Horizontal opening of one 2D scan line (the SICK's fan)."""
+    pitch_deg: float = 82.8
+    """The scanner pitches over +-pitch_deg; row 0 looks highest up."""
+    max_range_m: float = 4.0
+    """Beams that hit nothing within this range read as this range."""
+    supersample: int = 1
+    """Cast supersample x supersample rays per pixel and average (2: 720x720 -> 360x360)."""
+    noise_std_m: float = 0.0
+    """Std of Gaussian range noise (0: none); the SICK LMS200 is about 0.01 m."""
+
+    def validate(self, where: str) -> None:
+        _check(self.rows >= 2, f"{where}.rows", "must be >= 2")
+        _check(self.cols >= 2, f"{where}.cols", "must be >= 2")
+        _check(0 < self.fan_deg <= 180, f"{where}.fan_deg", "must be in (0, 180]")
+        _check(0 < self.pitch_deg < 90, f"{where}.pitch_deg", "must be in (0, 90)")
+        _check(self.max_range_m > 0, f"{where}.max_range_m", "must be > 0")
+        _check(self.supersample >= 1, f"{where}.supersample", "must be >= 1")
+        _check(self.noise_std_m >= 0, f"{where}.noise_std_m", "must be >= 0")
+
+
+@dataclass(frozen=True)
+class FeatureParams:
+    """The perceptual representation: grids over the range image, three distances and two
+    angle histograms per grid."""
+
+    grid_px: int = 12
+    bins: int = 18
+
+    def validate(self, where: str) -> None:
+        _check(self.grid_px >= 2, f"{where}.grid_px", "must be >= 2")
+        _check(self.bins >= 1, f"{where}.bins", "must be >= 1")
+
+
+@dataclass(frozen=True)
+class SceneParams:
+    """How the episodes' random scenes are drawn."""
+
+    n_objects: int = 10
+    shapes: tuple[str, ...] = ("box", "sphere", "cylinder_upright", "cylinder_lying")
+    size_min_m: float = 0.2
+    size_max_m: float = 0.4
+    distance_min_m: float = 0.45
+    """Object centres lie at least this far from the robot's centre."""
+    distance_max_m: float = 1.6
+    bearing_deg: float = 90.0
+    """Objects are scattered over [-bearing_deg, +bearing_deg] of the robot's front."""
+    gap_m: float = 0.02
+    """Smallest clearance between any two objects' footprints, and to the robot."""
+
+    def validate(self, where: str) -> None:
+        _check(self.n_objects >= 0, f"{where}.n_objects", "must be >= 0")
+        _check(len(self.shapes) >= 1, f"{where}.shapes", "needs at least one shape")
+        for s in self.shapes:
+            _check(s in SHAPES, f"{where}.shapes", f"unknown shape {s!r}; known: {SHAPES}")
+        _check(self.size_min_m > 0, f"{where}.size_min_m", "must be > 0")
+        _check(self.size_max_m >= self.size_min_m, f"{where}.size_max_m", "must be >= size_min_m")
+        _check(self.distance_min_m > 0, f"{where}.distance_min_m", "must be > 0")
+        _check(
+            self.distance_max_m > self.distance_min_m,
+            f"{where}.distance_max_m",
+            "must be > distance_min_m",
+        )
+        _check(0 < self.bearing_deg <= 180, f"{where}.bearing_deg", "must be in (0, 180]")
+        _check(self.gap_m >= 0, f"{where}.gap_m", "must be >= 0")
+
+
+@dataclass(frozen=True)
+class EpisodeParams:
+    """The labeled dataset: how many episodes, from which root seed, where to."""
+
+    n_episodes: int = 3000
+    seed: int = 2007
+    workers: int = 2
+    out_dir: str = "data/episodes"
+    chunk_size: int = 50
+    """Episodes per stored chunk: the unit of atomic writes and of resuming."""
+
+    def validate(self, where: str) -> None:
+        _check(self.n_episodes >= 1, f"{where}.n_episodes", "must be >= 1")
+        _check(self.seed >= 0, f"{where}.seed", "must be >= 0")
+        _check(self.workers >= 1, f"{where}.workers", "must be >= 1")
+        _check(self.chunk_size >= 1, f"{where}.chunk_size", "must be >= 1")
+        _check(bool(self.out_dir), f"{where}.out_dir", "must not be empty")
+
+
+SHAPES = ("box", "sphere", "cylinder_upright", "cylinder_lying")
+
+
+@dataclass(frozen=True)
+class Params:
+    """All of ``params.yaml``."""
+
+    world: WorldParams = field(default_factory=WorldParams)
+    robot: RobotParams = field(default_factory=RobotParams)
+    actions: ActionParams = field(default_factory=ActionParams)
+    scanner: ScannerParams = field(default_factory=ScannerParams)
+    features: FeatureParams = field(default_factory=FeatureParams)
+    scenes: SceneParams = field(default_factory=SceneParams)
+    episodes: EpisodeParams = field(default_factory=EpisodeParams)
+
+    def validate(self) -> None:
+        for f in dataclasses.fields(self):
+            getattr(self, f.name).validate(f.name)
+        img = self.scanner
+        g = self.features.grid_px
+        _check(
+            img.rows % g == 0 and img.cols % g == 0,
+            "features.grid_px",
+            f"{g} does not divide the {img.rows} x {img.cols} range image",
+        )
+
+
+def _coerce(value, annotation, where: str):
+    """Convert a YAML value to the annotated type, or raise naming the field."""
+    origin = typing.get_origin(annotation)
+    if origin is tuple:
+        (item_type, _) = typing.get_args(annotation)
+        _check(isinstance(value, list | tuple), where, f"expected a list, got {value!r}")
+        return tuple(_coerce(v, item_type, f"{where}[{i}]") for i, v in enumerate(value))
+    if origin in (typing.Union, types.UnionType):
+        raise TypeError(f"unsupported annotation {annotation}")
+    if annotation is bool:
+        _check(isinstance(value, bool), where, f"expected true/false, got {value!r}")
+        return value
+    if annotation is int:
+        _check(
+            isinstance(value, int) and not isinstance(value, bool),
+            where,
+            f"expected an integer, got {value!r}",
+        )
+        return value
+    if annotation is float:
+        _check(
+            isinstance(value, int | float) and not isinstance(value, bool),
+            where,
+            f"expected a number, got {value!r}",
+        )
+        _check(math.isfinite(value), where, f"expected a finite number, got {value!r}")
+        return float(value)
+    if annotation is str:
+        _check(isinstance(value, str), where, f"expected a string, got {value!r}")
+        return value
+    if dataclasses.is_dataclass(annotation):
+        return _build(annotation, value, where)
+    raise TypeError(f"unsupported annotation {annotation}")
+
+
+def _build(cls, data, where: str):
+    _check(isinstance(data, dict), where, f"expected a mapping, got {data!r}")
+    hints = typing.get_type_hints(cls)
+    known = [f.name for f in dataclasses.fields(cls)]
+    kwargs = {}
+    for key, value in data.items():
+        if key not in known:
+            close = difflib.get_close_matches(str(key), known, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ConfigError(f"{where}.{key}: unknown key{hint}" if where else f"{key}: unknown section{hint}")
+        kwargs[key] = _coerce(value, hints[key], f"{where}.{key}" if where else key)
+    return cls(**kwargs)
+
+
+def params_from_dict(data: dict) -> Params:
+    """Build and validate parameters from a parsed mapping (missing keys take defaults)."""
+    params = _build(Params, data or {}, "")
+    params.validate()
+    return params
+
+
+def load_params(path: str | Path) -> Params:
+    """Read and validate ``params.yaml``; every problem is a ConfigError naming the field."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    try:
+        return params_from_dict(data)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None

@@ -1,0 +1,325 @@
+"""The physics world: the only module that talks to pybullet.
+
+A ``World`` owns one DIRECT-mode Bullet client, so several worlds can live in one
+process. The robot is a chassis on frictionless casters, driven by force-limited
+tracking of its action's arc: whatever stops it (or not) is decided by Bullet's
+contact dynamics, never by what kind of object it touched.
+"""
+
+from __future__ import annotations
+
+import gc
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet
+from pybullet_utils import bullet_client
+
+from traversa.config import RobotParams, WorldParams
+from traversa.robot import Action
+from traversa.scene import ObjectSpec
+
+#: pybullet silently drops rays at its batch limit of 16384 (bullet3 issue 4215).
+RAY_BATCH = 16383
+#: Collision group of the robot; rays cast with a mask that excludes it.
+_ROBOT_GROUP = 4
+_RAY_MASK = 0xFFFF & ~_ROBOT_GROUP
+#: Contacts are sampled every this many steps during an action.
+_CONTACT_EVERY = 8
+#: Gains of the drive's arc tracking (1/s) and its velocity loop time constant (s).
+_POSITION_GAIN = 4.0
+_YAW_GAIN = 4.0
+_VELOCITY_TAU = 0.05
+_MAX_YAW_RATE = 3.0
+
+
+@dataclass
+class ActionOutcome:
+    """What really happened when the robot ran one action from the scene's start state."""
+
+    progress_m: float
+    """Displacement along the action's expected direction."""
+    end_pose: tuple[float, float, float]
+    touched: tuple[int, ...]
+    """Indices of the scene objects the robot touched."""
+    object_shift_m: np.ndarray
+    """How far each object's centre moved on the floor."""
+    steps: int
+    trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    """Rows (t, x, y, yaw) of the robot, when recorded."""
+    object_trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 7)))
+    """(samples, objects, 7): position and quaternion of each object, when recorded."""
+
+
+def _yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
+    return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class World:
+    """A floor, the robot at the origin facing +x, and the scene's objects."""
+
+    def __init__(self, world: WorldParams, robot: RobotParams):
+        self.params = world
+        self.robot_params = robot
+        self._bullet = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
+        self._objects: list[ObjectSpec] = []
+        self.object_ids: list[int] = []
+        self.robot_id = -1
+        self.time_s = 0.0
+
+    # -- building -----------------------------------------------------------------
+
+    def reset(self, objects: list[ObjectSpec]) -> None:
+        """Rebuild the world from scratch: bitwise repeatable, unlike restoreState."""
+        b = self._bullet
+        b.resetSimulation()
+        b.setGravity(0, 0, -self.params.gravity_mps2)
+        b.setPhysicsEngineParameter(
+            fixedTimeStep=self.params.time_step_s,
+            numSolverIterations=self.params.solver_iterations,
+            deterministicOverlappingPairs=1,
+        )
+        self.time_s = 0.0
+        floor_shape = b.createCollisionShape(pybullet.GEOM_PLANE)
+        self.floor_id = b.createMultiBody(0, floor_shape)
+        b.changeDynamics(self.floor_id, -1, lateralFriction=self.params.floor_friction)
+        self._build_robot()
+        self._objects = list(objects)
+        self.object_ids = [self._build_object(o) for o in self._objects]
+        for _ in range(self.params.settle_steps):
+            b.stepSimulation()
+
+    def _build_robot(self) -> None:
+        b, r = self._bullet, self.robot_params
+        caster_r = r.ground_clearance_m / 2.0 if r.ground_clearance_m > 0 else 0.005
+        body_half = [r.length_m / 2, r.width_m / 2, r.body_height_m / 2]
+        chassis = b.createCollisionShape(pybullet.GEOM_BOX, halfExtents=body_half)
+        head_h = r.height_m - r.ground_clearance_m - r.body_height_m
+        head_half = [0.07, 0.09, head_h / 2]
+        head = b.createCollisionShape(pybullet.GEOM_BOX, halfExtents=head_half)
+        caster = b.createCollisionShape(pybullet.GEOM_SPHERE, radius=caster_r)
+        base_z = r.ground_clearance_m + r.body_height_m / 2
+        corners = [
+            (sx * (r.length_m / 2 - caster_r), sy * (r.width_m / 2 - caster_r))
+            for sx in (1, -1)
+            for sy in (1, -1)
+        ]
+        link_positions = [[r.scanner_forward_m, 0, r.body_height_m / 2 + head_h / 2]]
+        link_positions += [[cx, cy, caster_r - base_z] for cx, cy in corners]
+        n = len(link_positions)
+        head_mass = 0.1 * r.mass_kg
+        caster_mass = 0.01 * r.mass_kg
+        self.robot_id = b.createMultiBody(
+            baseMass=r.mass_kg - head_mass - 4 * caster_mass,
+            baseCollisionShapeIndex=chassis,
+            basePosition=[0, 0, base_z],
+            linkMasses=[head_mass] + [caster_mass] * 4,
+            linkCollisionShapeIndices=[head] + [caster] * 4,
+            linkVisualShapeIndices=[-1] * n,
+            linkPositions=link_positions,
+            linkOrientations=[[0, 0, 0, 1]] * n,
+            linkInertialFramePositions=[[0, 0, 0]] * n,
+            linkInertialFrameOrientations=[[0, 0, 0, 1]] * n,
+            linkParentIndices=[0] * n,
+            linkJointTypes=[pybullet.JOINT_FIXED] * n,
+            linkJointAxis=[[0, 0, 1]] * n,
+        )
+        # The casters glide: the drive, not floor friction, moves and holds the robot.
+        for link in range(1, n + 1):
+            b.changeDynamics(
+                self.robot_id, link, lateralFriction=0.0, rollingFriction=0.0, spinningFriction=0.0
+            )
+        b.changeDynamics(self.robot_id, -1, lateralFriction=0.5)
+        b.changeDynamics(self.robot_id, 0, lateralFriction=0.5)
+        for link in range(-1, n + 1):
+            b.setCollisionFilterGroupMask(self.robot_id, link, _ROBOT_GROUP, 0xFFFF)
+        self._robot_mass = r.mass_kg
+        self._robot_yaw_inertia = r.mass_kg * (r.length_m**2 + r.width_m**2) / 12.0
+
+    def _build_object(self, o: ObjectSpec) -> int:
+        b, w = self._bullet, self.params
+        yaw = math.radians(o.yaw_deg)
+        quat = _yaw_quaternion(yaw)
+        if o.shape == "box":
+            shape = b.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[o.size / 2] * 3)
+            z = o.size / 2
+        elif o.shape == "sphere":
+            shape = b.createCollisionShape(pybullet.GEOM_SPHERE, radius=o.size / 2)
+            z = o.size / 2
+        elif o.shape == "cylinder_upright":
+            shape = b.createCollisionShape(
+                pybullet.GEOM_CYLINDER, radius=o.size / 2, height=o.cylinder_length
+            )
+            z = o.cylinder_length / 2
+        else:  # cylinder_lying: Bullet's cylinder axis is z; lay it along x, then yaw.
+            shape = b.createCollisionShape(
+                pybullet.GEOM_CYLINDER, radius=o.size / 2, height=o.cylinder_length
+            )
+            z = o.size / 2
+            quat = b.multiplyTransforms(
+                [0, 0, 0], quat, [0, 0, 0], b.getQuaternionFromEuler([0, math.pi / 2, 0])
+            )[1]
+        body = b.createMultiBody(
+            baseMass=w.object_mass_kg,
+            baseCollisionShapeIndex=shape,
+            basePosition=[o.x, o.y, z],
+            baseOrientation=quat,
+        )
+        b.changeDynamics(
+            body,
+            -1,
+            lateralFriction=w.object_friction,
+            rollingFriction=w.object_rolling_friction,
+            spinningFriction=w.object_rolling_friction,
+            restitution=0.0,
+        )
+        return body
+
+    # -- sensing ------------------------------------------------------------------
+
+    def robot_pose(self) -> tuple[float, float, float]:
+        """(x, y, yaw) of the robot's centre on the floor."""
+        pos, quat = self._bullet.getBasePositionAndOrientation(self.robot_id)
+        yaw = self._bullet.getEulerFromQuaternion(quat)[2]
+        return pos[0], pos[1], yaw
+
+    def scanner_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Scanner origin (3,) and rotation (3, 3) in world coordinates.
+
+        The scanner frame: x forward, y left, z up, at the scanner's optical centre; it
+        follows the robot's yaw only (roll and pitch of the chassis stay ~0 on a flat floor).
+        """
+        x, y, yaw = self.robot_pose()
+        r = self.robot_params
+        c, s = math.cos(yaw), math.sin(yaw)
+        origin = np.array([x + c * r.scanner_forward_m, y + s * r.scanner_forward_m, r.scanner_height_m])
+        rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return origin, rotation
+
+    def cast_rays(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """Hit fraction along each ray (1.0: nothing hit); the robot itself is invisible."""
+        starts = np.ascontiguousarray(starts, dtype=np.float64)
+        ends = np.ascontiguousarray(ends, dtype=np.float64)
+        n = len(starts)
+        out = np.ones(n)
+        was_enabled = gc.isenabled()
+        gc.disable()  # building the result tuples is cheaper without collector passes
+        try:
+            for lo in range(0, n, RAY_BATCH):
+                hi = min(lo + RAY_BATCH, n)
+                hits = self._bullet.rayTestBatch(
+                    starts[lo:hi], ends[lo:hi], collisionFilterMask=_RAY_MASK
+                )
+                if len(hits) != hi - lo:
+                    raise RuntimeError(f"pybullet returned {len(hits)} ray results for {hi - lo} rays")
+                out[lo:hi] = [h[2] if h[0] >= 0 else 1.0 for h in hits]
+        finally:
+            if was_enabled:
+                gc.enable()
+        return out
+
+    def object_states(self) -> np.ndarray:
+        """(objects, 7): position and quaternion of each object."""
+        b = self._bullet
+        rows = [sum(b.getBasePositionAndOrientation(i), ()) for i in self.object_ids]
+        return np.array(rows, dtype=np.float64).reshape(len(self.object_ids), 7)
+
+    def _touching(self) -> set[int]:
+        found = set()
+        for contact in self._bullet.getContactPoints(bodyA=self.robot_id):
+            other = contact[2]
+            if other != self.floor_id:
+                found.add(other)
+        return found
+
+    # -- acting -------------------------------------------------------------------
+
+    def run_action(
+        self, action: Action, success_fraction: float = 1.0, record_every: int = 0
+    ) -> ActionOutcome:
+        """Drive the action's arc with force-limited tracking, from the current state.
+
+        The run ends after ``duration_s``, or as soon as the outcome is settled: once the
+        progress reaches ``success_fraction`` of the expected chord (success), or once it
+        cannot reach it any more even at top speed (failure).
+        """
+        b, r, dt = self._bullet, self.robot_params, self.params.time_step_s
+        x0, y0, yaw0 = self.robot_pose()
+        c0, s0 = math.cos(yaw0), math.sin(yaw0)
+        direction = action.expected_direction
+        goal = success_fraction * action.expected_m
+        start_objects = self.object_states()
+        n_steps = int(round(action.duration_s / dt))
+        m, inertia = self._robot_mass, self._robot_yaw_inertia
+        id_to_index = {body: i for i, body in enumerate(self.object_ids)}
+        touched: set[int] = set()
+        samples, object_samples = [], []
+        progress = 0.0
+        step = 0
+        for step in range(1, n_steps + 1):
+            t = step * dt
+            xr, yr, yawr = action.reference(t)
+            # Reference in world frame, and its feed-forward velocity.
+            ref_x, ref_y = x0 + c0 * xr - s0 * yr, y0 + s0 * xr + c0 * yr
+            ref_yaw = yaw0 + yawr
+            pos, quat = b.getBasePositionAndOrientation(self.robot_id)
+            lin, ang = b.getBaseVelocity(self.robot_id)
+            yaw = b.getEulerFromQuaternion(quat)[2]
+            ff_x, ff_y = action.speed_mps * math.cos(ref_yaw), action.speed_mps * math.sin(ref_yaw)
+            vx = ff_x + _POSITION_GAIN * (ref_x - pos[0])
+            vy = ff_y + _POSITION_GAIN * (ref_y - pos[1])
+            speed = math.hypot(vx, vy)
+            if speed > r.max_speed_mps:
+                vx, vy = vx * r.max_speed_mps / speed, vy * r.max_speed_mps / speed
+            w_cmd = action.yaw_rate_radps + _YAW_GAIN * _wrap(ref_yaw - yaw)
+            w_cmd = max(-_MAX_YAW_RATE, min(_MAX_YAW_RATE, w_cmd))
+            fx, fy = m * (vx - lin[0]) / _VELOCITY_TAU, m * (vy - lin[1]) / _VELOCITY_TAU
+            cy, sy = math.cos(yaw), math.sin(yaw)
+            f_long = max(-r.max_drive_force_n, min(r.max_drive_force_n, cy * fx + sy * fy))
+            f_lat = max(-r.max_lateral_force_n, min(r.max_lateral_force_n, -sy * fx + cy * fy))
+            force = (cy * f_long - sy * f_lat, sy * f_long + cy * f_lat, 0.0)
+            torque = inertia * (w_cmd - ang[2]) / _VELOCITY_TAU
+            torque = max(-r.max_drive_torque_nm, min(r.max_drive_torque_nm, torque))
+            b.applyExternalForce(self.robot_id, -1, force, pos, pybullet.WORLD_FRAME)
+            b.applyExternalTorque(self.robot_id, -1, (0.0, 0.0, torque), pybullet.WORLD_FRAME)
+            b.stepSimulation()
+            self.time_s += dt
+            if step % _CONTACT_EVERY == 0 or step == n_steps:
+                touched |= {id_to_index[i] for i in self._touching() if i in id_to_index}
+            if record_every and (step % record_every == 0 or step == 1):
+                px, py, pyaw = self.robot_pose()
+                samples.append((t, px, py, pyaw))
+                object_samples.append(self.object_states())
+            px, py, _ = self.robot_pose()
+            dx, dy = px - x0, py - y0
+            # Progress in the start frame, along the expected chord.
+            progress = (c0 * dx + s0 * dy) * direction[0] + (-s0 * dx + c0 * dy) * direction[1]
+            remaining = (n_steps - step) * dt
+            if progress >= goal or progress + 1.1 * r.max_speed_mps * remaining < goal:
+                break
+        shift = np.linalg.norm(self.object_states()[:, :2] - start_objects[:, :2], axis=1)
+        return ActionOutcome(
+            progress_m=float(progress),
+            end_pose=self.robot_pose(),
+            touched=tuple(sorted(touched)),
+            object_shift_m=shift,
+            steps=step,
+            trajectory=np.array(samples).reshape(-1, 4),
+            object_trajectory=np.array(object_samples).reshape(len(samples), len(self.object_ids), 7),
+        )
+
+    def close(self) -> None:
+        if self._bullet is not None:
+            self._bullet.disconnect()
+            self._bullet = None
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
