@@ -38,6 +38,8 @@ _MAX_YAW_RATE = 3.0
 class ActionOutcome:
     """What really happened when the robot ran one action from the scene's start state."""
 
+    success: bool
+    """The robot was not forced to stop: its progress reached the success fraction."""
     progress_m: float
     """Displacement along the action's expected direction."""
     end_pose: tuple[float, float, float]
@@ -304,6 +306,7 @@ class World:
                 break
         shift = np.linalg.norm(self.object_states()[:, :2] - start_objects[:, :2], axis=1)
         return ActionOutcome(
+            success=bool(progress >= goal),
             progress_m=float(progress),
             end_pose=self.robot_pose(),
             touched=tuple(sorted(touched)),

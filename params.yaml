@@ -1,0 +1,63 @@
+# traversa parameters: one section per concern (see traversa/config.py for every field's
+# meaning). dvc.yaml stages depend on exactly the sections they use.
+
+world:
+  time_step_s: 0.004166666666666667   # 1/240 s, Bullet's default
+  solver_iterations: 50
+  gravity_mps2: 9.81
+  floor_friction: 1.0
+  object_mass_kg: 12.0        # the same for every object, whatever its shape and size
+  object_friction: 0.8
+  object_rolling_friction: 0.0005
+  settle_steps: 0             # objects are placed exactly at rest
+
+robot:                        # Kurt3D: 45 x 33 x 47 cm, ~20 kg, differential drive
+  length_m: 0.45
+  width_m: 0.33
+  height_m: 0.47
+  body_height_m: 0.25
+  ground_clearance_m: 0.03
+  mass_kg: 20.0
+  max_speed_mps: 0.9
+  max_drive_force_n: 60.0
+  max_lateral_force_n: 150.0
+  max_drive_torque_nm: 15.0
+  scanner_height_m: 0.42
+  scanner_forward_m: 0.12
+
+actions:
+  headings_deg: [0, 20, -20, 40, -40, 60, -60]
+  names: [forward, left_20, right_20, left_40, right_40, left_60, right_60]
+  duration_s: 1.2
+  displacement_m: 0.6
+  success_fraction: 0.9
+
+scanner:
+  rows: 360
+  cols: 360
+  fan_deg: 180.0
+  pitch_deg: 82.8
+  max_range_m: 4.0
+  supersample: 1              # 2: cast the paper's 720 x 720 and downscale to 360 x 360
+  noise_std_m: 0.0
+
+features:
+  grid_px: 12
+  bins: 18
+
+scenes:
+  n_objects: 10
+  shapes: [box, sphere, cylinder_upright, cylinder_lying]
+  size_min_m: 0.2
+  size_max_m: 0.4
+  distance_min_m: 0.45
+  distance_max_m: 1.6
+  bearing_deg: 90.0
+  gap_m: 0.02
+
+episodes:
+  n_episodes: 3000
+  seed: 2007
+  workers: 2
+  out_dir: data/episodes
+  chunk_size: 25

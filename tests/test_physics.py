@@ -1,0 +1,103 @@
+"""The physics gives the paper's semantics: boxes and upright cylinders stop the robot,
+spheres roll away, a lying cylinder rolls when pushed across its axis and stops the robot
+when pushed along it. Nothing but the simulated motion decides."""
+
+import numpy as np
+import pytest
+
+from traversa.robot import make_actions
+from traversa.scene import ObjectSpec
+from traversa.sim import World
+
+
+@pytest.fixture(scope="module")
+def world(params):
+    w = World(params.world, params.robot)
+    yield w
+    w.close()
+
+
+@pytest.fixture(scope="module")
+def actions(params):
+    return {a.name: a for a in make_actions(params.actions)}
+
+
+def run(world, params, action, objects):
+    world.reset(objects)
+    return world.run_action(action, params.actions.success_fraction)
+
+
+def test_empty_scene_affords_every_action(world, params, actions):
+    for action in actions.values():
+        outcome = run(world, params, action, [])
+        assert outcome.success, action.name
+        assert outcome.touched == ()
+
+
+@pytest.mark.parametrize("size", [0.2, 0.3, 0.4])
+@pytest.mark.parametrize("distance", [0.45, 0.7])
+@pytest.mark.parametrize("shape", ["box", "cylinder_upright"])
+def test_non_rolling_objects_stop_the_robot(world, params, actions, shape, size, distance):
+    objects = [ObjectSpec(shape, size, distance + size / 2, 0.0, yaw_deg=15.0)]
+    outcome = run(world, params, actions["forward"], objects)
+    assert not outcome.success
+    assert outcome.touched == (0,)
+    # The robot's front stopped at the object: it moved about the free gap, no more.
+    gap = distance - params.robot.length_m / 2
+    assert outcome.progress_m == pytest.approx(gap, abs=0.06)
+    assert outcome.object_shift_m[0] < 0.1  # an impact nudge, not a push
+
+
+@pytest.mark.parametrize("size", [0.2, 0.3, 0.4])
+@pytest.mark.parametrize("distance", [0.45, 0.7])
+def test_spheres_roll_away(world, params, actions, size, distance):
+    objects = [ObjectSpec("sphere", size, distance + size / 2, 0.0)]
+    outcome = run(world, params, actions["forward"], objects)
+    assert outcome.success
+    assert outcome.touched == (0,)
+    # The run ends as soon as success is certain, so a far sphere is pushed only a little.
+    assert outcome.object_shift_m[0] > 0.03
+
+
+@pytest.mark.parametrize("size", [0.2, 0.4])
+def test_lying_cylinder_rolls_across_its_axis(world, params, actions, size):
+    objects = [ObjectSpec("cylinder_lying", size, 0.5 + size / 2, 0.0, yaw_deg=90.0)]
+    outcome = run(world, params, actions["forward"], objects)
+    assert outcome.success
+    assert outcome.object_shift_m[0] > 0.1
+
+
+@pytest.mark.parametrize("size", [0.2, 0.4])
+def test_lying_cylinder_along_its_axis_stops_the_robot(world, params, actions, size):
+    objects = [ObjectSpec("cylinder_lying", size, 0.5 + size / 2, 0.0, yaw_deg=0.0)]
+    outcome = run(world, params, actions["forward"], objects)
+    assert not outcome.success
+    assert outcome.touched == (0,)
+
+
+def test_turning_avoids_an_object_ahead(world, params, actions):
+    objects = [ObjectSpec("box", 0.3, 0.75, 0.0)]
+    assert not run(world, params, actions["forward"], objects).success
+    assert run(world, params, actions["left_60"], objects).success
+    assert run(world, params, actions["right_60"], objects).success
+
+
+def test_object_type_plays_no_part_only_geometry(world, params, actions):
+    """A box on the side of the path is passed by the forward action: contact, if any, is
+    not failure."""
+    objects = [ObjectSpec("box", 0.3, 0.8, 0.45)]
+    assert run(world, params, actions["forward"], objects).success
+
+
+def test_rebuilt_world_replays_bit_for_bit(params, actions):
+    objects = [ObjectSpec("sphere", 0.3, 0.7, 0.05), ObjectSpec("cylinder_lying", 0.3, 0.9, -0.3, 40)]
+    results = []
+    for _ in range(2):
+        with World(params.world, params.robot) as w:
+            w.reset([ObjectSpec("box", 0.3, 0.8, 0.4)])  # a different history first
+            w.run_action(actions["left_20"], 0.9)
+            w.reset(objects)
+            out = w.run_action(actions["forward"], 0.9, record_every=8)
+            results.append((out.trajectory, w.object_states()))
+    assert np.array_equal(results[0][0], results[1][0])
+    assert np.array_equal(results[0][1], results[1][1])

@@ -1,0 +1,105 @@
+"""The ``traversa`` command line: thin wrappers over the functions the notebooks call.
+
+Every expected failure (bad params, scene or dataset) ends with one line on stderr naming
+the problem and exit status 2; nothing is half-written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from pathlib import Path
+
+from traversa.config import ConfigError, Params, load_params
+from traversa.dataset import DatasetError
+from traversa.scene import SceneError
+
+EXIT_USAGE = 2
+
+
+def _params(path: str | None):
+    """The given params file; without one, ./params.yaml if present, else the defaults."""
+    if path is None:
+        if not Path("params.yaml").exists():
+            return Params()
+        path = "params.yaml"
+    return load_params(path)
+
+
+def _cmd_generate(args) -> int:
+    from traversa.episodes import generate
+
+    params = _params(args.params)
+    meta = generate(params, out_dir=args.out, workers=args.workers, progress=not args.quiet)
+    print(f"{meta['n_episodes']} episodes, {meta['n_features']} features each")
+    print("traversable share per action:")
+    for name, share in meta["traversable_share"].items():
+        print(f"  {name:<10} {share:6.1%}")
+    return 0
+
+
+def _cmd_scene_run(args) -> int:
+    from traversa.episodes import run_scene
+    from traversa.scene import load_scene
+
+    params = _params(args.params)
+    objects = load_scene(args.scene)
+    result = run_scene(params, objects, record_path=args.record)
+    if args.json:
+        print(json.dumps({"actions": result}, indent=2))
+    else:
+        print(f"{'action':<10} {'heading':>8} {'outcome':<13} {'moved':>7} {'expected':>8}")
+        for row in result:
+            outcome = "traversable" if row["success"] else "stopped"
+            print(
+                f"{row['name']:<10} {row['heading_deg']:>7.0f}° {outcome:<13} "
+                f"{row['displacement_m']:>6.2f}m {row['expected_m']:>7.2f}m"
+            )
+    if args.record:
+        print(f"recording written to {args.record}", file=sys.stderr)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="traversa", description="Learning traversability affordances (Ugur et al. 2007)."
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    gen = sub.add_parser("generate", help="make the labeled episode dataset")
+    gen.add_argument("--params", default=None, help="parameter file (default: ./params.yaml, else built-in defaults)")
+    gen.add_argument("--out", default=None, help="output folder (default: episodes.out_dir)")
+    gen.add_argument("--workers", type=int, default=None, help="processes (default: episodes.workers)")
+    gen.add_argument("--quiet", action="store_true", help="no progress bar")
+    gen.set_defaults(func=_cmd_generate)
+
+    scene = sub.add_parser("scene", help="work with scene files")
+    scene_sub = scene.add_subparsers(dest="scene_command", required=True)
+    run = scene_sub.add_parser("run", help="run every action in a scene and print the outcomes")
+    run.add_argument("scene", help="scene JSON file")
+    run.add_argument("--params", default=None, help="parameter file (default: ./params.yaml, else built-in defaults)")
+    run.add_argument("--record", default=None, help="write a rerun recording (.rrd)")
+    run.add_argument("--json", action="store_true", help="print JSON")
+    run.set_defaults(func=_cmd_scene_run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "workers", None) is not None and args.workers < 1:
+        parser.error("--workers must be >= 1")
+    try:
+        return args.func(args)
+    except (ConfigError, SceneError, DatasetError) as exc:
+        print(f"traversa: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("traversa: interrupted; finished chunks are kept, run again to resume", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
