@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
+import uuid
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -49,23 +49,24 @@ _OBJECT_COLOR = (160, 130, 90)
 _ROBOT_COLOR = (60, 110, 200)
 _SUCCESS_COLOR = (40, 170, 60)
 _FAILURE_COLOR = (210, 50, 40)
-_UNJUDGED_COLOR = (150, 150, 150)
 
 
 # -- writing --------------------------------------------------------------------------
 
 
 @contextmanager
-def open_recording(path: str | Path, recording_id: str | None = None) -> Iterator[rr.RecordingStream]:
+def open_recording(
+    path: str | Path, recording_id: str | None = None
+) -> Iterator[rr.RecordingStream]:
     """A stream saving to ``path``, which appears only if the ``with`` block completes.
 
     The data goes to a temporary file next to ``path``, renamed once the stream is closed
     (the footer is written on disconnect), so a crash never leaves a half-written file.
     """
     path = Path(path)
-    fd, tmp_name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    tmp = Path(tmp_name)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    # Not mkstemp: its 0600 mode would survive the rename; rerun creates the file itself.
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
     rec = rr.RecordingStream(application_id=APPLICATION_ID, recording_id=recording_id or path.stem)
     done = False
     try:
@@ -125,7 +126,9 @@ def rest_states(objects: Sequence[ObjectSpec]) -> np.ndarray:
         quat = _yaw_quaternion(math.radians(o.yaw_deg))
         z = o.height() / 2.0
         if o.shape == "cylinder_lying":
-            quat = _quat_mul(quat, np.array([0.0, math.sin(math.pi / 4), 0.0, math.cos(math.pi / 4)]))
+            quat = _quat_mul(
+                quat, np.array([0.0, math.sin(math.pi / 4), 0.0, math.cos(math.pi / 4)])
+            )
         rows.append([o.x, o.y, z, *quat])
     return np.array(rows, dtype=np.float64).reshape(len(objects), 7)
 
@@ -172,7 +175,10 @@ def log_robot_shape(rec: rr.RecordingStream, robot: RobotParams) -> None:
     rec.log(
         ROBOT_BODY,
         rr.Boxes3D(
-            half_sizes=[[robot.length_m / 2, robot.width_m / 2, robot.body_height_m / 2], head_half],
+            half_sizes=[
+                [robot.length_m / 2, robot.width_m / 2, robot.body_height_m / 2],
+                head_half,
+            ],
             centers=[
                 [0.0, 0.0, robot.ground_clearance_m + robot.body_height_m / 2],
                 [robot.scanner_forward_m, 0.0, chassis_top + head_h / 2],
@@ -189,7 +195,9 @@ def log_robot_pose(rec: rr.RecordingStream, pose: Sequence[float]) -> None:
     x, y, yaw = (float(v) for v in pose)
     rec.log(
         ROBOT,
-        rr.Transform3D(translation=[x, y, 0.0], quaternion=rr.Quaternion(xyzw=_yaw_quaternion(yaw))),
+        rr.Transform3D(
+            translation=[x, y, 0.0], quaternion=rr.Quaternion(xyzw=_yaw_quaternion(yaw))
+        ),
     )
 
 
@@ -230,21 +238,15 @@ def log_scan(
     rec.log(CLOUD, rr.Points3D(cloud, radii=0.01))
 
 
-def _outcome_color(success: bool | None) -> tuple[int, int, int]:
-    if success is None:
-        return _UNJUDGED_COLOR
-    return _SUCCESS_COLOR if success else _FAILURE_COLOR
-
-
-def log_trajectory(
-    rec: rr.RecordingStream, name: str, poses: np.ndarray, success: bool | None = None
-) -> None:
+def log_trajectory(rec: rr.RecordingStream, name: str, poses: np.ndarray, success: bool) -> None:
     """The floor path of one run, rows (x, y, ...), coloured by its outcome."""
     poses = np.asarray(poses, dtype=np.float32)
     strip = np.column_stack([poses[:, 0], poses[:, 1], np.full(len(poses), _TRAJECTORY_Z_M)])
     rec.log(
         f"{TRAJECTORIES}/{name}",
-        rr.LineStrips3D([strip], colors=[_outcome_color(success)], radii=0.01),
+        rr.LineStrips3D(
+            [strip], colors=[_SUCCESS_COLOR if success else _FAILURE_COLOR], radii=0.01
+        ),
     )
 
 
@@ -257,8 +259,8 @@ def _progress(action: Action, start: Sequence[float], xy: np.ndarray) -> np.ndar
     return (c * dx + s * dy) * d[0] + (-s * dx + c * dy) * d[1]
 
 
-def _outcome_text(action: Action, outcome: ActionOutcome, success: bool | None) -> str:
-    verdict = {None: "done", True: "success", False: "failure"}[success]
+def _outcome_text(action: Action, outcome: ActionOutcome, success: bool) -> str:
+    verdict = "success" if success else "failure"
     text = (
         f"{action.name}: {verdict}, progress {outcome.progress_m:.3f} m "
         f"of {action.expected_m:.3f} m expected, {outcome.steps} steps"
@@ -291,6 +293,7 @@ def record_episode(
     begins with the robot and objects reset to ``start_pose`` and ``initial_states``
     (default: as placed), follows the outcome's recorded samples, and ends with a text
     line on the outcome. Outcomes need ``run_action(..., record_every=N)`` with N > 0.
+    ``success`` overrides the outcomes' own verdicts (e.g. labels under another rule).
     """
     image = _check_range_image(range_image)
     points = _check_points(points_world)
@@ -325,11 +328,17 @@ def record_episode(
         log_scan(rec, image, points, max_points)
         log_object_poses(rec, objects, states0)
         log_robot_pose(rec, start)
-        rec.log(LOG, rr.TextLog(f"scene: {len(objects)} objects, scan {image.shape[0]}x{image.shape[1]}"))
+        rec.log(
+            LOG,
+            rr.TextLog(
+                f"scene: {len(objects)} objects, scan {image.shape[0]}x{image.shape[1]}",
+                level=rr.TextLogLevel.INFO,
+            ),
+        )
 
         step, t0 = 0, _RESET_GAP_S
         for k, (action, outcome) in enumerate(zip(actions, outcomes, strict=True)):
-            label = None if success is None else bool(success[k])
+            label = bool(outcome.success if success is None else success[k])
             step += 1
             set_time(rec, step, t0)
             log_object_poses(rec, objects, states0)
@@ -339,7 +348,8 @@ def record_episode(
                 LOG,
                 rr.TextLog(
                     f"{action.name}: start, heading {action.heading_deg:+.0f} deg, "
-                    f"expected {action.expected_m:.3f} m"
+                    f"expected {action.expected_m:.3f} m",
+                    level=rr.TextLogLevel.INFO,
                 ),
             )
             traj = outcome.trajectory
@@ -350,9 +360,12 @@ def record_episode(
                 log_object_poses(rec, objects, states)
                 log_robot_pose(rec, row[1:4])
                 rec.log(f"{PROGRESS}/{action.name}", rr.Scalars(float(p)))
-            path_xy = np.vstack([[start[0], start[1]], traj[:, 1:3]])
+            # Samples fall every N steps; the run may stop in between, so close the path
+            # with the true end pose.
+            end_xy = [outcome.end_pose[0], outcome.end_pose[1]]
+            path_xy = np.vstack([[start[0], start[1]], traj[:, 1:3], end_xy])
             log_trajectory(rec, action.name, path_xy, label)
-            level = rr.TextLogLevel.INFO if label is not False else rr.TextLogLevel.WARN
+            level = rr.TextLogLevel.INFO if label else rr.TextLogLevel.WARN
             rec.log(LOG, rr.TextLog(_outcome_text(action, outcome, label), level=level))
             t0 += max(action.duration_s, float(traj[-1, 0])) + _RESET_GAP_S
     return path
@@ -387,9 +400,7 @@ def read_column(path: str | Path, entity: str, component: str) -> list:
         if component not in batch.schema.names:
             continue
         values = batch.column(component).to_pylist()
-        steps = (
-            batch.column(STEP).to_pylist() if STEP in batch.schema.names else [-1] * len(values)
-        )
+        steps = batch.column(STEP).to_pylist() if STEP in batch.schema.names else [-1] * len(values)
         rows.extend(zip(steps, values, strict=True))
     rows.sort(key=lambda r: r[0])
     return [value for _, value in rows]

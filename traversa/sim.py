@@ -293,16 +293,16 @@ class World:
             self.time_s += dt
             if step % _CONTACT_EVERY == 0 or step == n_steps:
                 touched |= {id_to_index[i] for i in self._touching() if i in id_to_index}
-            if record_every and (step % record_every == 0 or step == 1):
-                px, py, pyaw = self.robot_pose()
-                samples.append((t, px, py, pyaw))
-                object_samples.append(self.object_states())
-            px, py, _ = self.robot_pose()
+            px, py, pyaw = self.robot_pose()
             dx, dy = px - x0, py - y0
             # Progress in the start frame, along the expected chord.
             progress = (c0 * dx + s0 * dy) * direction[0] + (-s0 * dx + c0 * dy) * direction[1]
             remaining = (n_steps - step) * dt
-            if progress >= goal or progress + 1.1 * r.max_speed_mps * remaining < goal:
+            settled = progress >= goal or progress + 1.1 * r.max_speed_mps * remaining < goal
+            if record_every and (step % record_every == 0 or step == 1 or settled):
+                samples.append((t, px, py, pyaw))
+                object_samples.append(self.object_states())
+            if settled:
                 break
         shift = np.linalg.norm(self.object_states()[:, :2] - start_objects[:, :2], axis=1)
         return ActionOutcome(
