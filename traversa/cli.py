@@ -29,9 +29,8 @@ def _params(path: str | None):
 
 
 def _cmd_generate(args) -> int:
-    from traversa.episodes import generate
-
     params = _params(args.params)
+    from traversa.episodes import generate  # after the checks: importing Bullet is slow
     meta = generate(params, out_dir=args.out, workers=args.workers, progress=not args.quiet)
     print(f"{meta['n_episodes']} episodes, {meta['n_features']} features each")
     print("traversable share per action:")
@@ -41,11 +40,11 @@ def _cmd_generate(args) -> int:
 
 
 def _cmd_scene_run(args) -> int:
-    from traversa.episodes import run_scene
     from traversa.scene import load_scene
 
     params = _params(args.params)
     objects = load_scene(args.scene)
+    from traversa.episodes import run_scene  # after the checks: importing Bullet is slow
     result = run_scene(params, objects, record_path=args.record)
     if args.json:
         print(json.dumps({"actions": result}, indent=2))

@@ -75,6 +75,21 @@ def storage_layout(scanner: ScannerParams, feats: FeatureParams) -> tuple[np.nda
     return np.flatnonzero(~is_histogram), np.flatnonzero(is_histogram)
 
 
+def shares_to_counts(shares: np.ndarray, feats: FeatureParams) -> np.ndarray:
+    """Histogram shares (count / pixels per grid) back to their uint8 pixel counts; fails
+    loudly if the round trip would not give back the very same float32 values."""
+    n_pixels = feats.grid_px**2
+    counts = np.rint(shares.astype(np.float64) * n_pixels)
+    if n_pixels > 255 or not np.array_equal(counts_to_shares(counts, feats), shares):
+        raise ValueError("histogram features are not pixel shares of a grid; cannot store them")
+    return counts.astype(np.uint8)
+
+
+def counts_to_shares(counts: np.ndarray, feats: FeatureParams) -> np.ndarray:
+    """The float32 shares exactly as ``features.compute_features`` computes them."""
+    return (counts.astype(np.float64) / feats.grid_px**2).astype(np.float32)
+
+
 def atomic_write(path: Path, write) -> None:
     """Call ``write(tmp_path)`` and move the result onto ``path`` only if it succeeded."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -89,9 +104,16 @@ def atomic_write(path: Path, write) -> None:
 
 
 def _save_npz(arrays: dict):
+    """A compressed .npz writer whose bytes depend on the arrays only: numpy's own stamps
+    each member with the current time, which would make equal datasets differ."""
+
     def write(tmp: Path) -> None:
-        with open(tmp, "wb") as f:
-            np.savez_compressed(f, **arrays)
+        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+            for name, array in arrays.items():
+                info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+                info.compress_type = zipfile.ZIP_DEFLATED
+                with archive.open(info, "w", force_zip64=True) as member:
+                    np.lib.format.write_array(member, np.asanyarray(array), allow_pickle=False)
 
     return write
 
@@ -238,7 +260,7 @@ def load_dataset(out_dir: str | Path, params: Params) -> Dataset:
         raise DatasetError(f"{out_dir}: tables hold {len(episodes)} episodes, meta.json says {n}")
     features = np.empty((n, len(distance_index) + len(histogram_index)), dtype=np.float32)
     features[:, distance_index] = dist
-    features[:, histogram_index] = hist
+    features[:, histogram_index] = counts_to_shares(hist, params.features)
     outcomes = outcomes.sort_values(["episode"], kind="stable")
     labels = outcomes["success"].to_numpy(dtype=bool).reshape(n, n_actions)
     return Dataset(features=features, labels=labels, episodes=episodes, outcomes=outcomes, meta=meta)

@@ -167,15 +167,13 @@ def _run_chunk(task: tuple[int, np.ndarray, np.ndarray, str]) -> tuple[int, int]
     results = [runner.run(int(s)) for s in seeds]
     dist_idx, hist_idx = dataset.storage_layout(runner.params.scanner, runner.params.features)
     vectors = np.stack([r.features for r in results])
-    histograms = vectors[:, hist_idx]
-    if histograms.max(initial=0) > 255 or not np.array_equal(histograms, np.round(histograms)):
-        raise RuntimeError("histogram features are not small counts; cannot store them as uint8")
+    counts = dataset.shares_to_counts(vectors[:, hist_idx], runner.params.features)
     arrays = {
         "episode": np.asarray(episode_ids, dtype=np.int64),
         "seed": np.asarray(seeds, dtype=np.uint64),
         "scene_json": np.array([json.dumps(scene_to_dict(r.objects)) for r in results]),
         "distance_features": vectors[:, dist_idx].astype(np.float32),
-        "histogram_features": histograms.astype(np.uint8),
+        "histogram_features": counts,
         "success": np.stack([r.success for r in results]),
         "progress_m": np.stack([r.progress_m for r in results]),
         "n_touched": np.stack([r.n_touched for r in results]),

@@ -8,13 +8,38 @@ contact dynamics, never by what kind of object it touched.
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import math
+import os
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
-import pybullet
-from pybullet_utils import bullet_client
+
+
+@contextlib.contextmanager
+def _silenced_c_output():
+    """Bullet's C code prints its build time and ``argv[0]=`` straight to the process's
+    stdout and stderr, which would corrupt ``--json`` output: send them to /dev/null."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        os.dup2(devnull, 2)
+        yield
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in (*saved, devnull):
+            os.close(fd)
+
+
+with _silenced_c_output():
+    import pybullet
+    from pybullet_utils import bullet_client
 
 from traversa.config import RobotParams, WorldParams
 from traversa.robot import Action
@@ -68,7 +93,8 @@ class World:
     def __init__(self, world: WorldParams, robot: RobotParams):
         self.params = world
         self.robot_params = robot
-        self._bullet = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
+        with _silenced_c_output():
+            self._bullet = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
         self._objects: list[ObjectSpec] = []
         self.object_ids: list[int] = []
         self.robot_id = -1

@@ -1,0 +1,85 @@
+"""The command line: documented outputs, and one clear line plus exit 2 on bad input."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from traversa.cli import main
+from traversa.scene import ObjectSpec, scene_to_dict
+
+
+@pytest.fixture
+def scene_file(tmp_path):
+    path = tmp_path / "scene.json"
+    objects = [ObjectSpec("box", 0.3, 0.75, 0.0), ObjectSpec("sphere", 0.3, 0.55, 0.45)]
+    path.write_text(json.dumps(scene_to_dict(objects)))
+    return path
+
+
+def test_scene_run_json_reports_every_action(scene_file, capsys):
+    assert main(["scene", "run", str(scene_file), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    names = [a["name"] for a in result["actions"]]
+    assert names == ["forward", "left_20", "right_20", "left_40", "right_40", "left_60", "right_60"]
+    by_name = {a["name"]: a for a in result["actions"]}
+    assert set(by_name["forward"]) == {"name", "heading_deg", "success", "displacement_m", "expected_m"}
+    assert by_name["forward"]["success"] is False  # the box ahead stops it
+    assert by_name["left_40"]["success"] is True  # the sphere on the left rolls away
+    assert by_name["right_60"]["success"] is True
+    assert by_name["forward"]["displacement_m"] < 0.9 * by_name["forward"]["expected_m"]
+
+
+def test_scene_run_records(scene_file, tmp_path, capsys):
+    out = tmp_path / "run.rrd"
+    assert main(["scene", "run", str(scene_file), "--record", str(out)]) == 0
+    assert out.stat().st_size > 10_000
+    assert "forward" in capsys.readouterr().out
+
+
+def run_cli(*args, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "traversa.cli", *args], capture_output=True, text=True, cwd=cwd
+    )
+
+
+def test_malformed_scene_is_one_line_and_exit_2(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"objects": [{"shape": "box", "size": -1, "x": 1, "y": 0}]}')
+    proc = run_cli("scene", "run", str(bad))
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        f"traversa: error: {bad}.objects[0].size: must be > 0, got -1"
+    ]
+    assert proc.stdout == ""
+
+
+@pytest.mark.parametrize(
+    ("params_text", "message"),
+    [
+        ("scanner:\n  max_rang_m: 3\n", "scanner.max_rang_m: unknown key"),
+        ("features:\n  grid_px: 7\n", "features.grid_px: 7 does not divide"),
+        ("scenes:\n  size_min_m: -0.2\n", "scenes.size_min_m: must be > 0"),
+    ],
+)
+def test_generate_with_bad_params_writes_nothing(tmp_path, params_text, message):
+    params = tmp_path / "params.yaml"
+    params.write_text(params_text)
+    out = tmp_path / "episodes"
+    proc = run_cli("generate", "--params", str(params), "--out", str(out), "--quiet")
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0]
+    assert not out.exists()
+
+
+def test_generate_makes_a_dataset(tmp_path):
+    from tests.conftest import TINY_PARAMS
+
+    out = tmp_path / "episodes"
+    proc = run_cli("generate", "--params", str(TINY_PARAMS), "--out", str(out), "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    assert "6 episodes, 975 features each" in proc.stdout
+    assert "forward" in proc.stdout
+    assert json.loads((out / "meta.json").read_text())["n_episodes"] == 6

@@ -1,0 +1,278 @@
+"""The paper's perceptual representation: a range image to 35100 features (Sec. III).
+
+The image is cut into grids of grid_px x grid_px pixels, numbered row-major; each grid
+gives min, max and mean range, then a histogram of its surface normals' latitude phi and
+one of their longitude theta: 3 + 2 * bins features, grid after grid.
+
+Conventions, in the scanner frame (x forward, y left, z up; see ``traversa.scanner``):
+
+- Distances are over all of a grid's pixels; a miss counts as max_range_m, its value in
+  the image, so an empty grid reads max_range_m three times.
+- A pixel's normal is the cross product of the central differences of its 3-D points
+  along the row and along the column, turned toward the scanner. It is undefined, and
+  counted in no bin, where the pixel or one of its four neighbours is a miss, on the
+  image's border (a neighbour is missing), or where the cross product vanishes.
+  Normals across depth edges are kept: they are what the silhouette looks like.
+- phi = latitude = elevation of the normal above the horizontal plane, in [-90, 90] deg:
+  floor +90, a vertical wall 0. The bins are 180 / bins wide and centred on 90, 90 - w,
+  ... (18 bins: on -80, -70, ..., 0, ..., 90), so the floor and walls sit mid-bin, robust
+  to rounding; the rare normals below the lowest bin (seen from below) count in bin 0.
+- theta = longitude = azimuth of the normal's opposite, -n, in [-180, 180): the fan
+  angle from which the surface is seen face-on, 0 for a wall squarely ahead, + to the
+  left. Bins are 360 / bins wide and centred on -180, -180 + w, ..., 0, ... (bin 0
+  wraps around +-180). A normal within half a latitude bin of vertical has no longitude
+  and is counted in no theta bin (else the floor would scatter over theta by rounding).
+- Histogram values are shares of the grid's pixels (count / grid_px**2), so a grid's
+  bins add up to the share of its pixels with a (longitude-bearing) normal.
+
+Bins are found by comparing sin(phi) and a pseudo-angle of theta with precomputed edges:
+only exactly rounded arithmetic, so every pixel's bins, hence the features of a subset of
+grids (computed on a window padded by one pixel), equal the full computation's bit for bit.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from traversa.config import FeatureParams, ScannerParams
+from traversa.scanner import (
+    check_grid_indices,
+    check_range_image,
+    miss_mask,
+    pixels_of_grids,
+    ray_directions,
+)
+
+#: Pixels beyond a grid that its normals read: the central differences' neighbours.
+NORMAL_HALO_PX = 1
+DISTANCE_KINDS = ("min", "max", "mean")
+
+
+@dataclass(frozen=True)
+class FeatureLayout:
+    """Where each feature lives: grids of the image, features of a grid."""
+
+    grid_px: int
+    grid_rows: int
+    grid_cols: int
+    bins: int
+
+    @property
+    def n_grids(self) -> int:
+        return self.grid_rows * self.grid_cols
+
+    @property
+    def per_grid(self) -> int:
+        return len(DISTANCE_KINDS) + 2 * self.bins
+
+    @property
+    def n_features(self) -> int:
+        return self.n_grids * self.per_grid
+
+
+def feature_layout(scanner_params: ScannerParams, feature_params: FeatureParams) -> FeatureLayout:
+    g = feature_params.grid_px
+    rows, cols = scanner_params.rows, scanner_params.cols
+    if rows % g or cols % g:
+        raise ValueError(f"grid_px={g} does not divide the {rows} x {cols} range image")
+    return FeatureLayout(g, rows // g, cols // g, feature_params.bins)
+
+
+def phi_bin_centres_deg(bins: int) -> np.ndarray:
+    """Latitude bin centres, the top one on +90 (the floor's normal)."""
+    width = 180.0 / bins
+    return 90.0 - width * np.arange(bins - 1, -1, -1)
+
+
+def theta_bin_centres_deg(bins: int) -> np.ndarray:
+    """Longitude bin centres from -180 (bin 0, wrapping around +-180)."""
+    return -180.0 + (360.0 / bins) * np.arange(bins)
+
+
+def _pseudo_angle(x, y):
+    """A monotonic stand-in for atan2(y, x) in [-2, 2], from exactly rounded arithmetic."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.copysign(1.0 - x / (np.abs(x) + np.abs(y)), y)
+
+
+@functools.lru_cache(maxsize=8)
+def _bin_edges(bins: int) -> tuple[np.ndarray, np.ndarray, float]:
+    """sin(phi) inner edges, theta pseudo-angle edges, and the |sin(phi)| of the poles."""
+    phi_edges = np.radians(phi_bin_centres_deg(bins)[:-1] + 90.0 / bins)
+    theta_edges = np.radians(theta_bin_centres_deg(bins) + 180.0 / bins)
+    sin_phi_edges = np.sin(phi_edges)
+    return sin_phi_edges, _pseudo_angle(np.cos(theta_edges), np.sin(theta_edges)), sin_phi_edges[-1]
+
+
+@functools.lru_cache(maxsize=8)
+def _padded_directions(params: ScannerParams) -> np.ndarray:
+    """(3, rows + 2, cols + 2) beam directions, zero in the one-pixel frame around."""
+    padded = np.zeros((3, params.rows + 2, params.cols + 2))
+    padded[:, 1:-1, 1:-1] = np.moveaxis(ray_directions(params), -1, 0)
+    padded.setflags(write=False)
+    return padded
+
+
+def _neighbour(a: np.ndarray, d_row: int, d_col: int) -> np.ndarray:
+    """The interior of a window padded by one pixel, shifted by (d_row, d_col)."""
+    rows, cols = a.shape[-2:]
+    return a[..., 1 + d_row : rows - 1 + d_row, 1 + d_col : cols - 1 + d_col]
+
+
+def _normal_bins(ranges: np.ndarray, dirs: np.ndarray, params: ScannerParams, bins: int):
+    """Latitude and longitude bin (``bins`` = none) of each pixel inside a padded window.
+
+    ``ranges`` is (..., h + 2, w + 2) with misses in the frame, ``dirs`` (3, ...) alike;
+    returns two (..., h, w) int arrays. Elementwise only, so any window gives a pixel
+    the same bins.
+    """
+    hit = ~miss_mask(ranges, params)
+    points = ranges * dirs
+    valid = _neighbour(hit, 0, 0).copy()
+    for d_row, d_col in ((0, -1), (0, 1), (-1, 0), (1, 0)):
+        valid &= _neighbour(hit, d_row, d_col)
+    px, py, pz = _neighbour(points, 0, 0)
+    # Central differences along the column (left to right) and the row (top to bottom).
+    cx, cy, cz = _neighbour(points, 0, 1) - _neighbour(points, 0, -1)
+    rx, ry, rz = _neighbour(points, 1, 0) - _neighbour(points, -1, 0)
+    nx, ny, nz = cy * rz - cz * ry, cz * rx - cx * rz, cx * ry - cy * rx
+    # The scanner is at the origin: a normal facing it has a negative dot with the point.
+    away = nx * px + ny * py + nz * pz > 0
+    for n in (nx, ny, nz):
+        np.negative(n, out=n, where=away)
+    norm = np.sqrt(nx * nx + ny * ny + nz * nz)
+    valid &= norm > 0
+    sin_phi_edges, theta_edges, pole = _bin_edges(bins)
+    sin_phi = nz / np.where(valid, norm, 1.0)
+    phi_bin = np.searchsorted(sin_phi_edges, sin_phi, side="right")
+    theta_bin = np.searchsorted(theta_edges, _pseudo_angle(-nx, -ny), side="right") % bins
+    phi_bin[~valid] = bins
+    theta_bin[~valid | (np.abs(sin_phi) >= pole)] = bins
+    return phi_bin, theta_bin
+
+
+def _blocks(pixels: np.ndarray, layout: FeatureLayout) -> np.ndarray:
+    """(rows, cols) pixel values to (grids, grid pixels), grids row-major."""
+    g = layout.grid_px
+    blocks = pixels.reshape(layout.grid_rows, g, layout.grid_cols, g).swapaxes(1, 2)
+    return blocks.reshape(layout.n_grids, g * g)
+
+
+def _grid_features(ranges, phi_bin, theta_bin, bins: int) -> np.ndarray:
+    """(grids, 3 + 2 bins) features from per-grid (grids, pixels) arrays."""
+    n_grids, n_pixels = ranges.shape
+    out = np.empty((n_grids, len(DISTANCE_KINDS) + 2 * bins), dtype=np.float32)
+    out[:, 0] = ranges.min(axis=1)
+    out[:, 1] = ranges.max(axis=1)
+    out[:, 2] = ranges.mean(axis=1)
+    offsets = (np.arange(n_grids) * (bins + 1))[:, None]
+    for k, binned in enumerate((phi_bin, theta_bin)):
+        counts = np.bincount((binned + offsets).ravel(), minlength=n_grids * (bins + 1))
+        lo = len(DISTANCE_KINDS) + k * bins
+        out[:, lo : lo + bins] = counts.reshape(n_grids, bins + 1)[:, :bins] / n_pixels
+    return out
+
+
+def compute_features(
+    range_image,
+    scanner_params: ScannerParams,
+    feature_params: FeatureParams,
+    grids=None,
+) -> np.ndarray:
+    """The float32 feature vector of a range image, or of just ``grids`` (grid indices,
+    their features concatenated in that order, equal to the full vector's there).
+
+    A subset reads only the grids' pixels and the one-pixel ring around them
+    (``pixels_for_grids``), so the rest of the image may be left at max_range_m.
+    """
+    layout = feature_layout(scanner_params, feature_params)
+    image = check_range_image(range_image, scanner_params)
+    g, bins = layout.grid_px, layout.bins
+    padded = np.pad(image, 1, constant_values=scanner_params.max_range_m)
+    dirs = _padded_directions(scanner_params)
+    if grids is None:
+        phi_bin, theta_bin = _normal_bins(padded, dirs, scanner_params, bins)
+        per_grid = [_blocks(a, layout) for a in (image, phi_bin, theta_bin)]
+    else:
+        index = check_grid_indices(grids, layout.n_grids)
+        span = np.arange(g + 2)
+        rows = ((index // layout.grid_cols) * g)[:, None, None] + span[:, None]
+        cols = ((index % layout.grid_cols) * g)[:, None, None] + span[None, :]
+        windows = padded[rows, cols]
+        phi_bin, theta_bin = _normal_bins(windows, dirs[:, rows, cols], scanner_params, bins)
+        inner = windows[:, 1:-1, 1:-1]
+        per_grid = [a.reshape(len(index), g * g) for a in (inner, phi_bin, theta_bin)]
+    ranges, phi_bin, theta_bin = per_grid
+    return _grid_features(np.ascontiguousarray(ranges), phi_bin, theta_bin, bins).ravel()
+
+
+def pixels_for_grids(grids, scanner_params: ScannerParams, feature_params: FeatureParams):
+    """Flat pixel indices that ``compute_features(..., grids=grids)`` reads: the ones to scan."""
+    return pixels_of_grids(grids, scanner_params, feature_params.grid_px, halo_px=NORMAL_HALO_PX)
+
+
+def feature_indices_of_grids(grids, scanner_params: ScannerParams, feature_params: FeatureParams):
+    """Indices into the full vector of the grids' features, in ``compute_features`` order."""
+    layout = feature_layout(scanner_params, feature_params)
+    index = check_grid_indices(grids, layout.n_grids)
+    return (index[:, None] * layout.per_grid + np.arange(layout.per_grid)).ravel()
+
+
+def grids_of_features(
+    feature_indices, scanner_params: ScannerParams, feature_params: FeatureParams
+):
+    """The grid index of each feature index."""
+    layout = feature_layout(scanner_params, feature_params)
+    return check_grid_indices(feature_indices, layout.n_features) // layout.per_grid
+
+
+def feature_index_table(scanner_params: ScannerParams, feature_params: FeatureParams):
+    """One row per feature: feature, name, grid, grid_row, grid_col, kind (min, max, mean,
+    phi, theta), bin (-1 for distances) and bin_centre_deg (NaN for distances)."""
+    layout = feature_layout(scanner_params, feature_params)
+    bins = layout.bins
+    kinds = np.array(list(DISTANCE_KINDS) + ["phi"] * bins + ["theta"] * bins)
+    bin_in_kind = np.concatenate(
+        [np.full(len(DISTANCE_KINDS), -1), np.arange(bins), np.arange(bins)]
+    )
+    centres = np.concatenate(
+        [
+            np.full(len(DISTANCE_KINDS), np.nan),
+            phi_bin_centres_deg(bins),
+            theta_bin_centres_deg(bins),
+        ]
+    )
+    feature = np.arange(layout.n_features)
+    grid, slot = np.divmod(feature, layout.per_grid)
+    grid_row, grid_col = np.divmod(grid, layout.grid_cols)
+    table = pd.DataFrame(
+        {
+            "feature": feature,
+            "grid": grid,
+            "grid_row": grid_row,
+            "grid_col": grid_col,
+            "kind": kinds[slot],
+            "bin": bin_in_kind[slot],
+            "bin_centre_deg": centres[slot],
+        }
+    )
+    slot_names = [
+        f"{kind}{b:02d}" if b >= 0 else kind for kind, b in zip(kinds, bin_in_kind, strict=True)
+    ]
+    names = [
+        f"r{r:02d}c{c:02d}_{slot}"
+        for r in range(layout.grid_rows)
+        for c in range(layout.grid_cols)
+        for slot in slot_names
+    ]
+    table.insert(1, "name", names)
+    return table
+
+
+def feature_names(scanner_params: ScannerParams, feature_params: FeatureParams) -> list[str]:
+    """Names like ``r03c17_min`` and ``r03c17_phi08``: grid row, column, kind and bin."""
+    return feature_index_table(scanner_params, feature_params)["name"].tolist()

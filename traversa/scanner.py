@@ -1,0 +1,209 @@
+"""The pitching 3D laser of Kurt3D: a range image cast through ``World.cast_rays``.
+
+Plain numpy geometry (ray directions, pixels of grids, points of a range image) plus one
+function, ``scan``, that touches the simulator, and only through the ``World`` facade.
+
+Frame and angles (scanner frame: x forward, y left, z up, origin at the optical centre).
+Row i has pitch ``p_i = pitch_deg * (1 - (2 i + 1) / rows)`` (pixel centres, from
++pitch_deg at row 0, looking up, to -pitch_deg at the last row, looking down); column j has
+fan angle ``a_j = fan_deg / 2 * (1 - (2 j + 1) / cols)`` (from the robot's left, +, to its
+right, -). The 2D scanner's fan is rotated about the scanner's y axis by the pitch, so the
+beam of pixel (i, j) points along ``(cos a cos p, sin a, cos a sin p)``: the fan's two ends
+lie on the pitch axis, and the image looks fish-eye, as in the paper's Fig. 1.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from traversa.config import ScannerParams
+
+#: Ranges within this share of max_range_m of it are misses (float32 rounding of the range).
+_MISS_TOLERANCE = 1e-6
+
+
+def _centre_angles_deg(n: int, half_span_deg: float) -> np.ndarray:
+    """Centres of n equal intervals over [+half, -half], the first at the + end."""
+    return half_span_deg * (1.0 - (2.0 * np.arange(n) + 1.0) / n)
+
+
+def pixel_angles_deg(params: ScannerParams, supersample: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Pitch per row (rows * supersample,) and fan angle per column (cols * supersample,)."""
+    return (
+        _centre_angles_deg(params.rows * supersample, params.pitch_deg),
+        _centre_angles_deg(params.cols * supersample, params.fan_deg / 2.0),
+    )
+
+
+def _directions(pitch_deg: np.ndarray, fan_deg: np.ndarray) -> np.ndarray:
+    p = np.radians(pitch_deg)[:, None]
+    a = np.radians(fan_deg)[None, :]
+    cos_a = np.cos(a)
+    return np.stack(np.broadcast_arrays(cos_a * np.cos(p), np.sin(a), cos_a * np.sin(p)), axis=-1)
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    """Cached arrays are shared by every caller: make accidental edits fail loudly."""
+    array.setflags(write=False)
+    return array
+
+
+@functools.lru_cache(maxsize=8)
+def ray_directions(params: ScannerParams) -> np.ndarray:
+    """(rows, cols, 3) unit beam directions at the pixel centres, in the scanner frame."""
+    return _read_only(_directions(*pixel_angles_deg(params)))
+
+
+@functools.lru_cache(maxsize=8)
+def _subray_directions(params: ScannerParams) -> np.ndarray:
+    """(rows * cols, s * s, 3): the pixel-centre directions of the image at s times the
+    resolution, grouped by the pixel they fall in (s = 1: the pixel's own beam)."""
+    s = params.supersample
+    fine = _directions(*pixel_angles_deg(params, s))
+    grouped = fine.reshape(params.rows, s, params.cols, s, 3).transpose(0, 2, 1, 3, 4)
+    return _read_only(np.ascontiguousarray(grouped).reshape(params.rows * params.cols, s * s, 3))
+
+
+def _pixel_indices(pixels, params: ScannerParams) -> np.ndarray:
+    """Flat pixel indices from flat indices or a boolean mask, checked against the image."""
+    n = params.rows * params.cols
+    pixels = np.asarray(pixels)
+    if pixels.dtype == bool:
+        if pixels.shape not in ((params.rows, params.cols), (n,)):
+            raise ValueError(
+                f"pixel mask has shape {pixels.shape}, expected {(params.rows, params.cols)}"
+                f" or {(n,)}"
+            )
+        return np.flatnonzero(pixels)
+    if pixels.size == 0:
+        return np.zeros(0, dtype=np.intp)
+    if not np.issubdtype(pixels.dtype, np.integer):
+        raise ValueError(f"pixels must be integer indices or a boolean mask, got {pixels.dtype}")
+    if pixels.ndim != 1:
+        raise ValueError(f"pixel indices must be 1-D, got shape {pixels.shape}")
+    bad = (pixels < 0) | (pixels >= n)
+    if bad.any():
+        raise ValueError(
+            f"pixel index {pixels[bad][0]} is out of range for a {params.rows} x {params.cols}"
+            f" image (0..{n - 1})"
+        )
+    return pixels.astype(np.intp, copy=False)
+
+
+def scan(world, params: ScannerParams, pixels=None, rng: np.random.Generator | None = None):
+    """Range image (rows, cols) float32 in metres, misses read max_range_m.
+
+    With ``pixels`` (flat indices, or a boolean mask), only those pixels' ranges, 1-D in
+    the given order, bit-identical to the full image's values there: each ray is cast
+    alone, whatever else is in the batch. With supersample s, a pixel is the mean of its
+    s x s sub-rays' hit fractions, a missing sub-ray counting as max_range_m (the paper's
+    downscaling of the image): a pixel is a miss only if all its sub-rays miss.
+    Noise (noise_std_m > 0, needs ``rng``) is added to hit pixels after averaging, clipped
+    to [0, max_range_m]; it is drawn for the whole image from ``rng`` on every call and
+    then indexed, so equal rng states give equal noise at a pixel, subset or not.
+    """
+    if params.noise_std_m > 0 and rng is None:
+        raise ValueError(f"noise_std_m is {params.noise_std_m}: scan needs an rng to draw it")
+    subrays = _subray_directions(params)
+    index = None if pixels is None else _pixel_indices(pixels, params)
+    if index is not None:
+        subrays = subrays[index]
+    origin, rotation = world.scanner_pose()
+    d = subrays.reshape(-1, 3)
+    # Rotate and scale component by component: elementwise arithmetic rounds each ray
+    # alike whatever the batch, so a subset matches the full scan bit for bit.
+    ends = np.stack(
+        [
+            origin[k]
+            + params.max_range_m
+            * (rotation[k, 0] * d[:, 0] + rotation[k, 1] * d[:, 1] + rotation[k, 2] * d[:, 2])
+            for k in range(3)
+        ],
+        axis=1,
+    )
+    starts = np.broadcast_to(origin, ends.shape)
+    fractions = world.cast_rays(starts, ends).reshape(len(subrays), -1)
+    fraction = fractions[:, 0].copy()
+    for k in range(1, fractions.shape[1]):
+        fraction += fractions[:, k]
+    fraction /= fractions.shape[1]
+    ranges = fraction * params.max_range_m
+    if params.noise_std_m > 0:
+        noise = rng.standard_normal(params.rows * params.cols) * params.noise_std_m
+        if index is not None:
+            noise = noise[index]
+        hit = fraction < 1.0
+        ranges[hit] = np.clip(ranges[hit] + noise[hit], 0.0, params.max_range_m)
+    ranges = ranges.astype(np.float32)
+    return ranges.reshape(params.rows, params.cols) if index is None else ranges
+
+
+def miss_mask(ranges: np.ndarray, params: ScannerParams) -> np.ndarray:
+    """True where a range is a miss (reads max_range_m, up to float32 rounding)."""
+    return ranges >= params.max_range_m * (1.0 - _MISS_TOLERANCE)
+
+
+def check_range_image(range_image, params: ScannerParams) -> np.ndarray:
+    """The range image as float64, or a ValueError naming what is wrong with it."""
+    image = np.asarray(range_image)
+    expected = (params.rows, params.cols)
+    if image.shape != expected:
+        raise ValueError(f"range image has shape {image.shape}, expected {expected}")
+    if not (np.issubdtype(image.dtype, np.floating) or np.issubdtype(image.dtype, np.integer)):
+        raise ValueError(f"range image has dtype {image.dtype}, expected real numbers")
+    image = image.astype(np.float64, copy=False)
+    limit = params.max_range_m * (1.0 + _MISS_TOLERANCE)
+    for count, what in (
+        (np.isnan(image).sum(), "NaN pixels"),
+        (np.isinf(image).sum(), "infinite pixels"),
+        ((image < 0).sum(), "negative pixels"),
+        ((image > limit).sum(), f"pixels beyond max_range_m={params.max_range_m}"),
+    ):
+        if count:
+            raise ValueError(f"range image has {count} {what}")
+    return image
+
+
+def scan_points(range_image, params: ScannerParams) -> np.ndarray:
+    """(N, 3) points in the scanner frame of the non-miss pixels, in row-major order."""
+    image = check_range_image(range_image, params)
+    hit = ~miss_mask(image, params)
+    return image[hit][:, None] * ray_directions(params)[hit]
+
+
+def pixels_of_grids(grid_indices, params: ScannerParams, grid_px: int, halo_px: int = 0):
+    """Sorted unique flat pixel indices of the given grids (row-major grid numbering),
+    widened by ``halo_px`` pixels on each side (clipped at the image's edges): the
+    pixels to cast when only some grids' features are needed."""
+    if params.rows % grid_px or params.cols % grid_px:
+        raise ValueError(
+            f"grid_px={grid_px} does not divide the {params.rows} x {params.cols} image"
+        )
+    if halo_px < 0:
+        raise ValueError(f"halo_px must be >= 0, got {halo_px}")
+    grid_rows, grid_cols = params.rows // grid_px, params.cols // grid_px
+    grids = check_grid_indices(grid_indices, grid_rows * grid_cols)
+    span = np.arange(-halo_px, grid_px + halo_px)
+    rows = (grids // grid_cols)[:, None] * grid_px + span
+    cols = (grids % grid_cols)[:, None] * grid_px + span
+    rows = np.clip(rows, 0, params.rows - 1)
+    cols = np.clip(cols, 0, params.cols - 1)
+    flat = rows[:, :, None] * params.cols + cols[:, None, :]
+    return np.unique(flat)
+
+
+def check_grid_indices(grid_indices, n_grids: int) -> np.ndarray:
+    """Grid indices as a 1-D intp array, or a ValueError naming the bad one."""
+    grids = np.asarray(grid_indices)
+    if grids.size == 0:
+        return np.zeros(0, dtype=np.intp)
+    if not np.issubdtype(grids.dtype, np.integer):
+        raise ValueError(f"grid indices must be integers, got {grids.dtype}")
+    if grids.ndim != 1:
+        raise ValueError(f"grid indices must be 1-D, got shape {grids.shape}")
+    bad = (grids < 0) | (grids >= n_grids)
+    if bad.any():
+        raise ValueError(f"grid index {grids[bad][0]} is out of range (0..{n_grids - 1})")
+    return grids.astype(np.intp, copy=False)
