@@ -48,3 +48,8 @@ def test_bad_params_name_the_problem(tmp_path, text, message):
 def test_missing_file_is_one_line(tmp_path):
     with pytest.raises(ConfigError, match="cannot read"):
         load_params(tmp_path / "nope.yaml")
+
+
+def test_committed_params_are_the_documented_defaults():
+    """params.yaml spells out every default, so reading either tells the same story."""
+    assert load_params("params.yaml") == Params()

@@ -43,8 +43,8 @@ class WorldParams:
     """Friction coefficient of every object's surface."""
     object_rolling_friction: float = 0.0005
     """Rolling resistance of every object (m); small, like a hard ball on a hard floor."""
-    settle_steps: int = 60
-    """Steps simulated after building a scene, before the scan, so objects rest."""
+    settle_steps: int = 0
+    """Steps simulated after building a scene; 0: objects are placed exactly at rest."""
 
     def validate(self, where: str) -> None:
         _check(0 < self.time_step_s <= 0.05, f"{where}.time_step_s", "must be in (0, 0.05] s")
@@ -221,7 +221,7 @@ class EpisodeParams:
     seed: int = 2007
     workers: int = 2
     out_dir: str = "data/episodes"
-    chunk_size: int = 50
+    chunk_size: int = 25
     """Episodes per stored chunk: the unit of atomic writes and of resuming."""
 
     def validate(self, where: str) -> None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 import math
 import multiprocessing
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -96,6 +96,8 @@ class EpisodeResult:
     n_touched: np.ndarray
     max_object_shift_m: np.ndarray
     steps: np.ndarray
+    outcomes: list = field(default_factory=list, repr=False)
+    """The full ``ActionOutcome`` of every action (trajectories when recorded)."""
 
 
 class EpisodeRunner:
@@ -124,11 +126,12 @@ class EpisodeRunner:
             )
         return outcomes
 
-    def run(self, seed: int) -> EpisodeResult:
+    def run(self, seed: int, record_every: int = 0) -> EpisodeResult:
+        """The episode of this seed: its scene, scan, features and every action's outcome."""
         rng = np.random.default_rng(int(seed))
         objects = sample_scene(rng, self.params.scenes, self.params.robot)
         image, vector = self.perceive(objects, rng)
-        outcomes = self.try_actions(objects)
+        outcomes = self.try_actions(objects, record_every)
         return EpisodeResult(
             seed=int(seed),
             objects=objects,
@@ -142,6 +145,7 @@ class EpisodeRunner:
                 dtype=np.float32,
             ),
             steps=np.array([o.steps for o in outcomes], dtype=np.int32),
+            outcomes=outcomes,
         )
 
     def close(self) -> None:

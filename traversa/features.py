@@ -276,3 +276,11 @@ def feature_index_table(scanner_params: ScannerParams, feature_params: FeaturePa
 def feature_names(scanner_params: ScannerParams, feature_params: FeatureParams) -> list[str]:
     """Names like ``r03c17_min`` and ``r03c17_phi08``: grid row, column, kind and bin."""
     return feature_index_table(scanner_params, feature_params)["name"].tolist()
+
+
+def normal_bin_maps(range_image, scanner_params: ScannerParams, feature_params: FeatureParams):
+    """Per-pixel latitude and longitude bins, (rows, cols) each, ``bins`` where a pixel has
+    none: the "normals" phase of the paper's Fig. 2, from the same code the features use."""
+    image = check_range_image(range_image, scanner_params)
+    padded = np.pad(image, 1, constant_values=scanner_params.max_range_m)
+    return _normal_bins(padded, _padded_directions(scanner_params), scanner_params, feature_params.bins)

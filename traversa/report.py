@@ -152,3 +152,83 @@ def plot_class_balance(table: pd.DataFrame, ax=None):
     ax.legend(loc="upper right", fontsize=8)
     ax.tick_params(axis="x", rotation=30)
     return ax
+
+
+def most_telling_grid(feature_vector: np.ndarray, table: pd.DataFrame) -> int:
+    """The grid nearest to the scanner among those whose normals face it (theta counted):
+    an object's surface, the grid worth showing in Fig. 2's histograms."""
+    mins = feature_vector[table.index[table["kind"] == "min"]]
+    theta = table[table["kind"] == "theta"]
+    seen = np.zeros(len(mins))
+    np.add.at(seen, theta["grid"].to_numpy(), feature_vector[theta.index])
+    candidates = np.flatnonzero(seen > 0.5)
+    if len(candidates) == 0:
+        return int(np.argmin(mins))
+    return int(candidates[np.argmin(mins[candidates])])
+
+
+def plot_perception_phases(image, vector, table, phi_map, theta_map, scanner, feats, grid=None):
+    """The paper's Fig. 2: range image, grids, normals (latitude and longitude bins), and
+    one grid's distance features and angle histograms."""
+    grid = most_telling_grid(vector, table) if grid is None else grid
+    fig, axes = plt.subplots(1, 5, figsize=(20, 4.2))
+    plot_range_image(image, scanner.max_range_m, ax=axes[0], title="(a) range image")
+    axes[1].imshow(image, cmap="gray", vmin=0, vmax=scanner.max_range_m)
+    g = feats.grid_px
+    for k in range(0, scanner.rows + 1, g):
+        axes[1].axhline(k - 0.5, color="tab:orange", lw=0.3)
+    for k in range(0, scanner.cols + 1, g):
+        axes[1].axvline(k - 0.5, color="tab:orange", lw=0.3)
+    n_cols = scanner.cols // g
+    r, c = divmod(grid, n_cols)
+    axes[1].add_patch(
+        patches.Rectangle((c * g - 0.5, r * g - 0.5), g, g, fill=False, color="red", lw=2)
+    )
+    axes[1].set_title(f"(b) {scanner.rows // g} x {n_cols} grids of {g} x {g} px")
+    bins = feats.bins
+    for ax, m, name in ((axes[2], phi_map, "latitude phi"), (axes[3], theta_map, "longitude theta")):
+        shown = np.ma.masked_equal(m, bins)
+        im = ax.imshow(shown, cmap="twilight" if "theta" in name else "viridis", vmin=0, vmax=bins - 1)
+        ax.set_title(f"(c) normals: {name} bin" if "phi" in name else f"(d) normals: {name} bin")
+        plt.colorbar(im, ax=ax, fraction=0.046)
+    rows = table[table["grid"] == grid]
+    values = vector[rows.index]
+    ax = axes[4]
+    width = 180.0 / bins
+    phi = rows["kind"] == "phi"
+    theta = rows["kind"] == "theta"
+    ax.bar(rows.loc[phi, "bin_centre_deg"], values[phi.to_numpy()], width=width * 0.9, label="phi")
+    ax.bar(
+        rows.loc[theta, "bin_centre_deg"],
+        values[theta.to_numpy()],
+        width=2 * width * 0.9,
+        alpha=0.6,
+        label="theta",
+    )
+    d = dict(zip(rows["kind"][:3], values[:3], strict=True))
+    ax.set_title(
+        f"(e) grid r{r} c{c}: min {d['min']:.2f} max {d['max']:.2f} mean {d['mean']:.2f} m"
+    )
+    ax.set_xlabel("bin centre (deg)")
+    ax.set_ylabel("share of the grid's pixels")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def outcome_table(actions, outcomes) -> pd.DataFrame:
+    """Per action of one episode: heading, afforded or not, progress and contacts."""
+    return pd.DataFrame(
+        {
+            "action": [a.name for a in actions],
+            "heading_deg": [a.heading_deg for a in actions],
+            "afforded": [o.success for o in outcomes],
+            "progress_m": [round(o.progress_m, 3) for o in outcomes],
+            "expected_m": [a.expected_m for a in actions],
+            "objects_touched": [len(o.touched) for o in outcomes],
+            "largest_push_m": [
+                round(float(o.object_shift_m.max()), 3) if len(o.object_shift_m) else 0.0
+                for o in outcomes
+            ],
+        }
+    )
