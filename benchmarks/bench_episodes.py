@@ -51,13 +51,41 @@ def main() -> None:
     n_pixels = sp.rows * sp.cols
     subset = np.sort(np.random.default_rng(1).choice(n_pixels, n_pixels // 10, replace=False))
     rows = []
-    rows.append(("full scan", *best_ms(lambda: scanner.scan(runner.world, sp, rng=rng), args.repeat), f"{n_pixels} rays"))
     rows.append(
-        ("scan of a 10% pixel subset", *best_ms(lambda: scanner.scan(runner.world, sp, pixels=subset, rng=rng), args.repeat), f"{len(subset)} rays")
+        (
+            "full scan",
+            *best_ms(lambda: scanner.scan(runner.world, sp, rng=rng), args.repeat),
+            f"{n_pixels} rays",
+        )
     )
-    rows.append(("features (all grids)", *best_ms(lambda: features.compute_features(image, sp, fp), args.repeat), ""))
-    rows.append(("actions of one episode", *best_ms(lambda: runner.try_actions(objects), max(3, args.repeat // 3)), f"{len(runner.actions)} actions"))
-    rows.append(("one whole episode", *best_ms(lambda: runner.run(int(episode_seeds(1, 1)[0])), max(3, args.repeat // 3)), ""))
+    rows.append(
+        (
+            "scan of a 10% pixel subset",
+            *best_ms(lambda: scanner.scan(runner.world, sp, pixels=subset, rng=rng), args.repeat),
+            f"{len(subset)} rays",
+        )
+    )
+    rows.append(
+        (
+            "features (all grids)",
+            *best_ms(lambda: features.compute_features(image, sp, fp), args.repeat),
+            "",
+        )
+    )
+    rows.append(
+        (
+            "actions of one episode",
+            *best_ms(lambda: runner.try_actions(objects), max(3, args.repeat // 3)),
+            f"{len(runner.actions)} actions",
+        )
+    )
+    rows.append(
+        (
+            "one whole episode",
+            *best_ms(lambda: runner.run(int(episode_seeds(1, 1)[0])), max(3, args.repeat // 3)),
+            "",
+        )
+    )
     runner.close()
 
     throughput = {}
@@ -81,10 +109,14 @@ def main() -> None:
     for name, best, median, note in rows:
         print(f"{name:<30} {best:>8.1f}ms {median:>8.1f}ms  {note}")
     for workers, eps in throughput.items():
-        print(f"{f'episodes/s, {workers} worker(s)':<30} {eps:>10.2f} {'':>10}  {args.episodes} episodes")
+        print(
+            f"{f'episodes/s, {workers} worker(s)':<30} {eps:>10.2f} {'':>10}  {args.episodes} episodes"
+        )
     print(f"{'2 vs 1 worker speed-up':<30} {throughput[2] / throughput[1]:>10.2f}")
     est = params.episodes.n_episodes / throughput[2] / 60
-    print(f"{'paper scale (2 workers), est.':<30} {est:>9.1f}m {'':>10}  {params.episodes.n_episodes} episodes")
+    print(
+        f"{'paper scale (2 workers), est.':<30} {est:>9.1f}m {'':>10}  {params.episodes.n_episodes} episodes"
+    )
     print(f"{'dataset MB per 1000 episodes':<30} {size_mb / args.episodes * 1000:>10.1f}")
     print(f"{'1 and 2 workers same bytes':<30} {str(same):>10}")
     self_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024

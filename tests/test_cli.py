@@ -24,7 +24,13 @@ def test_scene_run_json_reports_every_action(scene_file, capsys):
     names = [a["name"] for a in result["actions"]]
     assert names == ["forward", "left_20", "right_20", "left_40", "right_40", "left_60", "right_60"]
     by_name = {a["name"]: a for a in result["actions"]}
-    assert set(by_name["forward"]) == {"name", "heading_deg", "success", "displacement_m", "expected_m"}
+    assert set(by_name["forward"]) == {
+        "name",
+        "heading_deg",
+        "success",
+        "displacement_m",
+        "expected_m",
+    }
     assert by_name["forward"]["success"] is False  # the box ahead stops it
     assert by_name["left_40"]["success"] is True  # the sphere on the left rolls away
     assert by_name["right_60"]["success"] is True

@@ -26,11 +26,17 @@ def test_missing_keys_take_defaults(tmp_path):
     ("text", "message"),
     [
         ("scaner:\n  rows: 360\n", "scaner: unknown section (did you mean 'scanner'?)"),
-        ("scanner:\n  max_rang_m: 3\n", "scanner.max_rang_m: unknown key (did you mean 'max_range_m'?)"),
+        (
+            "scanner:\n  max_rang_m: 3\n",
+            "scanner.max_rang_m: unknown key (did you mean 'max_range_m'?)",
+        ),
         ("scanner:\n  rows: 36.5\n", "scanner.rows: expected an integer, got 36.5"),
         ("scanner:\n  max_range_m: -1\n", "scanner.max_range_m: must be > 0"),
         ("scenes:\n  size_min_m: -0.2\n", "scenes.size_min_m: must be > 0"),
-        ("features:\n  grid_px: 7\n", "features.grid_px: 7 does not divide the 360 x 360 range image"),
+        (
+            "features:\n  grid_px: 7\n",
+            "features.grid_px: 7 does not divide the 360 x 360 range image",
+        ),
         ("actions:\n  names: [a, b]\n", "actions.names: has 2 names for 7 headings"),
         ("scenes:\n  shapes: [box, cube]\n", "scenes.shapes: unknown shape 'cube'"),
         ("episodes:\n  n_episodes: many\n", "episodes.n_episodes: expected an integer"),

@@ -94,7 +94,9 @@ def test_resume_after_interruption_loses_and_duplicates_nothing(tiny_params, tmp
     (out / "partial" / ".chunk_00002.npz.x.tmp").write_bytes(b"PK\x03\x04garbage")
 
     calls.clear()
-    monkeypatch.setattr(episodes, "_run_chunk", lambda task: calls.append(task[0]) or real_run_chunk(task))
+    monkeypatch.setattr(
+        episodes, "_run_chunk", lambda task: calls.append(task[0]) or real_run_chunk(task)
+    )
     generate(tiny_params, out_dir=out, workers=1, progress=False)
     assert calls == [2]  # only the unfinished chunk ran again
     for name in FILES:

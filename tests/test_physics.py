@@ -90,7 +90,10 @@ def test_object_type_plays_no_part_only_geometry(world, params, actions):
 
 
 def test_rebuilt_world_replays_bit_for_bit(params, actions):
-    objects = [ObjectSpec("sphere", 0.3, 0.7, 0.05), ObjectSpec("cylinder_lying", 0.3, 0.9, -0.3, 40)]
+    objects = [
+        ObjectSpec("sphere", 0.3, 0.7, 0.05),
+        ObjectSpec("cylinder_lying", 0.3, 0.9, -0.3, 40),
+    ]
     results = []
     for _ in range(2):
         with World(params.world, params.robot) as w:

@@ -21,11 +21,20 @@ def test_round_trip(tmp_path):
     ("data", "message"),
     [
         ({"objects": [{"shape": "cube", "size": 0.3, "x": 1, "y": 0}]}, "objects[0].shape: 'cube'"),
-        ({"objects": [{"shape": "box", "size": -0.3, "x": 1, "y": 0}]}, "objects[0].size: must be > 0"),
+        (
+            {"objects": [{"shape": "box", "size": -0.3, "x": 1, "y": 0}]},
+            "objects[0].size: must be > 0",
+        ),
         ({"objects": [{"shape": "box", "x": 1, "y": 0}]}, "objects[0]: missing key 'size'"),
         ({"objects": [{"shape": "box", "size": 0.3, "x": "1", "y": 0}]}, "objects[0].x: expected"),
-        ({"objects": [{"shape": "box", "size": 0.3, "x": 1, "y": 0, "colour": 1}]}, "unknown key 'colour'"),
-        ({"objects": [{"shape": "box", "size": 0.3, "x": 1, "y": 0, "length": 1}]}, "only cylinders"),
+        (
+            {"objects": [{"shape": "box", "size": 0.3, "x": 1, "y": 0, "colour": 1}]},
+            "unknown key 'colour'",
+        ),
+        (
+            {"objects": [{"shape": "box", "size": 0.3, "x": 1, "y": 0, "length": 1}]},
+            "only cylinders",
+        ),
         ({"objects": {}}, "objects: expected a list"),
         ({"things": []}, "unknown key 'things'"),
     ],

@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-
 from pathlib import Path
 
 from traversa.config import ConfigError, Params, load_params
@@ -31,6 +30,7 @@ def _params(path: str | None):
 def _cmd_generate(args) -> int:
     params = _params(args.params)
     from traversa.episodes import generate  # after the checks: importing Bullet is slow
+
     meta = generate(params, out_dir=args.out, workers=args.workers, progress=not args.quiet)
     print(f"{meta['n_episodes']} episodes, {meta['n_features']} features each")
     print("traversable share per action:")
@@ -45,6 +45,7 @@ def _cmd_scene_run(args) -> int:
     params = _params(args.params)
     objects = load_scene(args.scene)
     from traversa.episodes import run_scene  # after the checks: importing Bullet is slow
+
     result = run_scene(params, objects, record_path=args.record)
     if args.json:
         print(json.dumps({"actions": result}, indent=2))
@@ -68,9 +69,15 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     gen = sub.add_parser("generate", help="make the labeled episode dataset")
-    gen.add_argument("--params", default=None, help="parameter file (default: ./params.yaml, else built-in defaults)")
+    gen.add_argument(
+        "--params",
+        default=None,
+        help="parameter file (default: ./params.yaml, else built-in defaults)",
+    )
     gen.add_argument("--out", default=None, help="output folder (default: episodes.out_dir)")
-    gen.add_argument("--workers", type=int, default=None, help="processes (default: episodes.workers)")
+    gen.add_argument(
+        "--workers", type=int, default=None, help="processes (default: episodes.workers)"
+    )
     gen.add_argument("--quiet", action="store_true", help="no progress bar")
     gen.set_defaults(func=_cmd_generate)
 
@@ -78,7 +85,11 @@ def build_parser() -> argparse.ArgumentParser:
     scene_sub = scene.add_subparsers(dest="scene_command", required=True)
     run = scene_sub.add_parser("run", help="run every action in a scene and print the outcomes")
     run.add_argument("scene", help="scene JSON file")
-    run.add_argument("--params", default=None, help="parameter file (default: ./params.yaml, else built-in defaults)")
+    run.add_argument(
+        "--params",
+        default=None,
+        help="parameter file (default: ./params.yaml, else built-in defaults)",
+    )
     run.add_argument("--record", default=None, help="write a rerun recording (.rrd)")
     run.add_argument("--json", action="store_true", help="print JSON")
     run.set_defaults(func=_cmd_scene_run)
@@ -96,7 +107,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"traversa: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
-        print("traversa: interrupted; finished chunks are kept, run again to resume", file=sys.stderr)
+        print(
+            "traversa: interrupted; finished chunks are kept, run again to resume", file=sys.stderr
+        )
         return 130
 
 

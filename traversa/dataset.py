@@ -198,7 +198,7 @@ def write_final(out_dir: Path, params: Params, chunks: list[dict], action_names,
         ),
         "actions": list(action_names),
         "headings_deg": [float(h) for h in headings],
-        "traversable_share": {a: round(float(s), 4) for a, s in zip(action_names, share)},
+        "traversable_share": {a: round(float(s), 4) for a, s in zip(action_names, share, strict=True)},
     }
     atomic_write(out_dir / "meta.json", lambda t: t.write_text(json.dumps(meta, indent=2) + "\n"))
     return meta
@@ -232,7 +232,9 @@ def load_dataset(out_dir: str | Path, params: Params) -> Dataset:
     distance_index, histogram_index = storage_layout(params.scanner, params.features)
     meta_path = out_dir / "meta.json"
     if not meta_path.exists():
-        raise DatasetError(f"{out_dir}: no complete dataset (meta.json missing); run `traversa generate`")
+        raise DatasetError(
+            f"{out_dir}: no complete dataset (meta.json missing); run `traversa generate`"
+        )
     try:
         meta = json.loads(meta_path.read_text())
     except json.JSONDecodeError as exc:
@@ -242,13 +244,19 @@ def load_dataset(out_dir: str | Path, params: Params) -> Dataset:
             f"{out_dir}: made with other parameters than the given ones; run `traversa generate`"
         )
     if meta.get("format_version") != FORMAT_VERSION:
-        raise DatasetError(f"{meta_path}: format version {meta.get('format_version')}, expected {FORMAT_VERSION}")
-    arrays = _load_npz(out_dir / "features.npz", ("episode", "distance_features", "histogram_features"))
+        raise DatasetError(
+            f"{meta_path}: format version {meta.get('format_version')}, expected {FORMAT_VERSION}"
+        )
+    arrays = _load_npz(
+        out_dir / "features.npz", ("episode", "distance_features", "histogram_features")
+    )
     try:
         episodes = pd.read_parquet(out_dir / "episodes.parquet")
         outcomes = pd.read_parquet(out_dir / "outcomes.parquet")
     except Exception as exc:  # pyarrow raises several types for damaged files
-        raise DatasetError(f"{out_dir}: a parquet file is truncated or corrupt ({type(exc).__name__})") from None
+        raise DatasetError(
+            f"{out_dir}: a parquet file is truncated or corrupt ({type(exc).__name__})"
+        ) from None
     n, n_actions = meta["n_episodes"], len(meta["actions"])
     dist, hist = arrays["distance_features"], arrays["histogram_features"]
     if dist.shape != (n, len(distance_index)) or hist.shape != (n, len(histogram_index)):
@@ -263,4 +271,6 @@ def load_dataset(out_dir: str | Path, params: Params) -> Dataset:
     features[:, histogram_index] = counts_to_shares(hist, params.features)
     outcomes = outcomes.sort_values(["episode"], kind="stable")
     labels = outcomes["success"].to_numpy(dtype=bool).reshape(n, n_actions)
-    return Dataset(features=features, labels=labels, episodes=episodes, outcomes=outcomes, meta=meta)
+    return Dataset(
+        features=features, labels=labels, episodes=episodes, outcomes=outcomes, meta=meta
+    )

@@ -251,7 +251,9 @@ def generate(
     return meta
 
 
-def run_scene(params: Params, objects: list[ObjectSpec], record_path: str | None = None) -> list[dict]:
+def run_scene(
+    params: Params, objects: list[ObjectSpec], record_path: str | None = None
+) -> list[dict]:
     """Run every action in a given scene; per action its outcome, as ``scene run`` prints.
 
     With ``record_path``, also writes a rerun recording of the scan and of every action.

@@ -78,29 +78,26 @@ def draw_robot(ax, robot: RobotParams, pose=(0.0, 0.0, 0.0), colour="0.25", alph
         facecolor=colour,
         alpha=alpha,
     )
-    rect.set_transform(
-        transforms.Affine2D().rotate(yaw).translate(x, y) + ax.transData
-    )
+    rect.set_transform(transforms.Affine2D().rotate(yaw).translate(x, y) + ax.transData)
     ax.add_patch(rect)
     ax.arrow(x, y, 0.2 * math.cos(yaw), 0.2 * math.sin(yaw), width=0.015, color="white")
 
 
-def plot_scene(objects, robot: RobotParams, actions=None, outcomes=None, ax=None):
+def plot_scene(objects, robot: RobotParams, outcomes=None, ax=None):
     """Top-down view of a scene; with outcomes, each action's path, green if afforded."""
     if ax is None:
         _, ax = plt.subplots(figsize=(5, 5))
     for o in objects:
         draw_object(ax, o)
     draw_robot(ax, robot)
-    if actions is not None and outcomes is not None:
-        for a, out in zip(actions, outcomes, strict=True):
-            if len(out.trajectory):
-                ax.plot(
-                    out.trajectory[:, 1],
-                    out.trajectory[:, 2],
-                    color="tab:green" if out.success else "tab:red",
-                    lw=1.5,
-                )
+    for out in outcomes or []:
+        if len(out.trajectory):
+            ax.plot(
+                out.trajectory[:, 1],
+                out.trajectory[:, 2],
+                color="tab:green" if out.success else "tab:red",
+                lw=1.5,
+            )
     handles = [patches.Patch(color=c, label=s.replace("_", " ")) for s, c in SHAPE_COLOURS.items()]
     ax.legend(handles=handles, loc="lower left", fontsize=7)
     ax.set_aspect("equal")
@@ -186,9 +183,14 @@ def plot_perception_phases(image, vector, table, phi_map, theta_map, scanner, fe
     )
     axes[1].set_title(f"(b) {scanner.rows // g} x {n_cols} grids of {g} x {g} px")
     bins = feats.bins
-    for ax, m, name in ((axes[2], phi_map, "latitude phi"), (axes[3], theta_map, "longitude theta")):
+    for ax, m, name in (
+        (axes[2], phi_map, "latitude phi"),
+        (axes[3], theta_map, "longitude theta"),
+    ):
         shown = np.ma.masked_equal(m, bins)
-        im = ax.imshow(shown, cmap="twilight" if "theta" in name else "viridis", vmin=0, vmax=bins - 1)
+        im = ax.imshow(
+            shown, cmap="twilight" if "theta" in name else "viridis", vmin=0, vmax=bins - 1
+        )
         ax.set_title(f"(c) normals: {name} bin" if "phi" in name else f"(d) normals: {name} bin")
         plt.colorbar(im, ax=ax, fraction=0.046)
     rows = table[table["grid"] == grid]

@@ -17,6 +17,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from traversa import raycast
+from traversa.config import RobotParams, WorldParams
+from traversa.robot import Action
+from traversa.scene import ObjectSpec
+
 
 @contextlib.contextmanager
 def _silenced_c_output():
@@ -38,12 +43,8 @@ def _silenced_c_output():
 
 
 with _silenced_c_output():
-    import pybullet
-    from pybullet_utils import bullet_client
-
-from traversa.config import RobotParams, WorldParams
-from traversa.robot import Action
-from traversa.scene import ObjectSpec
+    import pybullet  # noqa: E402
+    from pybullet_utils import bullet_client  # noqa: E402
 
 #: pybullet silently drops rays at its batch limit of 16384 (bullet3 issue 4215).
 RAY_BATCH = 16383
@@ -119,6 +120,11 @@ class World:
         self._build_robot()
         self._objects = list(objects)
         self.object_ids = [self._build_object(o) for o in self._objects]
+        # Objects are placed exactly at rest, so they start asleep, as Bullet puts resting
+        # bodies to sleep; a touch wakes them. Stepping ten awake objects costs 5x more.
+        for body in self.object_ids:
+            b.changeDynamics(body, -1, activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING)
+            b.changeDynamics(body, -1, activationState=pybullet.ACTIVATION_STATE_SLEEP)
         for _ in range(self.params.settle_steps):
             b.stepSimulation()
 
@@ -225,12 +231,72 @@ class World:
         x, y, yaw = self.robot_pose()
         r = self.robot_params
         c, s = math.cos(yaw), math.sin(yaw)
-        origin = np.array([x + c * r.scanner_forward_m, y + s * r.scanner_forward_m, r.scanner_height_m])
+        origin = np.array(
+            [x + c * r.scanner_forward_m, y + s * r.scanner_forward_m, r.scanner_height_m]
+        )
         rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         return origin, rotation
 
     def cast_rays(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
-        """Hit fraction along each ray (1.0: nothing hit); the robot itself is invisible."""
+        """Hit fraction along each ray (1.0: nothing hit); the robot itself is invisible.
+
+        Cast analytically by ``traversa.raycast`` against the shapes Bullet really holds
+        (read back with getCollisionShapeData, posed by getBasePositionAndOrientation):
+        a 360 x 360 scan of 10 objects takes about 10 ms instead of 130-350 ms in
+        ``rayTestBatch`` (its per-ray, per-object GJK). The caster is exact; Bullet's GJK
+        stops within 1 mm of a shape, so it reads up to 1 mm / cos(incidence) short:
+        about 98.4% of pixels agree to 1 mm, 99.9% lie on the same surface, the rest on
+        silhouettes (tests/test_raycast.py). If any body is not a primitive the caster
+        knows (a mesh, a compound, a body with links), every ray goes to Bullet, so one
+        scan never mixes the two sources.
+        """
+        scene = self._analytic_scene()
+        if scene is None:
+            return self.cast_rays_bullet(starts, ends)
+        floor, primitives = scene
+        return raycast.cast(starts, ends, primitives, floor=floor)
+
+    def _analytic_scene(self) -> tuple[bool, list[raycast.Primitive]] | None:
+        """(has floor, primitives) of every body but the robot, or None if some body's
+        shape is unknown to ``traversa.raycast``."""
+        b = self._bullet
+        floor, primitives = False, []
+        for i in range(b.getNumBodies()):
+            body = b.getBodyUniqueId(i)
+            if body == self.robot_id:
+                continue
+            shapes = b.getCollisionShapeData(body, -1)
+            if b.getNumJoints(body) != 0 or len(shapes) != 1:
+                return None
+            _, _, geometry, dims, _, local_pos, local_orn = shapes[0]
+            if tuple(local_pos) != (0.0, 0.0, 0.0) or tuple(local_orn) != (0.0, 0.0, 0.0, 1.0):
+                return None
+            position, orientation = b.getBasePositionAndOrientation(body)
+            if geometry == pybullet.GEOM_PLANE:
+                if tuple(dims) != (0.0, 0.0, 1.0) or position != (0.0, 0.0, 0.0):
+                    return None
+                if orientation != (0.0, 0.0, 0.0, 1.0):
+                    return None
+                floor = True
+                continue
+            if geometry == pybullet.GEOM_BOX:
+                kind, size = "box", (dims[0] / 2, dims[1] / 2, dims[2] / 2)
+            elif geometry == pybullet.GEOM_SPHERE:
+                kind, size = "sphere", (dims[0],)
+            elif geometry == pybullet.GEOM_CYLINDER:
+                kind, size = "cylinder", (dims[1], dims[0] / 2)  # dims: height, radius
+            else:
+                return None
+            primitives.append(
+                raycast.Primitive(
+                    kind, np.array(position), raycast.quaternion_matrix(orientation), size
+                )
+            )
+        return floor, primitives
+
+    def cast_rays_bullet(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """``cast_rays`` through Bullet's rayTestBatch: the reference, and the fallback
+        for shapes the analytic caster does not know."""
         starts = np.ascontiguousarray(starts, dtype=np.float64)
         ends = np.ascontiguousarray(ends, dtype=np.float64)
         n = len(starts)
@@ -244,7 +310,9 @@ class World:
                     starts[lo:hi], ends[lo:hi], collisionFilterMask=_RAY_MASK
                 )
                 if len(hits) != hi - lo:
-                    raise RuntimeError(f"pybullet returned {len(hits)} ray results for {hi - lo} rays")
+                    raise RuntimeError(
+                        f"pybullet returned {len(hits)} ray results for {hi - lo} rays"
+                    )
                 out[lo:hi] = [h[2] if h[0] >= 0 else 1.0 for h in hits]
         finally:
             if was_enabled:
@@ -339,7 +407,9 @@ class World:
             object_shift_m=shift,
             steps=step,
             trajectory=np.array(samples).reshape(-1, 4),
-            object_trajectory=np.array(object_samples).reshape(len(samples), len(self.object_ids), 7),
+            object_trajectory=np.array(object_samples).reshape(
+                len(samples), len(self.object_ids), 7
+            ),
         )
 
     def close(self) -> None:

@@ -1,0 +1,215 @@
+"""Exact ray casting against the world's primitives (floor, boxes, spheres, cylinders).
+
+Pure numpy, 15-25x faster than Bullet's ``rayTestBatch`` for a full scan; same
+contract: the hit fraction along start -> end per ray, 1.0 when nothing is hit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Slack of the float32 cone cull, in cosine units: far above its rounding (~1e-6), so it
+#: only ever skips rays that cannot come near the primitive's bounding sphere.
+_CONE_SLACK = 1e-4
+#: Relative inflation of bounding radii for the float64 segment cull.
+_RADIUS_SLACK = 1e-6
+
+
+@dataclass(frozen=True)
+class Primitive:
+    """A solid in world coordinates: ``kind`` is "box" (``dims``: 3 half extents),
+    "sphere" (``dims``: radius) or "cylinder" (``dims``: radius, half height; its axis
+    is the local z axis, as in Bullet). ``rotation`` maps local to world coordinates."""
+
+    kind: str
+    centre: np.ndarray
+    rotation: np.ndarray
+    dims: tuple[float, ...]
+
+    def bounding_radius(self) -> float:
+        if self.kind == "box":
+            return float(np.linalg.norm(self.dims))
+        if self.kind == "sphere":
+            return float(self.dims[0])
+        if self.kind == "cylinder":
+            return float(np.hypot(self.dims[0], self.dims[1]))
+        raise ValueError(f"unknown primitive kind {self.kind!r}")
+
+
+def quaternion_matrix(q) -> np.ndarray:
+    """Rotation matrix of a unit quaternion (x, y, z, w), Bullet's order."""
+    x, y, z, w = (float(v) for v in q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def cast(
+    starts: np.ndarray, ends: np.ndarray, primitives: list[Primitive], floor: bool = True
+) -> np.ndarray:
+    """Hit fraction (N,) of each ray start -> end: the nearest hit among the floor plane
+    z = 0 (crossed downwards) and the primitives; 1.0 for no hit. A ray starting inside a
+    primitive does not see it, as in Bullet.
+
+    Each ray's result is elementwise arithmetic on that ray alone, so it is bitwise the
+    same whatever else is in the batch: the culls (a float32 cone test per primitive for
+    a shared origin, else a float64 segment-to-sphere distance) have a wide slack and only
+    skip rays the exact test would call a miss anyway.
+    """
+    ends = np.asarray(ends, dtype=np.float64)
+    starts = np.asarray(starts, dtype=np.float64)
+    if ends.ndim != 2 or ends.shape[1] != 3:
+        raise ValueError(f"ray ends must have shape (N, 3), got {ends.shape}")
+    starts = np.broadcast_to(starts, ends.shape)
+    n = len(ends)
+    out = np.ones(n)
+    if n == 0:
+        return out
+    ox, oy, oz = starts[:, 0], starts[:, 1], starts[:, 2]
+    d = [ends[:, k] - starts[:, k] for k in range(3)]
+    if floor:
+        ez = ends[:, 2]
+        down = (oz > 0.0) & (ez < 0.0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out = np.where(down, oz / (oz - ez), 1.0)
+    if not primitives:
+        return out
+    shared = starts.strides[0] == 0 or bool((starts == starts[0]).all())
+    candidates = (
+        _cone_candidates(starts[0], d, primitives)
+        if shared
+        else _segment_candidates(starts, d, primitives)
+    )
+    origin = [ox, oy, oz]
+    for prim, idx in zip(primitives, candidates, strict=True):
+        if idx is None or len(idx) == 0:
+            continue
+        o = [c[:1] if shared else c[idx] for c in origin]
+        dk = [c[idx] for c in d]
+        t = _EXACT[prim.kind](prim, o, dk)
+        out[idx] = np.minimum(out[idx], t)
+    return out
+
+
+def _cone_candidates(origin: np.ndarray, d: list[np.ndarray], primitives: list[Primitive]):
+    """Per primitive, indices of the rays from the shared ``origin`` whose direction lies
+    in the cone around its bounding sphere (or None: no ray can reach it)."""
+    u = np.empty((3, len(d[0])), dtype=np.float32)
+    for k in range(3):
+        u[k] = d[k]
+    length = np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        u *= 1.0 / length
+    reach = float(length.max()) * (1.0 + 1e-5) if len(length) else 0.0
+    result: list[np.ndarray | None] = [None] * len(primitives)
+    cones, axes = [], []
+    for i, prim in enumerate(primitives):
+        to_centre = prim.centre - origin
+        distance = float(np.linalg.norm(to_centre))
+        radius = prim.bounding_radius() * (1.0 + _RADIUS_SLACK) + 1e-9
+        if distance - radius > reach:
+            continue
+        if distance <= radius * 1.01:
+            result[i] = np.arange(len(d[0]))
+            continue
+        cones.append((i, np.sqrt(1.0 - (radius / distance) ** 2) - _CONE_SLACK))
+        axes.append(to_centre / distance)
+    if axes:
+        dots = np.asarray(axes, dtype=np.float32) @ u
+        for row, (i, cos_half) in enumerate(cones):
+            result[i] = np.flatnonzero(dots[row] >= cos_half)
+    return result
+
+
+def _segment_candidates(starts: np.ndarray, d: list[np.ndarray], primitives: list[Primitive]):
+    """Per primitive, indices of the rays whose segment comes within its bounding sphere."""
+    dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+    result = []
+    for prim in primitives:
+        oc = [prim.centre[k] - starts[:, k] for k in range(3)]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            s = np.clip((oc[0] * d[0] + oc[1] * d[1] + oc[2] * d[2]) / dd, 0.0, 1.0)
+        s = np.nan_to_num(s)
+        gap = [oc[k] - s * d[k] for k in range(3)]
+        radius = prim.bounding_radius() * (1.0 + 1e-4) + 1e-9
+        near = gap[0] * gap[0] + gap[1] * gap[1] + gap[2] * gap[2] <= radius * radius
+        result.append(np.flatnonzero(near))
+    return result
+
+
+def _to_local(prim: Primitive, o, d):
+    """Ray origins and directions in the primitive's frame, component by component."""
+    r = prim.rotation
+    rel = [o[k] - prim.centre[k] for k in range(3)]
+    lo = [rel[0] * r[0, k] + rel[1] * r[1, k] + rel[2] * r[2, k] for k in range(3)]
+    ld = [d[0] * r[0, k] + d[1] * r[1, k] + d[2] * r[2, k] for k in range(3)]
+    return lo, ld
+
+
+def _first_hit(t_in: np.ndarray, t_out: np.ndarray) -> np.ndarray:
+    """Fraction of the entry into a convex solid spanning [t_in, t_out] along the ray;
+    1.0 if it is missed, behind, beyond the end, or contains the ray's start."""
+    hit = (t_in <= t_out) & (t_in >= 0.0) & (t_in <= 1.0)
+    return np.where(hit, t_in, 1.0)
+
+
+def _quadratic_span(a, b, c):
+    """[t0, t1] where a t^2 + 2 b t + c <= 0 (a >= 0), empty (t0 > t1) if nowhere.
+    Roots in the cancellation-free form q / a, c / q."""
+    disc = b * b - a * c
+    root = np.sqrt(np.maximum(disc, 0.0))
+    q = -(b + np.copysign(root, b))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r1, r2 = q / a, c / q
+    t0, t1 = np.fmin(r1, r2), np.fmax(r1, r2)
+    # a == 0: the ray is parallel to the axis, inside the infinite cylinder everywhere or nowhere.
+    flat = a == 0.0
+    t0 = np.where(flat, np.where(c <= 0.0, -np.inf, np.inf), t0)
+    t1 = np.where(flat, np.where(c <= 0.0, np.inf, -np.inf), t1)
+    miss = (disc < 0.0) & ~flat
+    return np.where(miss, np.inf, t0), np.where(miss, -np.inf, t1)
+
+
+def _slab(o, d, half):
+    """[t0, t1] where |o + t d| <= half; fmin/fmax drop the NaN of 0 * inf."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        inv = 1.0 / d
+        a, b = (-half - o) * inv, (half - o) * inv
+    return np.fmin(a, b), np.fmax(a, b)
+
+
+def _box(prim: Primitive, o, d) -> np.ndarray:
+    lo, ld = _to_local(prim, o, d)
+    t_in, t_out = _slab(lo[0], ld[0], prim.dims[0])
+    for k in (1, 2):
+        a, b = _slab(lo[k], ld[k], prim.dims[k])
+        t_in, t_out = np.fmax(t_in, a), np.fmin(t_out, b)
+    return _first_hit(t_in, t_out)
+
+
+def _sphere(prim: Primitive, o, d) -> np.ndarray:
+    rel = [o[k] - prim.centre[k] for k in range(3)]
+    a = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+    b = rel[0] * d[0] + rel[1] * d[1] + rel[2] * d[2]
+    c = rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2] - prim.dims[0] ** 2
+    return _first_hit(*_quadratic_span(a, b, c))
+
+
+def _cylinder(prim: Primitive, o, d) -> np.ndarray:
+    lo, ld = _to_local(prim, o, d)
+    radius, half_height = prim.dims
+    a = ld[0] * ld[0] + ld[1] * ld[1]
+    b = lo[0] * ld[0] + lo[1] * ld[1]
+    c = lo[0] * lo[0] + lo[1] * lo[1] - radius * radius
+    t_in, t_out = _quadratic_span(a, b, c)
+    z_in, z_out = _slab(lo[2], ld[2], half_height)
+    return _first_hit(np.fmax(t_in, z_in), np.fmin(t_out, z_out))
+
+
+_EXACT = {"box": _box, "sphere": _sphere, "cylinder": _cylinder}
