@@ -5,7 +5,6 @@ stages:
   episodes:
     cmd: traversa generate --params params.yaml --quiet
     deps:
-      - traversa/config.py
       - traversa/scene.py
       - traversa/robot.py
       - traversa/sim.py
@@ -13,6 +12,7 @@ stages:
       - traversa/features.py
       - traversa/episodes.py
       - traversa/dataset.py
+      - traversa/raycast.py
     params:
       - world
       - robot

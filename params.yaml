@@ -51,7 +51,7 @@ scenes:
   size_min_m: 0.2
   size_max_m: 0.4
   distance_min_m: 0.45
-  distance_max_m: 1.6
+  distance_max_m: 1.3          # about half of the episodes afford each action
   bearing_deg: 90.0
   gap_m: 0.02
 

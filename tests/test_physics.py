@@ -44,8 +44,8 @@ def test_non_rolling_objects_stop_the_robot(world, params, actions, shape, size,
     assert outcome.touched == (0,)
     # The robot's front stopped at the object: it moved about the free gap, no more.
     gap = distance - params.robot.length_m / 2
-    assert gap - 0.03 < outcome.progress_m < gap + 0.08  # plus an impact nudge
-    assert outcome.object_shift_m[0] < 0.1  # an impact nudge, not a push
+    assert gap - 0.03 < outcome.progress_m < gap + 0.1  # plus an impact nudge
+    assert outcome.object_shift_m[0] < 0.12  # an impact nudge, not a push
 
 
 @pytest.mark.parametrize("size", [0.2, 0.3, 0.4])

@@ -190,7 +190,7 @@ class SceneParams:
     size_max_m: float = 0.4
     distance_min_m: float = 0.45
     """Object centres lie at least this far from the robot's centre."""
-    distance_max_m: float = 1.6
+    distance_max_m: float = 1.3
     bearing_deg: float = 90.0
     """Objects are scattered over [-bearing_deg, +bearing_deg] of the robot's front."""
     gap_m: float = 0.02
@@ -232,6 +232,61 @@ class EpisodeParams:
         _check(bool(self.out_dir), f"{where}.out_dir", "must not be empty")
 
 
+@dataclass(frozen=True)
+class LearningParams:
+    """The learning protocol of Sec. V-A: splits, ReliefF, threshold search, linear SVM."""
+
+    n_test: int = 1000
+    """Episodes held out for the final test; they play no part in any choice."""
+    n_relief: int = 1000
+    """Training episodes that give the ReliefF weights; the rest pick the threshold."""
+    relieff_neighbors: int = 10
+    """ReliefF's k (hits and misses per instance); the paper does not give it."""
+    candidate_counts: tuple[int, ...] = (5, 10, 20, 35, 50, 75, 100, 150, 200, 300, 400, 600, 800)
+    """Thresholds tried: the weight of the m-th best feature, for each m here."""
+    svm_c: float = 1.0
+    """Cost C of the linear SVM (the paper's "tolerance parameter set as 1")."""
+    split_seed: int = 2007
+    """Seed of the random train/test split of the main run."""
+    spread_seeds: tuple[int, ...] = (1, 2, 3, 4, 5)
+    """Seeds of the extra random splits that measure the spread over splits."""
+    curve_sizes: tuple[int, ...] = (100, 200, 500, 1000, 2000)
+    """Training episodes (half ReliefF, half threshold choice) of the learning curve."""
+    models_path: str = "data/models/affordances.json"
+    """Where the seven final models are saved (JSON)."""
+
+    def validate(self, where: str) -> None:
+        _check(self.n_test >= 1, f"{where}.n_test", "must be >= 1")
+        _check(self.n_relief >= 2, f"{where}.n_relief", "must be >= 2")
+        _check(self.relieff_neighbors >= 1, f"{where}.relieff_neighbors", "must be >= 1")
+        counts = self.candidate_counts
+        _check(len(counts) >= 1, f"{where}.candidate_counts", "needs at least one count")
+        _check(min(counts) >= 1, f"{where}.candidate_counts", "counts must be >= 1")
+        _check(
+            list(counts) == sorted(set(counts)),
+            f"{where}.candidate_counts",
+            "must be strictly increasing",
+        )
+        _check(self.svm_c > 0, f"{where}.svm_c", "must be > 0")
+        _check(self.split_seed >= 0, f"{where}.split_seed", "must be >= 0")
+        _check(len(self.spread_seeds) >= 2, f"{where}.spread_seeds", "needs at least two seeds")
+        _check(min(self.spread_seeds) >= 0, f"{where}.spread_seeds", "seeds must be >= 0")
+        _check(
+            len(set(self.spread_seeds)) == len(self.spread_seeds),
+            f"{where}.spread_seeds",
+            "must be unique",
+        )
+        sizes = self.curve_sizes
+        _check(len(sizes) >= 1, f"{where}.curve_sizes", "needs at least one size")
+        _check(min(sizes) >= 4, f"{where}.curve_sizes", "sizes must be >= 4")
+        _check(
+            list(sizes) == sorted(set(sizes)),
+            f"{where}.curve_sizes",
+            "must be strictly increasing",
+        )
+        _check(bool(self.models_path), f"{where}.models_path", "must not be empty")
+
+
 SHAPES = ("box", "sphere", "cylinder_upright", "cylinder_lying")
 
 
@@ -246,6 +301,7 @@ class Params:
     features: FeatureParams = field(default_factory=FeatureParams)
     scenes: SceneParams = field(default_factory=SceneParams)
     episodes: EpisodeParams = field(default_factory=EpisodeParams)
+    learning: LearningParams = field(default_factory=LearningParams)
 
     def validate(self) -> None:
         for f in dataclasses.fields(self):

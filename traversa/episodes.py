@@ -107,20 +107,25 @@ class EpisodeRunner:
         self.params = params
         self.actions = make_actions(params.actions)
         self.world = World(params.world, params.robot)
+        self._fresh: list[ObjectSpec] | None = None
 
     def perceive(self, objects: list[ObjectSpec], rng: np.random.Generator):
         """Build the scene and return its range image and features."""
         p = self.params
         self.world.reset(objects)
+        self._fresh = objects
         image = scanner.scan(self.world, p.scanner, rng=rng)
         vector = feature_module.compute_features(image, p.scanner, p.features)
         return image, vector
 
     def try_actions(self, objects: list[ObjectSpec], record_every: int = 0):
-        """Run every action from the same initial state, rebuilt from scratch each time."""
+        """Run every action from the same initial state, rebuilt from scratch each time
+        (a world just built for the scan, which steps nothing, is already that state)."""
         outcomes = []
         for action in self.actions:
-            self.world.reset(objects)
+            if self._fresh is not objects:
+                self.world.reset(objects)
+            self._fresh = None
             outcomes.append(
                 self.world.run_action(action, self.params.actions.success_fraction, record_every)
             )

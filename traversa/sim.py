@@ -84,6 +84,12 @@ def _yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
     return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
 
 
+def _yaw_of(quat) -> float:
+    """Heading (rotation about z) of an xyzw quaternion."""
+    x, y, z, w = quat
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
 def _wrap(angle: float) -> float:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
@@ -120,58 +126,46 @@ class World:
         self._build_robot()
         self._objects = list(objects)
         self.object_ids = [self._build_object(o) for o in self._objects]
-        # Objects are placed exactly at rest, so they start asleep, as Bullet puts resting
-        # bodies to sleep; a touch wakes them. Stepping ten awake objects costs 5x more.
-        for body in self.object_ids:
-            b.changeDynamics(body, -1, activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING)
-            b.changeDynamics(body, -1, activationState=pybullet.ACTIVATION_STATE_SLEEP)
         for _ in range(self.params.settle_steps):
             b.stepSimulation()
 
     def _build_robot(self) -> None:
+        """One rigid body: the chassis box, the scanner head on it, four caster spheres.
+
+        The whole robot is frictionless: its drive force, not floor friction, moves and
+        holds it, and its smooth shell slides along what it touches. One rigid body (not a
+        multibody of fixed links) makes a step 20% cheaper.
+        """
         b, r = self._bullet, self.robot_params
         caster_r = r.ground_clearance_m / 2.0 if r.ground_clearance_m > 0 else 0.005
-        body_half = [r.length_m / 2, r.width_m / 2, r.body_height_m / 2]
-        chassis = b.createCollisionShape(pybullet.GEOM_BOX, halfExtents=body_half)
         head_h = r.height_m - r.ground_clearance_m - r.body_height_m
-        head_half = [0.07, 0.09, head_h / 2]
-        head = b.createCollisionShape(pybullet.GEOM_BOX, halfExtents=head_half)
-        caster = b.createCollisionShape(pybullet.GEOM_SPHERE, radius=caster_r)
         base_z = r.ground_clearance_m + r.body_height_m / 2
         corners = [
             (sx * (r.length_m / 2 - caster_r), sy * (r.width_m / 2 - caster_r))
             for sx in (1, -1)
             for sy in (1, -1)
         ]
-        link_positions = [[r.scanner_forward_m, 0, r.body_height_m / 2 + head_h / 2]]
-        link_positions += [[cx, cy, caster_r - base_z] for cx, cy in corners]
-        n = len(link_positions)
-        head_mass = 0.1 * r.mass_kg
-        caster_mass = 0.01 * r.mass_kg
-        self.robot_id = b.createMultiBody(
-            baseMass=r.mass_kg - head_mass - 4 * caster_mass,
-            baseCollisionShapeIndex=chassis,
-            basePosition=[0, 0, base_z],
-            linkMasses=[head_mass] + [caster_mass] * 4,
-            linkCollisionShapeIndices=[head] + [caster] * 4,
-            linkVisualShapeIndices=[-1] * n,
-            linkPositions=link_positions,
-            linkOrientations=[[0, 0, 0, 1]] * n,
-            linkInertialFramePositions=[[0, 0, 0]] * n,
-            linkInertialFrameOrientations=[[0, 0, 0, 1]] * n,
-            linkParentIndices=[0] * n,
-            linkJointTypes=[pybullet.JOINT_FIXED] * n,
-            linkJointAxis=[[0, 0, 1]] * n,
+        shape = b.createCollisionShapeArray(
+            shapeTypes=[pybullet.GEOM_BOX, pybullet.GEOM_BOX] + [pybullet.GEOM_SPHERE] * 4,
+            halfExtents=[
+                [r.length_m / 2, r.width_m / 2, r.body_height_m / 2],
+                [0.07, 0.09, head_h / 2],
+            ]
+            + [[0.0, 0.0, 0.0]] * 4,
+            radii=[0.0, 0.0] + [caster_r] * 4,
+            collisionFramePositions=[
+                [0.0, 0.0, 0.0],
+                [r.scanner_forward_m, 0.0, r.body_height_m / 2 + head_h / 2],
+            ]
+            + [[cx, cy, caster_r - base_z] for cx, cy in corners],
         )
-        # The casters glide: the drive, not floor friction, moves and holds the robot.
-        for link in range(1, n + 1):
-            b.changeDynamics(
-                self.robot_id, link, lateralFriction=0.0, rollingFriction=0.0, spinningFriction=0.0
-            )
-        b.changeDynamics(self.robot_id, -1, lateralFriction=0.5)
-        b.changeDynamics(self.robot_id, 0, lateralFriction=0.5)
-        for link in range(-1, n + 1):
-            b.setCollisionFilterGroupMask(self.robot_id, link, _ROBOT_GROUP, 0xFFFF)
+        self.robot_id = b.createMultiBody(
+            baseMass=r.mass_kg, baseCollisionShapeIndex=shape, basePosition=[0, 0, base_z]
+        )
+        b.changeDynamics(
+            self.robot_id, -1, lateralFriction=0.0, rollingFriction=0.0, spinningFriction=0.0
+        )
+        b.setCollisionFilterGroupMask(self.robot_id, -1, _ROBOT_GROUP, 0xFFFF)
         self._robot_mass = r.mass_kg
         self._robot_yaw_inertia = r.mass_kg * (r.length_m**2 + r.width_m**2) / 12.0
 
@@ -211,6 +205,10 @@ class World:
             rollingFriction=w.object_rolling_friction,
             spinningFriction=w.object_rolling_friction,
             restitution=0.0,
+            # Placed exactly at rest, an object starts asleep, as Bullet puts resting
+            # bodies to sleep; a touch wakes it. Ten awake objects make a step 5x dearer.
+            activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING
+            | pybullet.ACTIVATION_STATE_SLEEP,
         )
         return body
 
@@ -219,8 +217,7 @@ class World:
     def robot_pose(self) -> tuple[float, float, float]:
         """(x, y, yaw) of the robot's centre on the floor."""
         pos, quat = self._bullet.getBasePositionAndOrientation(self.robot_id)
-        yaw = self._bullet.getEulerFromQuaternion(quat)[2]
-        return pos[0], pos[1], yaw
+        return pos[0], pos[1], _yaw_of(quat)
 
     def scanner_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Scanner origin (3,) and rotation (3, 3) in world coordinates.
@@ -344,7 +341,13 @@ class World:
         progress reaches ``success_fraction`` of the expected chord (success), or once it
         cannot reach it any more even at top speed (failure).
         """
-        b, r, dt = self._bullet, self.robot_params, self.params.time_step_s
+        r, dt = self.robot_params, self.params.time_step_s
+        # pybullet's functions called directly: the client wrapper's attribute lookup
+        # would cost a fifth of the step time.
+        cid, robot = self._bullet._client, self.robot_id
+        get_pose, get_velocity = pybullet.getBasePositionAndOrientation, pybullet.getBaseVelocity
+        apply_force, apply_torque = pybullet.applyExternalForce, pybullet.applyExternalTorque
+        step_simulation, frame = pybullet.stepSimulation, pybullet.WORLD_FRAME
         x0, y0, yaw0 = self.robot_pose()
         c0, s0 = math.cos(yaw0), math.sin(yaw0)
         direction = action.expected_direction
@@ -357,15 +360,15 @@ class World:
         samples, object_samples = [], []
         progress = 0.0
         step = 0
+        pos, quat = get_pose(robot, physicsClientId=cid)
+        lin, ang = get_velocity(robot, physicsClientId=cid)
         for step in range(1, n_steps + 1):
             t = step * dt
             xr, yr, yawr = action.reference(t)
             # Reference in world frame, and its feed-forward velocity.
             ref_x, ref_y = x0 + c0 * xr - s0 * yr, y0 + s0 * xr + c0 * yr
             ref_yaw = yaw0 + yawr
-            pos, quat = b.getBasePositionAndOrientation(self.robot_id)
-            lin, ang = b.getBaseVelocity(self.robot_id)
-            yaw = b.getEulerFromQuaternion(quat)[2]
+            yaw = _yaw_of(quat)
             ff_x, ff_y = action.speed_mps * math.cos(ref_yaw), action.speed_mps * math.sin(ref_yaw)
             vx = ff_x + _POSITION_GAIN * (ref_x - pos[0])
             vy = ff_y + _POSITION_GAIN * (ref_y - pos[1])
@@ -381,20 +384,21 @@ class World:
             force = (cy * f_long - sy * f_lat, sy * f_long + cy * f_lat, 0.0)
             torque = inertia * (w_cmd - ang[2]) / _VELOCITY_TAU
             torque = max(-r.max_drive_torque_nm, min(r.max_drive_torque_nm, torque))
-            b.applyExternalForce(self.robot_id, -1, force, pos, pybullet.WORLD_FRAME)
-            b.applyExternalTorque(self.robot_id, -1, (0.0, 0.0, torque), pybullet.WORLD_FRAME)
-            b.stepSimulation()
+            apply_force(robot, -1, force, pos, frame, physicsClientId=cid)
+            apply_torque(robot, -1, (0.0, 0.0, torque), frame, physicsClientId=cid)
+            step_simulation(physicsClientId=cid)
             self.time_s += dt
+            pos, quat = get_pose(robot, physicsClientId=cid)
+            lin, ang = get_velocity(robot, physicsClientId=cid)
             if step % _CONTACT_EVERY == 0 or step == n_steps:
                 touched |= {id_to_index[i] for i in self._touching() if i in id_to_index}
-            px, py, pyaw = self.robot_pose()
-            dx, dy = px - x0, py - y0
+            dx, dy = pos[0] - x0, pos[1] - y0
             # Progress in the start frame, along the expected chord.
             progress = (c0 * dx + s0 * dy) * direction[0] + (-s0 * dx + c0 * dy) * direction[1]
             remaining = (n_steps - step) * dt
             settled = progress >= goal or progress + 1.1 * r.max_speed_mps * remaining < goal
             if record_every and (step % record_every == 0 or step == 1 or settled):
-                samples.append((t, px, py, pyaw))
+                samples.append((t, pos[0], pos[1], _yaw_of(quat)))
                 object_samples.append(self.object_states())
             if settled:
                 break
