@@ -61,3 +61,14 @@ episodes:
   workers: 2
   out_dir: data/episodes
   chunk_size: 25
+
+learning:                     # the protocol of Sec. V-A
+  n_test: 1000                # held out; plays no part in any choice
+  n_relief: 1000              # give the ReliefF weights; the rest choose the threshold
+  relieff_neighbors: 10
+  candidate_counts: [5, 10, 20, 35, 50, 75, 100, 150, 200, 300, 400, 600, 800]
+  svm_c: 1.0
+  split_seed: 2007
+  spread_seeds: [1, 2, 3, 4, 5]
+  curve_sizes: [100, 200, 500, 1000, 2000]
+  models_path: data/models/affordances.json

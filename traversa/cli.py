@@ -13,9 +13,12 @@ from pathlib import Path
 
 from traversa.config import ConfigError, Params, load_params
 from traversa.dataset import DatasetError
+from traversa.inputs import InputError
+from traversa.models import ModelError
 from traversa.scene import SceneError
 
 EXIT_USAGE = 2
+PARAMS_HELP = "parameter file (default: ./params.yaml, else built-in defaults)"
 
 
 def _params(path: str | None):
@@ -62,6 +65,30 @@ def _cmd_scene_run(args) -> int:
     return 0
 
 
+def _cmd_predict(args) -> int:
+    from traversa import features
+    from traversa.inputs import range_image_of
+    from traversa.models import load_models
+
+    params = _params(args.params)
+    models = load_models(args.models or params.learning.models_path, params)
+    image = range_image_of(args.input, params)
+    vector = features.compute_features(image, params.scanner, params.features)
+    predictions = models.predict(vector)
+    rows = [
+        {"name": name, "afforded": afforded, "decision": round(value, 6)}
+        for name, (afforded, value) in predictions.items()
+    ]
+    if args.json:
+        print(json.dumps({"actions": rows}, indent=2))
+    else:
+        print(f"{'action':<10} {'prediction':<14} {'SVM decision':>12}")
+        for row in rows:
+            verdict = "afforded" if row["afforded"] else "not afforded"
+            print(f"{row['name']:<10} {verdict:<14} {row['decision']:>12.3f}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="traversa", description="Learning traversability affordances (Ugur et al. 2007)."
@@ -72,7 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument(
         "--params",
         default=None,
-        help="parameter file (default: ./params.yaml, else built-in defaults)",
+        help=PARAMS_HELP,
     )
     gen.add_argument("--out", default=None, help="output folder (default: episodes.out_dir)")
     gen.add_argument(
@@ -88,11 +115,22 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--params",
         default=None,
-        help="parameter file (default: ./params.yaml, else built-in defaults)",
+        help=PARAMS_HELP,
     )
     run.add_argument("--record", default=None, help="write a rerun recording (.rrd)")
     run.add_argument("--json", action="store_true", help="print JSON")
     run.set_defaults(func=_cmd_scene_run)
+
+    predict = sub.add_parser(
+        "predict", help="predict each action's affordance from a scene or a range image"
+    )
+    predict.add_argument("input", help="scene .json, or range image .npy (rows x cols, metres)")
+    predict.add_argument("--params", default=None, help=PARAMS_HELP)
+    predict.add_argument(
+        "--models", default=None, help="model file (default: learning.models_path)"
+    )
+    predict.add_argument("--json", action="store_true", help="print JSON")
+    predict.set_defaults(func=_cmd_predict)
     return parser
 
 
@@ -103,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--workers must be >= 1")
     try:
         return args.func(args)
-    except (ConfigError, SceneError, DatasetError) as exc:
+    except (ConfigError, SceneError, DatasetError, InputError, ModelError) as exc:
         print(f"traversa: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:

@@ -359,7 +359,9 @@ def _build(cls, data, where: str):
         if key not in known:
             close = difflib.get_close_matches(str(key), known, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise ConfigError(f"{where}.{key}: unknown key{hint}" if where else f"{key}: unknown section{hint}")
+            raise ConfigError(
+                f"{where}.{key}: unknown key{hint}" if where else f"{key}: unknown section{hint}"
+            )
         kwargs[key] = _coerce(value, hints[key], f"{where}.{key}" if where else key)
     return cls(**kwargs)
 

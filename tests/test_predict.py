@@ -1,0 +1,87 @@
+"""`traversa predict`: per action afforded or not with the SVM decision value; bad input is
+one clear line and exit 2."""
+
+import json
+
+import numpy as np
+import pytest
+
+from traversa import features
+from traversa.cli import main
+from traversa.config import Params
+from traversa.models import AffordanceModel, ModelSet, params_fingerprint, save_models
+from traversa.scene import ObjectSpec, scene_to_dict
+
+
+@pytest.fixture(scope="module")
+def model_file(tmp_path_factory):
+    """Two hand-made models on the mean range of the central grid ahead: 'forward' is
+    afforded when that grid is far (>1.5 m), 'never' never is."""
+    p = Params()
+    table = features.feature_index_table(p.scanner, p.features)
+    # The grid straight ahead and a little below the horizon: where a box 0.8 m ahead is.
+    row, col = 17, 14
+    mean_index = int(
+        table.index[(table.grid_row == row) & (table.grid_col == col) & (table.kind == "mean")][0]
+    )
+    one = np.array([mean_index])
+    models = (
+        AffordanceModel("forward", 0.0, one, np.zeros(1), np.ones(1), np.array([1.0]), -1.5),
+        AffordanceModel("never", 20.0, one, np.zeros(1), np.ones(1), np.array([0.0]), -1.0),
+    )
+    path = tmp_path_factory.mktemp("models") / "affordances.json"
+    save_models(path, ModelSet(models, len(table), params_fingerprint(p)))
+    return path
+
+
+def predict(capsys, *args):
+    code = main(["predict", *map(str, args), "--json"])
+    out = capsys.readouterr()
+    return code, out
+
+
+def test_predict_a_range_image(model_file, tmp_path, capsys):
+    image = np.full((360, 360), 4.0, dtype=np.float32)
+    path = tmp_path / "far.npy"
+    np.save(path, image)
+    code, out = predict(capsys, path, "--models", model_file)
+    assert code == 0
+    rows = {r["name"]: r for r in json.loads(out.out)["actions"]}
+    assert rows["forward"] == {"name": "forward", "afforded": True, "decision": 2.5}
+    assert rows["never"]["afforded"] is False
+
+
+def test_predict_a_scene(model_file, tmp_path, capsys):
+    scene = tmp_path / "wall.json"
+    scene.write_text(json.dumps(scene_to_dict([ObjectSpec("box", 1.0, 1.2, 0.0)])))
+    code, out = predict(capsys, scene, "--models", model_file)
+    assert code == 0
+    rows = {r["name"]: r for r in json.loads(out.out)["actions"]}
+    assert rows["forward"]["afforded"] is False  # the box face is ~0.6 m from the scanner
+    assert rows["forward"]["decision"] < 0
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda p: np.save(p, np.full((100, 100), 4.0)), "has shape (100, 100), expected (360, 360)"),
+        (lambda p: np.save(p, np.full((360, 360), np.nan)), "NaN"),
+        (lambda p: p.write_bytes(b"\x93NUMPY garbage"), "not a readable .npy array"),
+    ],
+)
+def test_bad_range_images_are_one_line(model_file, tmp_path, capsys, make, message):
+    path = tmp_path / "bad.npy"
+    make(path)
+    code, out = predict(capsys, path, "--models", model_file)
+    assert code == 2
+    assert out.out == ""
+    lines = out.err.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0] and str(path) in lines[0]
+
+
+def test_missing_models_are_one_line(tmp_path, capsys):
+    path = tmp_path / "far.npy"
+    np.save(path, np.full((360, 360), 4.0, dtype=np.float32))
+    code, out = predict(capsys, path, "--models", tmp_path / "none.json")
+    assert code == 2
+    assert "none.json: cannot read" in out.err and len(out.err.strip().splitlines()) == 1
