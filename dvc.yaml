@@ -59,3 +59,78 @@ stages:
     metrics:
       - reports/metrics/class_balance.json:
           cache: false
+
+  learn:
+    cmd: traversa learn --params params.yaml
+    deps:
+      - data/episodes
+      - traversa/relieff.py
+      - traversa/learn.py
+      - traversa/models.py
+    params:
+      - learning
+    outs:
+      - data/models
+
+  02_learning:
+    cmd: >-
+      papermill -k python3 --no-progress-bar
+      notebooks/02_learning.ipynb reports/02_learning.ipynb
+      -p params_path params.yaml -p reports_dir reports
+    deps:
+      - notebooks/02_learning.ipynb
+      - data/episodes
+      - data/models
+      - traversa/learn.py
+      - traversa/relieff.py
+      - traversa/report.py
+    params:
+      - learning
+    outs:
+      - reports/02_learning.ipynb:
+          cache: false
+      - reports/figures/search_curves.png:
+          cache: false
+      - reports/figures/learning_curve.png:
+          cache: false
+      - reports/figures/ablation.png:
+          cache: false
+      - reports/tables/learning_summary.csv:
+          cache: false
+      - reports/tables/learning_spread.csv:
+          cache: false
+      - reports/tables/learning_curve.csv:
+          cache: false
+      - reports/tables/learning_ablation.csv:
+          cache: false
+    metrics:
+      - reports/metrics/learning.json:
+          cache: false
+
+  03_relevant_grids:
+    cmd: >-
+      papermill -k python3 --no-progress-bar
+      notebooks/03_relevant_grids.ipynb reports/03_relevant_grids.ipynb
+      -p params_path params.yaml -p reports_dir reports
+    deps:
+      - notebooks/03_relevant_grids.ipynb
+      - data/episodes
+      - data/models
+      - traversa/report.py
+    params:
+      - learning
+      - features
+    outs:
+      - reports/03_relevant_grids.ipynb:
+          cache: false
+      - reports/figures/fig4_relevant_grids.png:
+          cache: false
+      - reports/figures/relieff_weights.png:
+          cache: false
+      - reports/figures/channel_shares.png:
+          cache: false
+      - reports/tables/channel_shares.csv:
+          cache: false
+    metrics:
+      - reports/metrics/relevant_grids.json:
+          cache: false

@@ -8,8 +8,16 @@ features:
 scenes:
   n_objects: 4
 episodes:
-  n_episodes: 6
+  n_episodes: 12
   seed: 7
   workers: 1
   out_dir: data/episodes
-  chunk_size: 2
+  chunk_size: 4
+learning:
+  n_test: 4
+  n_relief: 4
+  relieff_neighbors: 1
+  candidate_counts: [1, 2, 5]
+  spread_seeds: [1, 2]
+  curve_sizes: [4, 8]
+  models_path: data/models/affordances.json

@@ -1,5 +1,6 @@
 """Every notebook runs under papermill with the tiny parameters and writes its outputs."""
 
+import contextlib
 import json
 import shutil
 from pathlib import Path
@@ -8,6 +9,7 @@ import papermill
 import pytest
 
 from tests.conftest import TINY_PARAMS
+from traversa.cli import main
 from traversa.episodes import generate
 
 NOTEBOOKS = Path(__file__).parent.parent / "notebooks"
@@ -20,6 +22,8 @@ def workspace(tmp_path_factory, tiny_params):
     shutil.copy(TINY_PARAMS, root / "params.yaml")
     (root / "dvc.yaml").write_text("stages: {}\n")
     generate(tiny_params, out_dir=root / tiny_params.episodes.out_dir, workers=1, progress=False)
+    with contextlib.chdir(root):  # the CLI's paths are relative to where it runs
+        assert main(["learn", "--params", "params.yaml"]) == 0
     return root
 
 
@@ -46,3 +50,24 @@ def test_01_perception(workspace):
     assert metrics["replay_exact"] is True
     assert set(metrics["traversable_share"]) >= {"forward", "left_60", "right_60"}
     assert (reports / "recordings" / "01_episode.rrd").stat().st_size > 10_000
+
+
+def test_02_learning(workspace):
+    execute("02_learning.ipynb", workspace)
+    reports = workspace / "reports"
+    metrics = json.loads((reports / "metrics" / "learning.json").read_text())
+    assert [a["action"] for a in metrics["actions"]][:3] == ["forward", "left_20", "right_20"]
+    for action in metrics["actions"]:
+        assert 0.0 <= action["test_accuracy"] <= 1.0
+        assert set(action["spread"]["test_accuracy"]) == {"mean", "std"}
+    for figure in ("search_curves.png", "learning_curve.png", "ablation.png"):
+        assert (reports / "figures" / figure).stat().st_size > 5_000
+    assert (reports / "tables" / "learning_ablation.csv").exists()
+
+
+def test_03_relevant_grids(workspace):
+    execute("03_relevant_grids.ipynb", workspace)
+    reports = workspace / "reports"
+    metrics = json.loads((reports / "metrics" / "relevant_grids.json").read_text())
+    assert len(metrics["actions"]) == 7
+    assert (reports / "figures" / "fig4_relevant_grids.png").stat().st_size > 5_000

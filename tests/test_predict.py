@@ -64,7 +64,10 @@ def test_predict_a_scene(model_file, tmp_path, capsys):
 @pytest.mark.parametrize(
     ("make", "message"),
     [
-        (lambda p: np.save(p, np.full((100, 100), 4.0)), "has shape (100, 100), expected (360, 360)"),
+        (
+            lambda p: np.save(p, np.full((100, 100), 4.0)),
+            "has shape (100, 100), expected (360, 360)",
+        ),
         (lambda p: np.save(p, np.full((360, 360), np.nan)), "NaN"),
         (lambda p: p.write_bytes(b"\x93NUMPY garbage"), "not a readable .npy array"),
     ],

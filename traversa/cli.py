@@ -65,6 +65,31 @@ def _cmd_scene_run(args) -> int:
     return 0
 
 
+def _cmd_learn(args) -> int:
+    params = _params(args.params)
+    from traversa import dataset, learn, models
+
+    data = dataset.load_dataset(args.data or params.episodes.out_dir, params)
+    out = Path(params.learning.models_path)
+    result = learn.run_protocol(
+        data.features, data.labels, data.actions, params.learning, seed=params.learning.split_seed
+    )
+    model_set = result.model_set(data.meta["headings_deg"], models.params_fingerprint(params))
+    models.save_models(out, model_set)
+    learn.save_protocol(result, out.parent)
+    summary = result.summary()
+    print(
+        f"learned {len(summary)} actions in {result.total_s:.1f} s (ReliefF {result.relieff_s:.1f} s)"
+    )
+    print(f"{'action':<10} {'features':>8} {'share':>7} {'test accuracy':>14}")
+    for row in summary.itertuples():
+        print(
+            f"{row.action:<10} {row.n_selected:>8} {row.share_selected:>7.2%} {row.test_accuracy:>14.1%}"
+        )
+    print(f"models written to {out}")
+    return 0
+
+
 def _cmd_predict(args) -> int:
     from traversa import features
     from traversa.inputs import range_image_of
@@ -120,6 +145,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--record", default=None, help="write a rerun recording (.rrd)")
     run.add_argument("--json", action="store_true", help="print JSON")
     run.set_defaults(func=_cmd_scene_run)
+
+    learn = sub.add_parser("learn", help="the paper's protocol: ReliefF, threshold, SVM per action")
+    learn.add_argument("--params", default=None, help=PARAMS_HELP)
+    learn.add_argument("--data", default=None, help="dataset folder (default: episodes.out_dir)")
+    learn.set_defaults(func=_cmd_learn)
 
     predict = sub.add_parser(
         "predict", help="predict each action's affordance from a scene or a range image"

@@ -198,7 +198,9 @@ def write_final(out_dir: Path, params: Params, chunks: list[dict], action_names,
         ),
         "actions": list(action_names),
         "headings_deg": [float(h) for h in headings],
-        "traversable_share": {a: round(float(s), 4) for a, s in zip(action_names, share, strict=True)},
+        "traversable_share": {
+            a: round(float(s), 4) for a, s in zip(action_names, share, strict=True)
+        },
     }
     atomic_write(out_dir / "meta.json", lambda t: t.write_text(json.dumps(meta, indent=2) + "\n"))
     return meta

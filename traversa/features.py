@@ -283,4 +283,6 @@ def normal_bin_maps(range_image, scanner_params: ScannerParams, feature_params: 
     none: the "normals" phase of the paper's Fig. 2, from the same code the features use."""
     image = check_range_image(range_image, scanner_params)
     padded = np.pad(image, 1, constant_values=scanner_params.max_range_m)
-    return _normal_bins(padded, _padded_directions(scanner_params), scanner_params, feature_params.bins)
+    return _normal_bins(
+        padded, _padded_directions(scanner_params), scanner_params, feature_params.bins
+    )

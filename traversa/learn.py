@@ -636,3 +636,44 @@ def ablation(
     table = pd.DataFrame(rows)
     table.attrs["gram_s"] = gram_s  # the shared Gram matrices, not in any row's fit_s
     return table
+
+
+# -- the learning stage's artefacts -------------------------------------------------------
+
+PROTOCOL_FILES = ("relieff_weights.npy", "protocol_summary.csv", "search_curves.csv")
+
+
+def save_protocol(result: ProtocolResult, folder) -> None:
+    """Write what the notebooks show of a protocol run beside the models: the ReliefF
+    weights (float32), the per-action summary and the threshold search curves."""
+    from pathlib import Path
+
+    from traversa.dataset import atomic_write
+
+    folder = Path(folder)
+
+    def save_weights(tmp):
+        with open(tmp, "wb") as f:
+            np.save(f, result.weights.astype(np.float32))
+
+    atomic_write(folder / "relieff_weights.npy", save_weights)
+    summary = result.summary().assign(relieff_s=result.relieff_s, total_s=result.total_s)
+    atomic_write(folder / "protocol_summary.csv", lambda t: summary.to_csv(t, index=False))
+    curves = result.search_curves()
+    atomic_write(folder / "search_curves.csv", lambda t: curves.to_csv(t, index=False))
+
+
+def load_protocol(folder) -> tuple[np.ndarray, pd.DataFrame, pd.DataFrame]:
+    """(weights, summary, search curves) as ``save_protocol`` wrote them."""
+    from pathlib import Path
+
+    folder = Path(folder)
+    missing = [f for f in PROTOCOL_FILES if not (folder / f).exists()]
+    if missing:
+        raise FileNotFoundError(f"{folder / missing[0]}: missing; run `traversa learn`")
+    weights = np.load(folder / "relieff_weights.npy", allow_pickle=False)
+    return (
+        weights,
+        pd.read_csv(folder / "protocol_summary.csv"),
+        pd.read_csv(folder / "search_curves.csv"),
+    )

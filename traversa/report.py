@@ -234,3 +234,189 @@ def outcome_table(actions, outcomes) -> pd.DataFrame:
             ],
         }
     )
+
+
+# -- learning (notebooks 02 and 03) --------------------------------------------------------
+
+#: The paper's Sec. V-A: accuracy range over the 7 actions and selected features per action.
+PAPER_ACCURACY_RANGE = (0.930, 0.951)
+PAPER_SELECTED_RANGE = (100, 400)
+PAPER_MAX_SHARE = 0.011
+
+
+def by_heading(names, headings) -> list[int]:
+    """Action indices from the leftmost heading to the rightmost (+ is left)."""
+    return sorted(range(len(names)), key=lambda i: -headings[i])
+
+
+def learning_table(summary: pd.DataFrame, headings) -> pd.DataFrame:
+    """Per action our test accuracy and selection beside the paper's ranges."""
+    lo, hi = PAPER_ACCURACY_RANGE
+    return pd.DataFrame(
+        {
+            "action": summary["action"],
+            "heading_deg": list(headings),
+            "test_accuracy_%": (100 * summary["test_accuracy"]).round(1),
+            "paper_accuracy_%": f"{100 * lo:.1f}-{100 * hi:.1f}",
+            "n_selected": summary["n_selected"],
+            "share_selected_%": (100 * summary["share_selected"]).round(2),
+            "paper_n_selected": f"{PAPER_SELECTED_RANGE[0]}-{PAPER_SELECTED_RANGE[1]}",
+            "tn": summary["tn"],
+            "fp": summary["fp"],
+            "fn": summary["fn"],
+            "tp": summary["tp"],
+        }
+    )
+
+
+def plot_search_curves(curves: pd.DataFrame, chosen: pd.DataFrame, ax=None):
+    """Selection-part accuracy against the number of features kept, per action."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 4))
+    for name, rows in curves.groupby("action", sort=False):
+        line = ax.plot(rows["m"], rows["selection_accuracy"], marker="o", ms=3, label=name)[0]
+        m = int(chosen.loc[chosen["action"] == name, "n_selected"].iloc[0])
+        pick = rows[rows["m"] == m]
+        ax.plot(pick["m"], pick["selection_accuracy"], "*", ms=12, color=line.get_color())
+    ax.set_xscale("log")
+    ax.set_xlabel("features kept (top m by ReliefF weight)")
+    ax.set_ylabel("accuracy on the selection part")
+    ax.set_title("threshold search (stars: chosen)")
+    ax.legend(fontsize=7, ncol=2)
+    ax.grid(alpha=0.3)
+    return ax
+
+
+def plot_learning_curve(curve: pd.DataFrame, ax=None):
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6, 4))
+    for name, rows in curve.groupby("action", sort=False):
+        ax.plot(rows["size"], rows["test_accuracy"], marker="o", ms=3, label=name)
+    mean = curve.groupby("size")["test_accuracy"].mean()
+    ax.plot(mean.index, mean.values, "k-", lw=2.5, label="mean")
+    ax.axhspan(*PAPER_ACCURACY_RANGE, color="tab:green", alpha=0.15, label="paper")
+    ax.set_xscale("log")
+    ax.set_xlabel("training episodes (half ReliefF, half threshold)")
+    ax.set_ylabel("test accuracy")
+    ax.legend(fontsize=7, ncol=2)
+    ax.grid(alpha=0.3)
+    return ax
+
+
+def ablation_table(ablation: pd.DataFrame) -> pd.DataFrame:
+    """Feature set and classifier against action: test accuracy in percent."""
+    table = ablation.pivot_table(
+        index=["features", "classifier"], columns="action", values="test_accuracy", sort=False
+    )
+    table["mean"] = table.mean(axis=1)
+    return (100 * table).round(1)
+
+
+def grid_shape(scanner, feats) -> tuple[int, int]:
+    return scanner.rows // feats.grid_px, scanner.cols // feats.grid_px
+
+
+def relevant_grid_mask(feature_indices, table: pd.DataFrame, shape) -> np.ndarray:
+    """(grid rows, grid cols) True where a grid holds at least one selected feature."""
+    mask = np.zeros(shape[0] * shape[1], dtype=bool)
+    mask[table["grid"].to_numpy()[np.asarray(feature_indices, dtype=int)]] = True
+    return mask.reshape(shape)
+
+
+def plot_relevant_grids(masks, names, headings, background=None, title=None):
+    """The paper's Fig. 4: each action's relevant grids (dark) over the image, laid out
+    from the leftmost heading to the rightmost."""
+    order = by_heading(names, headings)
+    fig, axes = plt.subplots(1, len(order), figsize=(2.6 * len(order), 3.0))
+    for ax, i in zip(np.atleast_1d(axes), order, strict=True):
+        shown = np.where(masks[i], 0.0, 0.75)
+        if background is not None:
+            ax.imshow(
+                background,
+                cmap="gray",
+                alpha=0.35,
+                extent=(0, masks[i].shape[1], masks[i].shape[0], 0),
+            )
+        ax.imshow(
+            shown,
+            cmap="gray",
+            vmin=0,
+            vmax=1,
+            alpha=0.85 if background is not None else 1.0,
+            extent=(0, masks[i].shape[1], masks[i].shape[0], 0),
+        )
+        ax.set_title(f"{names[i]} ({headings[i]:+.0f}°)\n{masks[i].sum()} grids", fontsize=9)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.suptitle(title or "relevant grids (dark) per action", fontsize=11)
+    fig.tight_layout()
+    return fig
+
+
+def weight_maps(weights: np.ndarray, table: pd.DataFrame, shape) -> np.ndarray:
+    """(actions, grid rows, grid cols): the largest ReliefF weight of each grid's features."""
+    grids = table["grid"].to_numpy()
+    out = np.full((weights.shape[0], shape[0] * shape[1]), -np.inf)
+    for i in range(weights.shape[0]):
+        np.maximum.at(out[i], grids, weights[i])
+    return out.reshape(weights.shape[0], *shape)
+
+
+def plot_weight_maps(maps, names, headings):
+    order = by_heading(names, headings)
+    fig, axes = plt.subplots(1, len(order), figsize=(2.6 * len(order), 3.0))
+    top = max(float(maps.max()), 1e-12)
+    for ax, i in zip(np.atleast_1d(axes), order, strict=True):
+        im = ax.imshow(np.clip(maps[i], 0, None), cmap="magma", vmin=0, vmax=top)
+        ax.set_title(f"{names[i]} ({headings[i]:+.0f}°)", fontsize=9)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.colorbar(im, ax=list(np.atleast_1d(axes)), fraction=0.02, label="largest ReliefF weight")
+    return fig
+
+
+def channel_shares(selected_by_action, names, table: pd.DataFrame) -> pd.DataFrame:
+    """Per action the share of its selected features in each channel: distance (min, max,
+    mean), latitude phi (shape along the vertical) and longitude theta (horizontal)."""
+    kinds = table["kind"].to_numpy()
+    channel = np.where(np.isin(kinds, ["min", "max", "mean"]), "distance", kinds)
+    rows = []
+    for name, selected in zip(names, selected_by_action, strict=True):
+        picked = channel[np.asarray(selected, dtype=int)]
+        n = max(len(picked), 1)
+        rows.append(
+            {
+                "action": name,
+                "n_selected": len(picked),
+                "distance": (picked == "distance").sum() / n,
+                "phi": (picked == "phi").sum() / n,
+                "theta": (picked == "theta").sum() / n,
+            }
+        )
+    out = pd.DataFrame(rows)
+    available = pd.Series(channel).value_counts(normalize=True)
+    out.attrs["share_of_all_features"] = {
+        k: float(available.get(k, 0.0)) for k in ("distance", "phi", "theta")
+    }
+    return out
+
+
+def relevant_grid_centroids(masks, names, headings, scanner, feats) -> pd.DataFrame:
+    """Where each action's relevant grids lie: the mean fan angle of their columns (+ is
+    left), which the paper says shifts from left to right with the direction of motion."""
+    n_cols = masks[0].shape[1]
+    g = feats.grid_px
+    col_centres = (np.arange(n_cols) + 0.5) * g
+    fan = scanner.fan_deg / 2 * (1 - 2 * col_centres / scanner.cols)
+    rows = []
+    for i, name in enumerate(names):
+        cols = np.nonzero(masks[i])[1]
+        rows.append(
+            {
+                "action": name,
+                "heading_deg": headings[i],
+                "relevant_grids": int(masks[i].sum()),
+                "mean_fan_angle_deg": float(fan[cols].mean()) if len(cols) else float("nan"),
+            }
+        )
+    return pd.DataFrame(rows)
