@@ -80,12 +80,13 @@ def test_generate_with_bad_params_writes_nothing(tmp_path, params_text, message)
     assert not out.exists()
 
 
-def test_generate_makes_a_dataset(tmp_path):
+def test_generate_makes_a_dataset(tmp_path, tiny_params):
     from tests.conftest import TINY_PARAMS
 
     out = tmp_path / "episodes"
     proc = run_cli("generate", "--params", str(TINY_PARAMS), "--out", str(out), "--quiet")
     assert proc.returncode == 0, proc.stderr
-    assert "6 episodes, 975 features each" in proc.stdout
+    n = tiny_params.episodes.n_episodes
+    assert f"{n} episodes, 975 features each" in proc.stdout  # 5 x 5 grids of 39
     assert "forward" in proc.stdout
-    assert json.loads((out / "meta.json").read_text())["n_episodes"] == 6
+    assert json.loads((out / "meta.json").read_text())["n_episodes"] == n
