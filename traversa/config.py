@@ -32,8 +32,8 @@ class WorldParams:
 
     time_step_s: float = 1.0 / 240.0
     """Physics step; Bullet's default, small enough for stable box-on-box stacking."""
-    solver_iterations: int = 50
-    """Constraint solver iterations per step."""
+    solver_iterations: int = 10
+    """Constraint solver iterations per step (Bullet's default 10; pybullet sets 50)."""
     gravity_mps2: float = 9.81
     floor_friction: float = 1.0
     """Friction coefficient of the floor; Bullet multiplies the two bodies' coefficients."""
