@@ -26,6 +26,13 @@ def _check(condition: bool, where: str, message: str) -> None:
         raise ConfigError(f"{where}: {message}")
 
 
+def _check_increasing(values, smallest: int, where: str) -> None:
+    """A non-empty, strictly increasing list of integers, the first at least ``smallest``."""
+    _check(len(values) >= 1, where, "needs at least one value")
+    _check(min(values) >= smallest, where, f"values must be >= {smallest}")
+    _check(list(values) == sorted(set(values)), where, "must be strictly increasing")
+
+
 @dataclass(frozen=True)
 class WorldParams:
     """Physics of the simulated world: the integrator and the shared object material."""
@@ -259,14 +266,7 @@ class LearningParams:
         _check(self.n_test >= 1, f"{where}.n_test", "must be >= 1")
         _check(self.n_relief >= 2, f"{where}.n_relief", "must be >= 2")
         _check(self.relieff_neighbors >= 1, f"{where}.relieff_neighbors", "must be >= 1")
-        counts = self.candidate_counts
-        _check(len(counts) >= 1, f"{where}.candidate_counts", "needs at least one count")
-        _check(min(counts) >= 1, f"{where}.candidate_counts", "counts must be >= 1")
-        _check(
-            list(counts) == sorted(set(counts)),
-            f"{where}.candidate_counts",
-            "must be strictly increasing",
-        )
+        _check_increasing(self.candidate_counts, 1, f"{where}.candidate_counts")
         _check(self.svm_c > 0, f"{where}.svm_c", "must be > 0")
         _check(self.split_seed >= 0, f"{where}.split_seed", "must be >= 0")
         _check(len(self.spread_seeds) >= 2, f"{where}.spread_seeds", "needs at least two seeds")
@@ -276,14 +276,7 @@ class LearningParams:
             f"{where}.spread_seeds",
             "must be unique",
         )
-        sizes = self.curve_sizes
-        _check(len(sizes) >= 1, f"{where}.curve_sizes", "needs at least one size")
-        _check(min(sizes) >= 4, f"{where}.curve_sizes", "sizes must be >= 4")
-        _check(
-            list(sizes) == sorted(set(sizes)),
-            f"{where}.curve_sizes",
-            "must be strictly increasing",
-        )
+        _check_increasing(self.curve_sizes, 4, f"{where}.curve_sizes")
         _check(bool(self.models_path), f"{where}.models_path", "must not be empty")
 
 
