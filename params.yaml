@@ -2,7 +2,7 @@
 # meaning). dvc.yaml stages depend on exactly the sections they use.
 
 world:
-  time_step_s: 0.004166666666666667   # 1/240 s, Bullet's default
+  time_step_s: 0.005555555555555556   # 1/180 s
   solver_iterations: 10          # Bullet's default; pybullet's 50: 30% slower, 98 vs 97 of 210 runs afforded
   gravity_mps2: 9.81
   floor_friction: 1.0
