@@ -152,9 +152,13 @@ def build_parser() -> argparse.ArgumentParser:
     learn.set_defaults(func=_cmd_learn)
 
     predict = sub.add_parser(
-        "predict", help="predict each action's affordance from a scene or a range image"
+        "predict", help="predict each action's affordance from a scene, range image or point cloud"
     )
-    predict.add_argument("input", help="scene .json, or range image .npy (rows x cols, metres)")
+    predict.add_argument(
+        "input",
+        help="scene .json, range image .npy (rows x cols, metres), or point cloud .ply, .pcd"
+        " or .npy (N x 3, scanner frame: x forward, y left, z up, metres)",
+    )
     predict.add_argument("--params", default=None, help=PARAMS_HELP)
     predict.add_argument(
         "--models", default=None, help="model file (default: learning.models_path)"

@@ -1,0 +1,388 @@
+"""Point clouds: projecting a scan's points gives the scan back, in memory and through
+.ply, .pcd and .npy files; malformed files are one InputError line naming the file."""
+
+import dataclasses
+import json
+import struct
+import time
+
+import numpy as np
+import pytest
+
+from traversa import episodes, features, scanner
+from traversa.cli import main
+from traversa.config import Params, ScannerParams
+from traversa.inputs import InputError, range_image_of
+from traversa.models import AffordanceModel, ModelSet, params_fingerprint, save_models
+from traversa.pointcloud import project_points, read_point_cloud, write_pcd, write_ply
+from traversa.scene import ObjectSpec
+from traversa.sim import World
+
+
+@pytest.fixture(scope="module")
+def world():
+    p = Params()
+    w = World(p.world, p.robot)
+    yield w
+    w.close()
+
+
+def simulated_scan(world, params: Params, seed: int) -> np.ndarray:
+    world.reset(episodes.sample_scene(np.random.default_rng(seed), params.scenes, params.robot))
+    return scanner.scan(world, params.scanner)
+
+
+def assert_same_image(got, expected, sp: ScannerParams):
+    assert got.shape == expected.shape and got.dtype == np.float32
+    np.testing.assert_array_equal(scanner.miss_mask(got, sp), scanner.miss_mask(expected, sp))
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-5)
+
+
+def beam(sp: ScannerParams, i: float, j: float, r: float) -> np.ndarray:
+    """The point at range r along the beam through continuous pixel position (i, j)
+    (i + 0.5, j + 0.5 is the centre of pixel (i, j))."""
+    p = np.radians(sp.pitch_deg * (1 - 2 * i / sp.rows))
+    a = np.radians(sp.fan_deg / 2 * (1 - 2 * j / sp.cols))
+    return r * np.array([np.cos(a) * np.cos(p), np.sin(a), np.cos(a) * np.sin(p)])
+
+
+# -- projection -----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("which", ["params", "tiny_params"])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_projecting_a_scans_points_gives_the_scan_back(world, request, which, seed):
+    params = request.getfixturevalue(which)
+    image = simulated_scan(world, params, seed)
+    sp = params.scanner
+    hits = ~scanner.miss_mask(image, sp)
+    assert 0.1 < hits.mean() < 0.9  # floor and objects hit, the sky missed
+    got = project_points(scanner.scan_points(image, sp), sp)
+    assert_same_image(got, image, sp)
+
+
+def test_the_nearest_point_in_a_pixel_wins():
+    sp = ScannerParams(rows=6, cols=8)
+    points = [beam(sp, 2.5, 3.5, r) for r in (2.0, 0.7, 3.0)]
+    points.append(beam(sp, 2.9, 3.1, 1.5))  # off-centre, still in pixel (2, 3)
+    points.append(beam(sp, 4.5, 0.5, 1.25))
+    image = project_points(np.array(points), sp)
+    expected = np.full((6, 8), sp.max_range_m, dtype=np.float32)
+    expected[2, 3], expected[4, 0] = 0.7, 1.25
+    np.testing.assert_allclose(image, expected, atol=1e-6)
+
+
+def test_points_go_to_the_pixel_whose_centre_angles_are_nearest():
+    sp = ScannerParams(rows=7, cols=9, fan_deg=150.0, pitch_deg=60.0, max_range_m=5.0)
+    rng = np.random.default_rng(0)
+    directions = rng.normal(size=(400, 3))
+    directions[:, 0] = np.abs(directions[:, 0])
+    points = (
+        directions
+        / np.linalg.norm(directions, axis=1)[:, None]
+        * rng.uniform(0.1, 4.9, 400)[:, None]
+    )
+    image = project_points(points, sp)
+    pitch_c, fan_c = (np.radians(c) for c in scanner.pixel_angles_deg(sp))
+    expected = np.full((7, 9), sp.max_range_m)
+    for x, y, z in points:
+        r, p, a = (
+            np.sqrt(x * x + y * y + z * z),
+            np.arctan2(z, x),
+            np.arcsin(y / np.linalg.norm((x, y, z))),
+        )
+        half_row, half_col = (
+            np.radians(sp.pitch_deg) / sp.rows,
+            np.radians(sp.fan_deg / 2) / sp.cols,
+        )
+        if abs(p) > np.radians(sp.pitch_deg) or abs(a) > np.radians(sp.fan_deg / 2):
+            continue
+        i, j = np.argmin(np.abs(pitch_c - p)), np.argmin(np.abs(fan_c - a))
+        assert abs(pitch_c[i] - p) <= half_row + 1e-12 and abs(fan_c[j] - a) <= half_col + 1e-12
+        expected[i, j] = min(expected[i, j], r)
+    assert (expected < sp.max_range_m).sum() > 50
+    np.testing.assert_allclose(image, expected, atol=1e-6)
+
+
+def test_points_outside_the_span_behind_or_beyond_range_are_dropped():
+    sp = ScannerParams(rows=10, cols=10, fan_deg=120.0)
+    dropped = [
+        beam(sp, 5.5, 5.5, 4.01),  # beyond max_range_m
+        beam(sp, -0.01, 5.5, 1.0),  # above the highest pitch
+        beam(sp, 10.01, 5.5, 1.0),  # below the lowest
+        beam(sp, 5.5, -0.01, 1.0),  # left of the fan
+        beam(sp, 5.5, 10.01, 1.0),  # right of it
+        [-1.0, 0.0, 0.0],  # behind
+        [-1.0, 0.5, 0.1],
+        [0.0, 1.0, 0.0],  # on the pitch axis
+        [0.0, 0.0, 1.0],  # straight up: pitch 90 degrees
+        [0.0, 0.0, 0.0],  # r = 0
+        [np.nan, 0.0, 0.0],
+        [np.inf, 0.0, 0.0],
+    ]
+    image = project_points(np.array(dropped), sp)
+    assert (image == sp.max_range_m).all()
+    # The image's outer edges are closed: exactly at the span's ends is the edge pixel.
+    edges = np.array([beam(sp, 0.0, 0.0, 1.0), beam(sp, 10.0, 10.0, 2.0)])
+    image = project_points(edges, sp)
+    assert image[0, 0] == pytest.approx(1.0) and image[-1, -1] == pytest.approx(2.0)
+    assert (image < sp.max_range_m).sum() == 2
+
+
+def test_project_points_is_fast(params):
+    sp = params.scanner
+    points = scanner.scan_points(np.full((sp.rows, sp.cols), 2.0), sp)
+    assert len(points) == 129_600
+    best = min(_timed(project_points, points, sp) for _ in range(5))
+    assert best < 0.05, f"{best * 1e3:.1f} ms"  # ~4 ms on one core; loose for slow CI
+
+
+def _timed(f, *args) -> float:
+    start = time.perf_counter()
+    f(*args)
+    return time.perf_counter() - start
+
+
+def test_project_points_rejects_a_non_cloud():
+    with pytest.raises(ValueError, match=r"\(N, 3\)"):
+        project_points(np.zeros((4, 2)), ScannerParams())
+
+
+# -- files ----------------------------------------------------------------------------
+
+WRITERS = {
+    "binary.ply": lambda path, pts: write_ply(path, pts, binary=True),
+    "ascii.ply": lambda path, pts: write_ply(path, pts, binary=False),
+    "binary.pcd": lambda path, pts: write_pcd(path, pts, binary=True),
+    "ascii.pcd": lambda path, pts: write_pcd(path, pts, binary=False),
+    "cloud.npy": lambda path, pts: np.save(path, pts),
+    "xyzi.npy": lambda path, pts: np.save(path, np.column_stack([pts, np.ones(len(pts))])),
+}
+
+
+@pytest.fixture(scope="module")
+def scan_and_points(world):
+    params = Params()
+    image = simulated_scan(world, params, 5)
+    return params, image, scanner.scan_points(image, params.scanner)
+
+
+@pytest.mark.parametrize("name", list(WRITERS))
+def test_a_cloud_file_gives_the_scan_back(scan_and_points, tmp_path, name):
+    params, image, points = scan_and_points
+    path = tmp_path / name
+    WRITERS[name](path, points)
+    np.testing.assert_array_equal(read_point_cloud(path), points)  # full double precision
+    assert_same_image(range_image_of(path, params), image, params.scanner)
+
+
+def test_a_structured_npy_cloud_and_a_range_image_npy(scan_and_points, tmp_path):
+    params, image, points = scan_and_points
+    cloud = np.zeros(len(points), dtype=[("x", "f4"), ("y", "f4"), ("z", "f4"), ("i", "u1")])
+    for k, axis in enumerate("xyz"):
+        cloud[axis] = points[:, k]
+    np.save(tmp_path / "s.npy", cloud)
+    got = range_image_of(tmp_path / "s.npy", params)
+    np.testing.assert_array_equal(scanner.miss_mask(got, params.scanner), image >= 4.0)
+    np.testing.assert_allclose(got, image, atol=1e-5)  # float32 points: ~1 ulp
+    np.save(tmp_path / "r.npy", image)  # (rows, cols): still a range image
+    np.testing.assert_array_equal(range_image_of(tmp_path / "r.npy", params), image)
+
+
+def ply_header(fmt: str, props: str, n: int, extra: str = "") -> bytes:
+    return (
+        f"ply\nformat {fmt} 1.0\ncomment hand-made\nelement vertex {n}\n{props}{extra}end_header\n"
+    ).encode()
+
+
+POINTS = np.array([[1.0, 0.25, -0.5], [2.0, -0.5, 0.125], [0.5, 0.0, 0.0]])
+
+
+@pytest.mark.parametrize("endian", ["<", ">"])
+def test_binary_ply_with_other_properties_and_elements(tmp_path, endian):
+    fmt = "binary_little_endian" if endian == "<" else "binary_big_endian"
+    props = (
+        "property uchar red\nproperty float32 x\nproperty short s\nproperty float y\n"
+        "property double z\nproperty uint8 alpha\nproperty int32 i\n"
+    )
+    face = "element face 1\nproperty list uchar int vertex_indices\n"
+    body = b"".join(struct.pack(f"{endian}BfhfdBi", 7, x, -3, y, z, 255, 9) for x, y, z in POINTS)
+    body += struct.pack(f"{endian}Biii", 3, 0, 1, 2)
+    path = tmp_path / "extra.ply"
+    path.write_bytes(ply_header(fmt, props, 3, face) + body)
+    np.testing.assert_allclose(read_point_cloud(path), POINTS)
+
+
+def test_ascii_ply_with_other_properties_and_crlf(tmp_path):
+    props = "property int8 k\nproperty float x\nproperty float y\nproperty float z\n"
+    rows = "".join(f"{k} {x} {y} {z}\r\n" for k, (x, y, z) in enumerate(POINTS))
+    path = tmp_path / "extra.ply"
+    path.write_bytes(
+        ply_header("ascii", props, 3, "element face 1\nproperty list uchar int v\n").replace(
+            b"\n", b"\r\n"
+        )
+        + rows.encode()
+        + b"3 0 1 2\r\n"
+    )
+    np.testing.assert_allclose(read_point_cloud(path), POINTS)
+
+
+def pcd_bytes(fields, sizes, types, counts, n, data, body, width=None, height=1, view=None):
+    width = n if width is None else width
+    return (
+        "# .PCD v0.7\nVERSION 0.7\n"
+        f"FIELDS {fields}\nSIZE {sizes}\nTYPE {types}\nCOUNT {counts}\n"
+        f"WIDTH {width}\nHEIGHT {height}\nVIEWPOINT {view or '0 0 0 1 0 0 0'}\nPOINTS {n}\n"
+        f"DATA {data}\n"
+    ).encode() + body
+
+
+def test_binary_pcd_with_other_fields_counts_and_an_organized_shape(tmp_path):
+    body = b"".join(
+        struct.pack("<HffffIfffb", 1, 0.5, x, y, z, 3, 0.1, 0.2, 0.3, -1) for x, y, z in POINTS
+    )
+    body = body + body  # 6 points as 3 x 2
+    path = tmp_path / "extra.pcd"
+    path.write_bytes(
+        pcd_bytes("ring intensity x y z rgb normal _", "2 4 4 4 4 4 4 1", "U F F F F U F I",
+                  "1 1 1 1 1 1 3 1", 6, "binary", body, width=3, height=2)
+    )  # fmt: skip
+    np.testing.assert_allclose(read_point_cloud(path), np.vstack([POINTS, POINTS]), atol=1e-7)
+
+
+def test_ascii_pcd_and_its_viewpoint(tmp_path):
+    body = "".join(f"7 {x} {y} {z} 1 2\n" for x, y, z in POINTS).encode()
+    path = tmp_path / "a.pcd"
+    path.write_bytes(
+        pcd_bytes("i x y z n", "4 8 8 8 4", "F F F F F", "1 1 1 1 2", 3, "ascii", body)
+    )
+    np.testing.assert_allclose(read_point_cloud(path), POINTS)
+    # A sensor at (1, 2, 0) yawed 90 degrees left: a point 1 m to its front is at (1, 3, 0).
+    s = np.sqrt(0.5)
+    body = b"0 1 3 0 0 0\n0 1 2 1 0 0\n"
+    path.write_bytes(
+        pcd_bytes("i x y z n", "4 8 8 8 4", "F F F F F", "1 1 1 1 2", 2, "ascii", body,
+                  view=f"1 2 0 {s} 0 0 {s}")
+    )  # fmt: skip
+    np.testing.assert_allclose(read_point_cloud(path), [[1, 0, 0], [0, 0, 1]], atol=1e-12)
+
+
+def truncated_ply(path):
+    write_ply(path, POINTS)
+    path.write_bytes(path.read_bytes()[:-5])
+
+
+def ascii_ply_missing_value(path):
+    write_ply(path, POINTS, binary=False)
+    path.write_bytes(path.read_bytes().replace(b" -0.5\n", b"\n"))
+
+
+def nan_ply(path):
+    write_ply(path, np.vstack([POINTS, [np.nan, 1.0, 1.0]]))
+
+
+BAD_FILES = [
+    ("trunc.ply", truncated_ply, "truncated: 3 vertices need 72 bytes of data, the file has 67"),
+    ("short.ply", lambda p: write_ply(p, POINTS, binary=False) or p.write_bytes(p.read_bytes()[:-20]), "truncated: 2 vertex lines, expected 3"),
+    ("gap.ply", ascii_ply_missing_value, "vertex line 1 has 2 values, expected 3"),
+    ("nan.ply", nan_ply, "1 of 4 points have NaN or infinite coordinates"),
+    ("nan.pcd", lambda p: write_pcd(p, [[1.0, np.nan, 0.0]], binary=False), "1 of 1 points have NaN"),
+    ("nan.npy", lambda p: np.save(p, np.array([[1.0, 0.0, np.inf]])), "1 of 1 points have NaN or infinite"),
+    ("noz.pcd", lambda p: p.write_bytes(pcd_bytes("x y", "4 4", "F F", "1 1", 1, "ascii", b"1 2\n")), "no PCD field z"),
+    ("zip.pcd", lambda p: p.write_bytes(pcd_bytes("x y z", "4 4 4", "F F F", "1 1 1", 1, "binary_compressed", b"\0" * 20)), "binary_compressed is not supported"),
+    ("trunc.pcd", lambda p: write_pcd(p, POINTS) or p.write_bytes(p.read_bytes()[:-1]), "truncated: 3 points need 72 bytes"),
+    ("count.pcd", lambda p: p.write_bytes(pcd_bytes("x y z", "4 4 4", "F F F", "1 1 1", 2, "ascii", b"1 2 3\n", width=1)), "WIDTH x HEIGHT = 1 but POINTS = 2"),
+    ("type.pcd", lambda p: p.write_bytes(pcd_bytes("x y z", "4 4 2", "F F F", "1 1 1", 1, "ascii", b"1 2 3\n")), "field 'z' has unknown TYPE F SIZE 2"),
+    ("nodata.pcd", lambda p: p.write_bytes(b"VERSION 0.7\nFIELDS x y z\n"), "no DATA line"),
+    ("list.ply", lambda p: p.write_bytes(ply_header("ascii", "property float x\nproperty float y\nproperty float z\nproperty list uchar int n\n", 1) + b"1 2 3 0\n"), "vertex property 'n' is a list"),
+    ("face.ply", lambda p: p.write_bytes(b"ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int v\nelement vertex 0\nproperty float x\nend_header\n"), "first PLY element must be 'vertex', got 'face'"),
+    ("noz.ply", lambda p: p.write_bytes(ply_header("ascii", "property float x\nproperty float y\n", 1) + b"1 2\n"), "no PLY vertex property z"),
+    ("fmt.ply", lambda p: p.write_bytes(ply_header("binary_middle_endian", "property float x\n", 0)), "unknown PLY format 'binary_middle_endian'"),
+    ("header.ply", lambda p: p.write_bytes(b"ply\nformat ascii 1.0\nelement vertex 1\n"), "no end_header line"),
+    ("notply.ply", lambda p: p.write_bytes(b"\x89PNG\r\n"), "not a PLY file"),
+    ("bin.pcd", lambda p: p.write_bytes(b"\xff\xfe\x00garbage\n" * 3), "not a PCD file"),
+    ("wide.npy", lambda p: np.save(p, np.zeros((5, 2))), "has shape (5, 2), expected (360, 360), or an (N, 3) point cloud"),
+    ("cloud.xyz", lambda p: p.write_text("1 2 3\n"), "unknown input type '.xyz'"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("name", "make", "message"), BAD_FILES, ids=[b[0] for b in BAD_FILES])
+def test_bad_files_are_one_input_error_line_naming_the_file(params, tmp_path, name, make, message):
+    path = tmp_path / name
+    make(path)
+    with pytest.raises(InputError) as error:
+        range_image_of(path, params)
+    text = str(error.value)
+    assert len(text.splitlines()) == 1 and text.startswith(f"{path}: ")
+    assert message in text
+
+
+def test_read_point_cloud_rejects_other_suffixes_and_missing_files(tmp_path):
+    with pytest.raises(InputError, match=r"a\.las: unknown point cloud type '\.las'"):
+        read_point_cloud(tmp_path / "a.las")
+    with pytest.raises(InputError, match=r"none\.ply: cannot read"):
+        read_point_cloud(tmp_path / "none.ply")
+    np.save(tmp_path / "image.npy", np.zeros((360, 360)))
+    with pytest.raises(InputError, match=r"expected an \(N, 3\) point cloud"):
+        read_point_cloud(tmp_path / "image.npy")
+
+
+def test_writers_reject_a_non_cloud(tmp_path):
+    for writer in (write_ply, write_pcd):
+        with pytest.raises(ValueError, match=r"\(N, 3\)"):
+            writer(tmp_path / "x", np.zeros(3))
+
+
+# -- traversa predict -----------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def model_file(tmp_path_factory):
+    """As in test_predict: 'forward' is afforded when the central grid's mean range just
+    below the horizon is beyond 1.5 m."""
+    p = Params()
+    table = features.feature_index_table(p.scanner, p.features)
+    mean = table.index[(table.grid_row == 17) & (table.grid_col == 14) & (table.kind == "mean")]
+    one = np.array([int(mean[0])])
+    model = AffordanceModel("forward", 0.0, one, np.zeros(1), np.ones(1), np.array([1.0]), -1.5)
+    path = tmp_path_factory.mktemp("models") / "affordances.json"
+    save_models(path, ModelSet((model,), len(table), params_fingerprint(p)))
+    return path
+
+
+def predict_json(capsys, path, model_file):
+    code = main(["predict", str(path), "--models", str(model_file), "--json"])
+    out = capsys.readouterr()
+    assert code == 0, out.err
+    return json.loads(out.out)["actions"]
+
+
+@pytest.mark.parametrize("distance_m", [0.8, 3.0])
+def test_predict_a_point_cloud(world, model_file, tmp_path, capsys, distance_m):
+    p = Params()
+    x = p.robot.scanner_forward_m + distance_m + 1.0
+    world.reset([ObjectSpec("box", size=2.0, x=x, y=0.0)])
+    image = scanner.scan(world, p.scanner)
+    write_ply(tmp_path / "cloud.ply", scanner.scan_points(image, p.scanner))
+    np.save(tmp_path / "image.npy", image)
+    rows = predict_json(capsys, tmp_path / "cloud.ply", model_file)
+    assert rows == predict_json(capsys, tmp_path / "image.npy", model_file)
+    assert rows[0]["afforded"] is (distance_m > 1.5)
+
+
+def test_predict_a_bad_cloud_is_one_line(model_file, tmp_path, capsys):
+    path = tmp_path / "bad.pcd"
+    path.write_bytes(pcd_bytes("x y", "4 4", "F F", "1 1", 1, "ascii", b"1 2\n"))
+    code = main(["predict", str(path), "--models", str(model_file), "--json"])
+    out = capsys.readouterr()
+    assert code == 2 and out.out == ""
+    lines = out.err.strip().splitlines()
+    assert len(lines) == 1 and str(path) in lines[0] and "no PCD field z" in lines[0]
+
+
+def test_a_supersampled_noisy_scan_round_trips_too(world):
+    p = Params()
+    sp = dataclasses.replace(p.scanner, rows=60, cols=60, supersample=2, noise_std_m=0.01)
+    world.reset(episodes.sample_scene(np.random.default_rng(9), p.scenes, p.robot))
+    image = scanner.scan(world, sp, rng=np.random.default_rng(0))
+    assert_same_image(project_points(scanner.scan_points(image, sp), sp), image, sp)
