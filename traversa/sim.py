@@ -350,7 +350,14 @@ class World:
         step_simulation, frame = pybullet.stepSimulation, pybullet.WORLD_FRAME
         x0, y0, yaw0 = self.robot_pose()
         c0, s0 = math.cos(yaw0), math.sin(yaw0)
-        direction = action.expected_direction
+        # Plain floats and locals in the step loop: numpy scalars and attribute lookups
+        # there cost more than the arithmetic (same IEEE operations, same bits).
+        dir_x, dir_y = (float(v) for v in action.expected_direction)
+        speed_ff, yaw_rate_ff, reference = action.speed_mps, action.yaw_rate_radps, action.reference
+        max_speed, max_force = r.max_speed_mps, r.max_drive_force_n
+        max_lateral, max_torque = r.max_lateral_force_n, r.max_drive_torque_nm
+        cos, sin, hypot = math.cos, math.sin, math.hypot
+        time_s = self.time_s
         goal = success_fraction * action.expected_m
         start_objects = self.object_states()
         n_steps = int(round(action.duration_s / dt))
@@ -364,44 +371,45 @@ class World:
         lin, ang = get_velocity(robot, physicsClientId=cid)
         for step in range(1, n_steps + 1):
             t = step * dt
-            xr, yr, yawr = action.reference(t)
+            xr, yr, yawr = reference(t)
             # Reference in world frame, and its feed-forward velocity.
             ref_x, ref_y = x0 + c0 * xr - s0 * yr, y0 + s0 * xr + c0 * yr
             ref_yaw = yaw0 + yawr
             yaw = _yaw_of(quat)
-            ff_x, ff_y = action.speed_mps * math.cos(ref_yaw), action.speed_mps * math.sin(ref_yaw)
+            ff_x, ff_y = speed_ff * cos(ref_yaw), speed_ff * sin(ref_yaw)
             vx = ff_x + _POSITION_GAIN * (ref_x - pos[0])
             vy = ff_y + _POSITION_GAIN * (ref_y - pos[1])
-            speed = math.hypot(vx, vy)
-            if speed > r.max_speed_mps:
-                vx, vy = vx * r.max_speed_mps / speed, vy * r.max_speed_mps / speed
-            w_cmd = action.yaw_rate_radps + _YAW_GAIN * _wrap(ref_yaw - yaw)
+            speed = hypot(vx, vy)
+            if speed > max_speed:
+                vx, vy = vx * max_speed / speed, vy * max_speed / speed
+            w_cmd = yaw_rate_ff + _YAW_GAIN * _wrap(ref_yaw - yaw)
             w_cmd = max(-_MAX_YAW_RATE, min(_MAX_YAW_RATE, w_cmd))
             fx, fy = m * (vx - lin[0]) / _VELOCITY_TAU, m * (vy - lin[1]) / _VELOCITY_TAU
-            cy, sy = math.cos(yaw), math.sin(yaw)
-            f_long = max(-r.max_drive_force_n, min(r.max_drive_force_n, cy * fx + sy * fy))
-            f_lat = max(-r.max_lateral_force_n, min(r.max_lateral_force_n, -sy * fx + cy * fy))
+            cy, sy = cos(yaw), sin(yaw)
+            f_long = max(-max_force, min(max_force, cy * fx + sy * fy))
+            f_lat = max(-max_lateral, min(max_lateral, -sy * fx + cy * fy))
             force = (cy * f_long - sy * f_lat, sy * f_long + cy * f_lat, 0.0)
             torque = inertia * (w_cmd - ang[2]) / _VELOCITY_TAU
-            torque = max(-r.max_drive_torque_nm, min(r.max_drive_torque_nm, torque))
+            torque = max(-max_torque, min(max_torque, torque))
             apply_force(robot, -1, force, pos, frame, physicsClientId=cid)
             apply_torque(robot, -1, (0.0, 0.0, torque), frame, physicsClientId=cid)
             step_simulation(physicsClientId=cid)
-            self.time_s += dt
+            time_s += dt
             pos, quat = get_pose(robot, physicsClientId=cid)
             lin, ang = get_velocity(robot, physicsClientId=cid)
             if step % _CONTACT_EVERY == 0 or step == n_steps:
                 touched |= {id_to_index[i] for i in self._touching() if i in id_to_index}
             dx, dy = pos[0] - x0, pos[1] - y0
             # Progress in the start frame, along the expected chord.
-            progress = (c0 * dx + s0 * dy) * direction[0] + (-s0 * dx + c0 * dy) * direction[1]
+            progress = (c0 * dx + s0 * dy) * dir_x + (-s0 * dx + c0 * dy) * dir_y
             remaining = (n_steps - step) * dt
-            settled = progress >= goal or progress + 1.1 * r.max_speed_mps * remaining < goal
+            settled = progress >= goal or progress + 1.1 * max_speed * remaining < goal
             if record_every and (step % record_every == 0 or step == 1 or settled):
                 samples.append((t, pos[0], pos[1], _yaw_of(quat)))
                 object_samples.append(self.object_states())
             if settled:
                 break
+        self.time_s = time_s
         shift = np.linalg.norm(self.object_states()[:, :2] - start_objects[:, :2], axis=1)
         return ActionOutcome(
             success=bool(progress >= goal),
