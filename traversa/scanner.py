@@ -77,19 +77,13 @@ def _pixel_indices(pixels, params: ScannerParams) -> np.ndarray:
                 f" or {(n,)}"
             )
         return np.flatnonzero(pixels)
-    if pixels.size == 0:
-        return np.zeros(0, dtype=np.intp)
-    if not np.issubdtype(pixels.dtype, np.integer):
-        raise ValueError(f"pixels must be integer indices or a boolean mask, got {pixels.dtype}")
-    if pixels.ndim != 1:
-        raise ValueError(f"pixel indices must be 1-D, got shape {pixels.shape}")
-    bad = (pixels < 0) | (pixels >= n)
-    if bad.any():
-        raise ValueError(
-            f"pixel index {pixels[bad][0]} is out of range for a {params.rows} x {params.cols}"
-            f" image (0..{n - 1})"
-        )
-    return pixels.astype(np.intp, copy=False)
+    return _check_indices(
+        pixels,
+        n,
+        "pixel",
+        f"for a {params.rows} x {params.cols} image ",
+        "pixels must be integer indices or a boolean mask",
+    )
 
 
 def scan(world, params: ScannerParams, pixels=None, rng: np.random.Generator | None = None):
@@ -196,14 +190,19 @@ def pixels_of_grids(grid_indices, params: ScannerParams, grid_px: int, halo_px: 
 
 def check_grid_indices(grid_indices, n_grids: int) -> np.ndarray:
     """Grid indices as a 1-D intp array, or a ValueError naming the bad one."""
-    grids = np.asarray(grid_indices)
-    if grids.size == 0:
+    return _check_indices(grid_indices, n_grids, "grid", "", "grid indices must be integers")
+
+
+def _check_indices(values, n: int, noun: str, where: str, type_message: str) -> np.ndarray:
+    """1-D intp indices into ``n`` items, or a one-line ValueError naming the bad one."""
+    values = np.asarray(values)
+    if values.size == 0:
         return np.zeros(0, dtype=np.intp)
-    if not np.issubdtype(grids.dtype, np.integer):
-        raise ValueError(f"grid indices must be integers, got {grids.dtype}")
-    if grids.ndim != 1:
-        raise ValueError(f"grid indices must be 1-D, got shape {grids.shape}")
-    bad = (grids < 0) | (grids >= n_grids)
+    if not np.issubdtype(values.dtype, np.integer):
+        raise ValueError(f"{type_message}, got {values.dtype}")
+    if values.ndim != 1:
+        raise ValueError(f"{noun} indices must be 1-D, got shape {values.shape}")
+    bad = (values < 0) | (values >= n)
     if bad.any():
-        raise ValueError(f"grid index {grids[bad][0]} is out of range (0..{n_grids - 1})")
-    return grids.astype(np.intp, copy=False)
+        raise ValueError(f"{noun} index {values[bad][0]} is out of range {where}(0..{n - 1})")
+    return values.astype(np.intp, copy=False)

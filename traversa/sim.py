@@ -102,7 +102,6 @@ class World:
         self.robot_params = robot
         with _silenced_c_output():
             self._bullet = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
-        self._objects: list[ObjectSpec] = []
         self.object_ids: list[int] = []
         self.robot_id = -1
         self.time_s = 0.0
@@ -124,8 +123,7 @@ class World:
         self.floor_id = b.createMultiBody(0, floor_shape)
         b.changeDynamics(self.floor_id, -1, lateralFriction=self.params.floor_friction)
         self._build_robot()
-        self._objects = list(objects)
-        self.object_ids = [self._build_object(o) for o in self._objects]
+        self.object_ids = [self._build_object(o) for o in objects]
         for _ in range(self.params.settle_steps):
             b.stepSimulation()
 
