@@ -84,8 +84,16 @@ stages:
       - traversa/learn.py
       - traversa/relieff.py
       - traversa/report.py
+      - traversa/label_noise.py
+      - traversa/episodes.py
+      - traversa/sim.py
+      - traversa/raycast.py
     params:
       - learning
+      - world
+      - robot
+      - actions
+      - scenes
     outs:
       - reports/02_learning.ipynb:
           cache: false
@@ -102,6 +110,8 @@ stages:
       - reports/tables/learning_curve.csv:
           cache: false
       - reports/tables/learning_ablation.csv:
+          cache: false
+      - reports/tables/label_noise.csv:
           cache: false
     metrics:
       - reports/metrics/learning.json:

@@ -72,3 +72,6 @@ learning:                     # the protocol of Sec. V-A
   spread_seeds: [1, 2, 3, 4, 5]
   curve_sizes: [100, 200, 500, 1000, 2000]
   models_path: data/models/affordances.json
+  stability_episodes: 300     # test episodes replayed with every object nudged ...
+  stability_shift_m: 0.005    # ... by up to 5 mm in x and y ...
+  stability_yaw_deg: 0.5      # ... and 0.5 deg: how often does the physics flip a label?

@@ -21,3 +21,4 @@ learning:
   spread_seeds: [1, 2]
   curve_sizes: [4, 8]
   models_path: data/models/affordances.json
+  stability_episodes: 3

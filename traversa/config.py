@@ -261,6 +261,12 @@ class LearningParams:
     """Training episodes (half ReliefF, half threshold choice) of the learning curve."""
     models_path: str = "data/models/affordances.json"
     """Where the seven final models are saved (JSON)."""
+    stability_episodes: int = 300
+    """Test episodes replayed with jittered scenes to measure how often labels flip."""
+    stability_shift_m: float = 0.005
+    """Largest shift of each object in x and in y in those replays (uniform)."""
+    stability_yaw_deg: float = 0.5
+    """Largest turn of each object in those replays (uniform)."""
 
     def validate(self, where: str) -> None:
         _check(self.n_test >= 1, f"{where}.n_test", "must be >= 1")
@@ -278,6 +284,9 @@ class LearningParams:
         )
         _check_increasing(self.curve_sizes, 4, f"{where}.curve_sizes")
         _check(bool(self.models_path), f"{where}.models_path", "must not be empty")
+        _check(self.stability_episodes >= 1, f"{where}.stability_episodes", "must be >= 1")
+        _check(self.stability_shift_m >= 0, f"{where}.stability_shift_m", "must be >= 0")
+        _check(self.stability_yaw_deg >= 0, f"{where}.stability_yaw_deg", "must be >= 0")
 
 
 SHAPES = ("box", "sphere", "cylinder_upright", "cylinder_lying")

@@ -119,6 +119,14 @@ def confusion(y_true, y_pred) -> tuple[int, int, int, int]:
     )
 
 
+def balanced_accuracy(confusion_counts: tuple[int, int, int, int]) -> float:
+    """Mean recall of the two classes from ``(tn, fp, fn, tp)``; nan without both."""
+    tn, fp, fn, tp = confusion_counts
+    if tn + fp == 0 or fn + tp == 0:
+        return float("nan")
+    return 0.5 * (tp / (tp + fn) + tn / (tn + fp))
+
+
 @dataclass(eq=False)
 class ActionResult:
     """The protocol's outcome for one action."""
@@ -145,6 +153,12 @@ class ActionResult:
     @property
     def n_selected(self) -> int:
         return int(self.selected.size)
+
+    @property
+    def balanced_accuracy(self) -> float:
+        """Mean of the recalls of both classes: unlike accuracy, 0.5 for a constant answer
+        whatever the class balance (nan when the test part holds one class)."""
+        return balanced_accuracy(self.confusion)
 
 
 @dataclass(eq=False)
@@ -188,6 +202,7 @@ class ProtocolResult:
                     "share_selected": a.n_selected / self.n_features,
                     "threshold": a.threshold,
                     "test_accuracy": a.test_accuracy,
+                    "balanced_accuracy": a.balanced_accuracy,
                     "tn": tn,
                     "fp": fp,
                     "fn": fn,
@@ -428,6 +443,7 @@ def split_spread(
                     "seed": seed,
                     "action": a.name,
                     "test_accuracy": a.test_accuracy,
+                    "balanced_accuracy": a.balanced_accuracy,
                     "n_selected": a.n_selected,
                     "threshold": a.threshold,
                 }
@@ -438,6 +454,8 @@ def split_spread(
         {
             "accuracy_mean": grouped["test_accuracy"].mean(),
             "accuracy_std": grouped["test_accuracy"].std(ddof=1),
+            "balanced_mean": grouped["balanced_accuracy"].mean(),
+            "balanced_std": grouped["balanced_accuracy"].std(ddof=1),
             "n_selected_mean": grouped["n_selected"].mean(),
             "n_selected_std": grouped["n_selected"].std(ddof=1),
             "n_seeds": grouped.size(),

@@ -258,6 +258,7 @@ def learning_table(summary: pd.DataFrame, headings) -> pd.DataFrame:
             "heading_deg": list(headings),
             "test_accuracy_%": (100 * summary["test_accuracy"]).round(1),
             "paper_accuracy_%": f"{100 * lo:.1f}-{100 * hi:.1f}",
+            "balanced_accuracy_%": (100 * summary["balanced_accuracy"]).round(1),
             "n_selected": summary["n_selected"],
             "share_selected_%": (100 * summary["share_selected"]).round(2),
             "paper_n_selected": f"{PAPER_SELECTED_RANGE[0]}-{PAPER_SELECTED_RANGE[1]}",
