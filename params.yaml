@@ -50,8 +50,8 @@ scenes:
   shapes: [box, sphere, cylinder_upright, cylinder_lying]
   size_min_m: 0.2
   size_max_m: 0.4
-  distance_min_m: 0.45
-  distance_max_m: 1.3          # about half of the episodes afford each action
+  distance_min_m: 0.25         # objects may touch the bumper (2 cm gap), as in the room
+  distance_max_m: 2.5          # 10 objects per 9.7 m2: the clutter of 40 objects in 6 x 6 m
   bearing_deg: 90.0
   gap_m: 0.02
 

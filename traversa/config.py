@@ -195,9 +195,9 @@ class SceneParams:
     shapes: tuple[str, ...] = ("box", "sphere", "cylinder_upright", "cylinder_lying")
     size_min_m: float = 0.2
     size_max_m: float = 0.4
-    distance_min_m: float = 0.45
+    distance_min_m: float = 0.25
     """Object centres lie at least this far from the robot's centre."""
-    distance_max_m: float = 1.3
+    distance_max_m: float = 2.5
     bearing_deg: float = 90.0
     """Objects are scattered over [-bearing_deg, +bearing_deg] of the robot's front."""
     gap_m: float = 0.02
