@@ -72,6 +72,35 @@ stages:
     outs:
       - data/models
 
+  scene_sweep:
+    cmd: traversa sweep --params params.yaml --quiet
+    deps:
+      - traversa/scene.py
+      - traversa/robot.py
+      - traversa/sim.py
+      - traversa/scanner.py
+      - traversa/features.py
+      - traversa/episodes.py
+      - traversa/dataset.py
+      - traversa/raycast.py
+      - traversa/relieff.py
+      - traversa/learn.py
+      - traversa/models.py
+      - traversa/sweep.py
+    params:
+      - world
+      - robot
+      - actions
+      - scanner
+      - features
+      - scenes
+      - episodes.seed
+      - episodes.chunk_size
+      - learning
+      - scene_sweep
+    outs:
+      - data/scene_sweep
+
   02_learning:
     cmd: >-
       papermill -k python3 --no-progress-bar
@@ -81,6 +110,8 @@ stages:
       - notebooks/02_learning.ipynb
       - data/episodes
       - data/models
+      - data/scene_sweep
+      - traversa/sweep.py
       - traversa/learn.py
       - traversa/relieff.py
       - traversa/report.py
@@ -94,6 +125,7 @@ stages:
       - robot
       - actions
       - scenes
+      - scene_sweep
     outs:
       - reports/02_learning.ipynb:
           cache: false
@@ -112,6 +144,10 @@ stages:
       - reports/tables/learning_ablation.csv:
           cache: false
       - reports/tables/label_noise.csv:
+          cache: false
+      - reports/tables/scene_sweep.csv:
+          cache: false
+      - reports/figures/scene_sweep.png:
           cache: false
     metrics:
       - reports/metrics/learning.json:

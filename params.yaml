@@ -75,3 +75,9 @@ learning:                     # the protocol of Sec. V-A
   stability_episodes: 300     # test episodes replayed with every object nudged ...
   stability_shift_m: 0.005    # ... by up to 5 mm in x and y ...
   stability_yaw_deg: 0.5      # ... and 0.5 deg: how often does the physics flip a label?
+
+scene_sweep:                  # how far out the objects lie changes what there is to learn
+  distance_max_m: [1.3, 1.8, 2.5]
+  n_episodes: 1500            # a third each: ReliefF, threshold choice, test
+  seeds: [1, 2]
+  out_dir: data/scene_sweep

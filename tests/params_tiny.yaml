@@ -22,3 +22,9 @@ learning:
   curve_sizes: [4, 8]
   models_path: data/models/affordances.json
   stability_episodes: 3
+
+scene_sweep:
+  distance_max_m: [1.0, 1.6]
+  n_episodes: 12
+  seeds: [1]
+  out_dir: data/scene_sweep

@@ -24,6 +24,7 @@ def workspace(tmp_path_factory, tiny_params):
     generate(tiny_params, out_dir=root / tiny_params.episodes.out_dir, workers=1, progress=False)
     with contextlib.chdir(root):  # the CLI's paths are relative to where it runs
         assert main(["learn", "--params", "params.yaml"]) == 0
+        assert main(["sweep", "--params", "params.yaml", "--quiet"]) == 0
     return root
 
 
@@ -63,6 +64,11 @@ def test_02_learning(workspace):
     for figure in ("search_curves.png", "learning_curve.png", "ablation.png"):
         assert (reports / "figures" / figure).stat().st_size > 5_000
     assert (reports / "tables" / "learning_ablation.csv").exists()
+    assert [row["distance_max_m"] for row in metrics["scene_sweep"]] == [1.0, 1.6]
+    assert (reports / "figures" / "scene_sweep.png").stat().st_size > 5_000
+    for action in metrics["actions"]:
+        assert 0.0 <= action["label_flip_rate"] <= 1.0
+        assert 0.0 <= action["scene_classifier_accuracy"] <= 1.0
 
 
 def test_03_relevant_grids(workspace):

@@ -90,6 +90,22 @@ def _cmd_learn(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    params = _params(args.params)
+    from traversa import sweep
+
+    results = sweep.run_sweep(params, workers=args.workers, progress=not args.quiet)
+    table = sweep.summary(results)
+    print(f"{'reach':>6} {'afforded':>9} {'majority':>9} {'accuracy':>9} {'balanced':>9}")
+    for row in table.itertuples():
+        print(
+            f"{row.distance_max_m:>5.2f}m {row.afforded_share:>9.1%} {row.majority_accuracy:>9.1%}"
+            f" {row.test_accuracy:>9.1%} {row.balanced_accuracy:>9.1%}"
+        )
+    print(f"results written to {Path(params.scene_sweep.out_dir) / 'results.csv'}")
+    return 0
+
+
 def _cmd_predict(args) -> int:
     from traversa import features
     from traversa.inputs import range_image_of
@@ -150,6 +166,16 @@ def build_parser() -> argparse.ArgumentParser:
     learn.add_argument("--params", default=None, help=PARAMS_HELP)
     learn.add_argument("--data", default=None, help="dataset folder (default: episodes.out_dir)")
     learn.set_defaults(func=_cmd_learn)
+
+    sweep = sub.add_parser(
+        "sweep", help="the scenes' reach swept: a dataset and the protocol per distance_max_m"
+    )
+    sweep.add_argument("--params", default=None, help=PARAMS_HELP)
+    sweep.add_argument(
+        "--workers", type=int, default=None, help="processes (default: episodes.workers)"
+    )
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    sweep.set_defaults(func=_cmd_sweep)
 
     predict = sub.add_parser(
         "predict", help="predict each action's affordance from a scene, range image or point cloud"

@@ -27,7 +27,7 @@ def _check(condition: bool, where: str, message: str) -> None:
 
 
 def _check_increasing(values, smallest: int, where: str) -> None:
-    """A non-empty, strictly increasing list of integers, the first at least ``smallest``."""
+    """A non-empty, strictly increasing list of numbers, the first at least ``smallest``."""
     _check(len(values) >= 1, where, "needs at least one value")
     _check(min(values) >= smallest, where, f"values must be >= {smallest}")
     _check(list(values) == sorted(set(values)), where, "must be strictly increasing")
@@ -289,6 +289,27 @@ class LearningParams:
         _check(self.stability_yaw_deg >= 0, f"{where}.stability_yaw_deg", "must be >= 0")
 
 
+@dataclass(frozen=True)
+class SceneSweepParams:
+    """The reach of the scenes swept: smaller datasets with other ``scenes.distance_max_m``,
+    each run through the protocol at a third of its size per part."""
+
+    distance_max_m: tuple[float, ...] = (1.3, 1.8, 2.5)
+    """Outer radius of the objects' half-annulus, one dataset each."""
+    n_episodes: int = 1500
+    """Episodes per dataset: a third each for ReliefF, the threshold choice and the test."""
+    seeds: tuple[int, ...] = (1, 2)
+    """Random splits per dataset."""
+    out_dir: str = "data/scene_sweep"
+
+    def validate(self, where: str) -> None:
+        _check_increasing(self.distance_max_m, 0.0, f"{where}.distance_max_m")
+        _check(self.n_episodes >= 6, f"{where}.n_episodes", "must be >= 6")
+        _check(len(self.seeds) >= 1, f"{where}.seeds", "needs at least one seed")
+        _check(min(self.seeds) >= 0, f"{where}.seeds", "seeds must be >= 0")
+        _check(bool(self.out_dir), f"{where}.out_dir", "must not be empty")
+
+
 SHAPES = ("box", "sphere", "cylinder_upright", "cylinder_lying")
 
 
@@ -304,6 +325,7 @@ class Params:
     scenes: SceneParams = field(default_factory=SceneParams)
     episodes: EpisodeParams = field(default_factory=EpisodeParams)
     learning: LearningParams = field(default_factory=LearningParams)
+    scene_sweep: SceneSweepParams = field(default_factory=SceneSweepParams)
 
     def validate(self) -> None:
         for f in dataclasses.fields(self):
@@ -314,6 +336,11 @@ class Params:
             img.rows % g == 0 and img.cols % g == 0,
             "features.grid_px",
             f"{g} does not divide the {img.rows} x {img.cols} range image",
+        )
+        _check(
+            min(self.scene_sweep.distance_max_m) > self.scenes.distance_min_m,
+            "scene_sweep.distance_max_m",
+            f"values must be > scenes.distance_min_m ({self.scenes.distance_min_m})",
         )
 
 

@@ -421,3 +421,33 @@ def relevant_grid_centroids(masks, names, headings, scanner, feats) -> pd.DataFr
             }
         )
     return pd.DataFrame(rows)
+
+
+def plot_scene_sweep(table: pd.DataFrame, chosen_m: float, ax=None):
+    """Accuracy, balanced accuracy and the majority answer against the scenes' reach."""
+    ax = ax or plt.gca()
+    x = table["distance_max_m"]
+    ax.errorbar(
+        x,
+        100 * table["test_accuracy"],
+        yerr=100 * table["test_accuracy_std"],
+        marker="o",
+        capsize=3,
+        label="accuracy",
+    )
+    ax.errorbar(
+        x,
+        100 * table["balanced_accuracy"],
+        yerr=100 * table["balanced_accuracy_std"],
+        marker="s",
+        capsize=3,
+        label="balanced accuracy",
+    )
+    ax.plot(x, 100 * table["majority_accuracy"], "k--", marker=".", label="majority answer")
+    lo, hi = PAPER_ACCURACY_RANGE
+    ax.axhspan(100 * lo, 100 * hi, color="tab:green", alpha=0.2, label="paper's accuracy")
+    ax.axvline(chosen_m, color="0.5", lw=0.8, ls=":")
+    ax.set_xlabel("objects scattered out to (m): scenes.distance_max_m")
+    ax.set_ylabel("% (mean over actions and splits)")
+    ax.legend(fontsize=8, loc="lower right")
+    return ax
