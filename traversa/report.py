@@ -9,16 +9,13 @@ import json
 import math
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib import patches, transforms
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-from matplotlib import patches, transforms  # noqa: E402
-
-from traversa.config import RobotParams  # noqa: E402
-from traversa.scene import ObjectSpec  # noqa: E402
+from traversa.config import RobotParams
+from traversa.scene import ObjectSpec
 
 SHAPE_COLOURS = {
     "box": "#b5523b",
@@ -38,18 +35,22 @@ def project_root(start: str | Path | None = None) -> Path:
     return here
 
 
-def save_figure(fig, path: str | Path, dpi: int = 110) -> Path:
+def save_figure(fig, path: str | Path, dpi: int = 110) -> None:
+    """Write ``fig`` as PNG; returns nothing, so a notebook cell ending with it shows the
+    figure inline rather than the path (matplotlib picks the notebook's backend itself:
+    the module sets none, which would hide figures from the executed notebooks)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi, bbox_inches="tight")
-    return path
 
 
-def write_json(data, path: str | Path) -> Path:
+def write_json(data, path: str | Path) -> None:
+    """Write ``data`` as indented JSON, atomically (a temp file, then a rename)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(data, indent=2) + "\n")
-    return path
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2) + "\n")
+    tmp.replace(path)
 
 
 def draw_object(ax, o: ObjectSpec, alpha: float = 0.85) -> None:
