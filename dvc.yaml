@@ -134,3 +134,34 @@ stages:
     metrics:
       - reports/metrics/relevant_grids.json:
           cache: false
+
+  generalization_episodes:
+    cmd: traversa generate --params params.yaml --section generalization --quiet
+    deps:
+      - traversa/scene.py
+      - traversa/robot.py
+      - traversa/sim.py
+      - traversa/scanner.py
+      - traversa/features.py
+      - traversa/episodes.py
+      - traversa/dataset.py
+      - traversa/raycast.py
+      - traversa/single_object.py
+    params:
+      - world
+      - robot
+      - actions
+      - scanner
+      - features
+      - generalization.action
+      - generalization.episodes_per_shape
+      - generalization.seed
+      - generalization.out_dir
+      - generalization.chunk_size
+      - generalization.size_min_m
+      - generalization.size_max_m
+      - generalization.gap_min_m
+      - generalization.gap_max_m
+      - generalization.lateral_max_m
+    outs:
+      - data/generalization

@@ -72,3 +72,20 @@ learning:                     # the protocol of Sec. V-A
   spread_seeds: [1, 2, 3, 4, 5]
   curve_sizes: [100, 200, 500, 1000, 2000]
   models_path: data/models/affordances.json
+
+generalization:               # Table I (Sec. V-C): one object ahead, forward action only
+  action: forward
+  episodes_per_shape: 1250    # one dataset per shape: 4 x 1250 episodes
+  seed: 2008
+  workers: 1
+  out_dir: data/generalization
+  chunk_size: 50
+  size_min_m: 0.2
+  size_max_m: 0.4
+  gap_min_m: 0.02             # robot front to the object's footprint circle, along the path
+  gap_max_m: 0.3              # met well before the 0.54 m that forward needs to succeed
+  lateral_max_m: 0.15         # object centre within the robot's 0.33 m wide corridor
+  n_test_per_shape: 250       # held out per shape and split; plays no part in any choice
+  n_relief: 500               # per case, shared equally by the case's shapes
+  n_select: 500
+  split_seeds: [1, 2, 3, 4, 5]

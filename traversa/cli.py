@@ -32,6 +32,8 @@ def _params(path: str | None):
 
 def _cmd_generate(args) -> int:
     params = _params(args.params)
+    if args.section == "generalization":
+        return _generate_generalization(params, args)
     from traversa.episodes import generate  # after the checks: importing Bullet is slow
 
     meta = generate(params, out_dir=args.out, workers=args.workers, progress=not args.quiet)
@@ -39,6 +41,25 @@ def _cmd_generate(args) -> int:
     print("traversable share per action:")
     for name, share in meta["traversable_share"].items():
         print(f"  {name:<10} {share:6.1%}")
+    return 0
+
+
+def _generate_generalization(params, args) -> int:
+    """Table I's datasets: one object ahead, one action, one dataset per shape."""
+    import dataclasses
+
+    from traversa import single_object
+
+    if args.out is not None:
+        g = dataclasses.replace(params.generalization, out_dir=args.out)
+        params = dataclasses.replace(params, generalization=g)
+    metas = single_object.generate_all(params, workers=args.workers, progress=not args.quiet)
+    action = params.generalization.action
+    print(f"{action} action, one object ahead; traversable share per shape:")
+    for shape, meta in metas.items():
+        share = meta["traversable_share"][action]
+        print(f"  {shape:<17} {meta['n_episodes']:>5} episodes {share:6.1%}")
+    print(f"written to {params.generalization.out_dir}/")
     return 0
 
 
@@ -126,9 +147,16 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help=PARAMS_HELP,
     )
-    gen.add_argument("--out", default=None, help="output folder (default: episodes.out_dir)")
     gen.add_argument(
-        "--workers", type=int, default=None, help="processes (default: episodes.workers)"
+        "--section",
+        choices=("episodes", "generalization"),
+        default="episodes",
+        help="episodes: the learning dataset (Sec. V-A); generalization: Table I's "
+        "single-object datasets, one per shape (Sec. V-C)",
+    )
+    gen.add_argument("--out", default=None, help="output folder (default: the section's out_dir)")
+    gen.add_argument(
+        "--workers", type=int, default=None, help="processes (default: the section's workers)"
     )
     gen.add_argument("--quiet", action="store_true", help="no progress bar")
     gen.set_defaults(func=_cmd_generate)

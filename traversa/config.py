@@ -280,6 +280,76 @@ class LearningParams:
         _check(bool(self.models_path), f"{where}.models_path", "must not be empty")
 
 
+@dataclass(frozen=True)
+class GeneralizationParams:
+    """Table I (Sec. V-C): one object ahead of the robot, one action, models trained on
+    subsets of the object types and tested on each type alone.
+
+    One dataset per shape (``episodes_per_shape`` episodes each), so every type has exactly
+    as many episodes. The object lies on the robot's path and within the action's reach, so
+    the physics, not the placement, decides every outcome.
+    """
+
+    action: str = "forward"
+    """The one action tried (the paper: forward only); must be one of ``actions.names``."""
+    episodes_per_shape: int = 1250
+    seed: int = 2008
+    """Root seed; each shape's dataset gets its own child seed of it."""
+    workers: int = 1
+    out_dir: str = "data/generalization"
+    """One sub-folder per shape."""
+    chunk_size: int = 50
+    size_min_m: float = 0.2
+    size_max_m: float = 0.4
+    gap_min_m: float = 0.02
+    """Free distance, along the path, from the robot's front to the object's footprint circle."""
+    gap_max_m: float = 0.3
+    """Kept well below the 0.54 m the forward action needs to succeed, so a blocking object
+    is always met before success."""
+    lateral_max_m: float = 0.15
+    """The object's centre lies within +-this of the path's centre line (robot half-width
+    0.165 m), so the object is on the path."""
+    n_test_per_shape: int = 250
+    """Test episodes of each shape per split; they play no part in any choice."""
+    n_relief: int = 500
+    """Training episodes per case that give the ReliefF weights."""
+    n_select: int = 500
+    """Training episodes per case that choose the weight threshold; the training set of
+    every case is n_relief + n_select episodes, shared equally by the case's shapes."""
+    split_seeds: tuple[int, ...] = (1, 2, 3, 4, 5)
+    """One random split (test sets, training draws) per seed; Table I is mean +- std."""
+
+    def validate(self, where: str) -> None:
+        _check(bool(self.action), f"{where}.action", "must not be empty")
+        _check(self.episodes_per_shape >= 1, f"{where}.episodes_per_shape", "must be >= 1")
+        _check(self.seed >= 0, f"{where}.seed", "must be >= 0")
+        _check(self.workers >= 1, f"{where}.workers", "must be >= 1")
+        _check(bool(self.out_dir), f"{where}.out_dir", "must not be empty")
+        _check(self.chunk_size >= 1, f"{where}.chunk_size", "must be >= 1")
+        _check(self.size_min_m > 0, f"{where}.size_min_m", "must be > 0")
+        _check(self.size_max_m >= self.size_min_m, f"{where}.size_max_m", "must be >= size_min_m")
+        _check(self.gap_min_m >= 0, f"{where}.gap_min_m", "must be >= 0")
+        _check(self.gap_max_m >= self.gap_min_m, f"{where}.gap_max_m", "must be >= gap_min_m")
+        _check(self.lateral_max_m >= 0, f"{where}.lateral_max_m", "must be >= 0")
+        _check(self.n_test_per_shape >= 1, f"{where}.n_test_per_shape", "must be >= 1")
+        _check(self.n_relief >= 2, f"{where}.n_relief", "must be >= 2")
+        _check(self.n_select >= 1, f"{where}.n_select", "must be >= 1")
+        _check(
+            self.episodes_per_shape >= self.n_test_per_shape + self.n_relief + self.n_select,
+            f"{where}.episodes_per_shape",
+            f"{self.episodes_per_shape} is fewer than n_test_per_shape + n_relief + n_select "
+            f"({self.n_test_per_shape + self.n_relief + self.n_select}), which a one-shape "
+            "case needs",
+        )
+        _check(len(self.split_seeds) >= 2, f"{where}.split_seeds", "needs at least two seeds")
+        _check(min(self.split_seeds) >= 0, f"{where}.split_seeds", "seeds must be >= 0")
+        _check(
+            len(set(self.split_seeds)) == len(self.split_seeds),
+            f"{where}.split_seeds",
+            "must be unique",
+        )
+
+
 SHAPES = ("box", "sphere", "cylinder_upright", "cylinder_lying")
 
 
@@ -295,6 +365,7 @@ class Params:
     scenes: SceneParams = field(default_factory=SceneParams)
     episodes: EpisodeParams = field(default_factory=EpisodeParams)
     learning: LearningParams = field(default_factory=LearningParams)
+    generalization: GeneralizationParams = field(default_factory=GeneralizationParams)
 
     def validate(self) -> None:
         for f in dataclasses.fields(self):
@@ -305,6 +376,11 @@ class Params:
             img.rows % g == 0 and img.cols % g == 0,
             "features.grid_px",
             f"{g} does not divide the {img.rows} x {img.cols} range image",
+        )
+        _check(
+            self.generalization.action in self.actions.names,
+            "generalization.action",
+            f"{self.generalization.action!r} is not one of actions.names {list(self.actions.names)}",
         )
 
 

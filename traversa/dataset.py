@@ -50,15 +50,28 @@ class DatasetError(ValueError):
     """A dataset that is missing, truncated, corrupt or made with other parameters."""
 
 
-def fingerprint(params: Params) -> str:
-    """Hash of every parameter that changes the episodes' content (not workers or paths)."""
+def sampler_description(sampler) -> dict:
+    """What identifies a scene sampler (a frozen dataclass): its class and its fields."""
+    if not dataclasses.is_dataclass(sampler):
+        raise TypeError(f"a scene sampler must be a dataclass, got {type(sampler).__name__}")
+    return {"sampler": type(sampler).__name__, **dataclasses.asdict(sampler)}
+
+
+def fingerprint(params: Params, sampler=None) -> str:
+    """Hash of every parameter that changes the episodes' content (not workers or paths).
+
+    With a scene ``sampler`` (see ``episodes.EpisodeRunner``), its description stands in
+    for the ``scenes`` section, which it replaces; without one the hash is as it always was.
+    """
     relevant = {
         "world": dataclasses.asdict(params.world),
         "robot": dataclasses.asdict(params.robot),
         "actions": dataclasses.asdict(params.actions),
         "scanner": dataclasses.asdict(params.scanner),
         "features": dataclasses.asdict(params.features),
-        "scenes": dataclasses.asdict(params.scenes),
+        "scenes": (
+            dataclasses.asdict(params.scenes) if sampler is None else sampler_description(sampler)
+        ),
         "seed": params.episodes.seed,
         "chunk_size": params.episodes.chunk_size,
         "format": FORMAT_VERSION,
@@ -154,7 +167,9 @@ def chunk_is_complete(path: Path, expected_episodes: np.ndarray) -> bool:
     return np.array_equal(data["episode"], expected_episodes)
 
 
-def write_final(out_dir: Path, params: Params, chunks: list[dict], action_names, headings) -> dict:
+def write_final(
+    out_dir: Path, params: Params, chunks: list[dict], action_names, headings, sampler=None
+) -> dict:
     """Merge chunks into the final files; ``meta.json`` last. Returns the metadata."""
     merged = {k: np.concatenate([c[k] for c in chunks]) for k in _CHUNK_KEYS}
     (out_dir / "meta.json").unlink(missing_ok=True)
@@ -192,7 +207,7 @@ def write_final(out_dir: Path, params: Params, chunks: list[dict], action_names,
         "format_version": FORMAT_VERSION,
         "n_episodes": int(n),
         "root_seed": params.episodes.seed,
-        "fingerprint": fingerprint(params),
+        "fingerprint": fingerprint(params, sampler),
         "n_features": int(
             merged["distance_features"].shape[1] + merged["histogram_features"].shape[1]
         ),
@@ -202,6 +217,8 @@ def write_final(out_dir: Path, params: Params, chunks: list[dict], action_names,
             a: round(float(s), 4) for a, s in zip(action_names, share, strict=True)
         },
     }
+    if sampler is not None:
+        meta["scene_sampler"] = sampler_description(sampler)
     atomic_write(out_dir / "meta.json", lambda t: t.write_text(json.dumps(meta, indent=2) + "\n"))
     return meta
 
@@ -228,8 +245,9 @@ class Dataset:
         return self.meta["actions"]
 
 
-def load_dataset(out_dir: str | Path, params: Params) -> Dataset:
-    """Load and check a complete dataset made with ``params``' perception settings."""
+def load_dataset(out_dir: str | Path, params: Params, sampler=None) -> Dataset:
+    """Load and check a complete dataset made with ``params``' perception settings (and
+    with ``sampler``'s scenes, if it was made with a scene sampler)."""
     out_dir = Path(out_dir)
     distance_index, histogram_index = storage_layout(params.scanner, params.features)
     meta_path = out_dir / "meta.json"
@@ -241,7 +259,7 @@ def load_dataset(out_dir: str | Path, params: Params) -> Dataset:
         meta = json.loads(meta_path.read_text())
     except json.JSONDecodeError as exc:
         raise DatasetError(f"{meta_path}: corrupt ({exc.msg})") from None
-    if meta.get("fingerprint") != fingerprint(params):
+    if meta.get("fingerprint") != fingerprint(params, sampler):
         raise DatasetError(
             f"{out_dir}: made with other parameters than the given ones; run `traversa generate`"
         )

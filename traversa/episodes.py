@@ -101,13 +101,25 @@ class EpisodeResult:
 
 
 class EpisodeRunner:
-    """Runs episodes in one reusable world (one Bullet client per runner)."""
+    """Runs episodes in one reusable world (one Bullet client per runner).
 
-    def __init__(self, params: Params):
+    Scenes come from :func:`sample_scene` with ``params.scenes``, or from ``sampler``: a
+    frozen dataclass called as ``sampler(rng) -> list[ObjectSpec]`` (picklable, so worker
+    processes get it; its fields identify the dataset, see ``dataset.fingerprint``).
+    """
+
+    def __init__(self, params: Params, sampler=None):
         self.params = params
+        self.sampler = sampler
         self.actions = make_actions(params.actions)
         self.world = World(params.world, params.robot)
         self._fresh: list[ObjectSpec] | None = None
+
+    def sample(self, rng: np.random.Generator) -> list[ObjectSpec]:
+        """The scene of an episode, drawn from its generator."""
+        if self.sampler is None:
+            return sample_scene(rng, self.params.scenes, self.params.robot)
+        return self.sampler(rng)
 
     def perceive(self, objects: list[ObjectSpec], rng: np.random.Generator):
         """Build the scene and return its range image and features."""
@@ -134,7 +146,7 @@ class EpisodeRunner:
     def run(self, seed: int, record_every: int = 0) -> EpisodeResult:
         """The episode of this seed: its scene, scan, features and every action's outcome."""
         rng = np.random.default_rng(int(seed))
-        objects = sample_scene(rng, self.params.scenes, self.params.robot)
+        objects = self.sample(rng)
         image, vector = self.perceive(objects, rng)
         outcomes = self.try_actions(objects, record_every)
         return EpisodeResult(
@@ -162,9 +174,9 @@ class EpisodeRunner:
 _worker_runner: EpisodeRunner | None = None
 
 
-def _init_worker(params: Params) -> None:
+def _init_worker(params: Params, sampler=None) -> None:
     global _worker_runner
-    _worker_runner = EpisodeRunner(params)
+    _worker_runner = EpisodeRunner(params, sampler)
 
 
 def _run_chunk(task: tuple[int, np.ndarray, np.ndarray, str]) -> tuple[int, int]:
@@ -198,11 +210,14 @@ def generate(
     out_dir: str | Path | None = None,
     workers: int | None = None,
     progress: bool = True,
+    sampler=None,
+    desc: str = "episodes",
 ) -> dict:
     """Make (or finish) the dataset of ``params.episodes``; returns its metadata.
 
     Chunks already on disk from an interrupted run with the same parameters are kept;
-    the result is the same bytes whatever the number of workers.
+    the result is the same bytes whatever the number of workers. ``sampler`` replaces the
+    scenes of ``params.scenes`` (see :class:`EpisodeRunner`); ``desc`` labels the progress bar.
     """
     from tqdm import tqdm
 
@@ -213,7 +228,7 @@ def generate(
     workers = workers or ep.workers
     partial = out / "partial"
     stamp = partial / "fingerprint.txt"
-    fp = dataset.fingerprint(params)
+    fp = dataset.fingerprint(params, sampler)
     if partial.exists() and stamp.exists() and stamp.read_text().strip() != fp:
         raise dataset.DatasetError(
             f"{partial}: left by a run with other parameters; delete it to start afresh"
@@ -232,16 +247,14 @@ def generate(
         else:
             tasks.append((index, ids[lo:hi], seeds[lo:hi], str(path)))
 
-    bar = tqdm(
-        total=ep.n_episodes, initial=done, unit="episode", desc="episodes", disable=not progress
-    )
+    bar = tqdm(total=ep.n_episodes, initial=done, unit="episode", desc=desc, disable=not progress)
     if workers == 1 or len(tasks) <= 1:
-        _init_worker(params)
+        _init_worker(params, sampler)
         for task in tasks:
             bar.update(_run_chunk(task)[1])
     else:
         context = multiprocessing.get_context("spawn")
-        with context.Pool(min(workers, len(tasks)), _init_worker, (params,)) as pool:
+        with context.Pool(min(workers, len(tasks)), _init_worker, (params, sampler)) as pool:
             for _, n in pool.imap_unordered(_run_chunk, tasks):
                 bar.update(n)
     bar.close()
@@ -250,7 +263,7 @@ def generate(
     chunks = [dataset.load_chunk(dataset.chunk_path(partial, i)) for i in range(n_chunks)]
     actions = make_actions(params.actions)
     meta = dataset.write_final(
-        out, params, chunks, [a.name for a in actions], [a.heading_deg for a in actions]
+        out, params, chunks, [a.name for a in actions], [a.heading_deg for a in actions], sampler
     )
     dataset.remove_partial(partial)
     return meta

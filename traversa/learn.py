@@ -32,6 +32,7 @@ __all__ = [
     "fit_min_max",
     "learning_curve",
     "linear_gram",
+    "run_on_split",
     "run_protocol",
     "split_indices",
     "split_spread",
@@ -393,6 +394,24 @@ def run_protocol(features, labels, action_names, params: LearningParams, seed) -
     features, labels, names = _check_inputs(features, labels, action_names)
     split = split_indices(features.shape[0], seed, params.n_test, params.n_relief)
     return _run_on_split(features, labels, names, params, split, seed)
+
+
+def run_on_split(
+    features, labels, action_names, params: LearningParams, split: Split, seed=None
+) -> ProtocolResult:
+    """The paper's protocol on a split made by the caller (Table I makes one per case, with
+    a test set per object type). Only ``params``' ReliefF k, candidate counts and C are
+    used; the test rows are read only to score the final models."""
+    features, labels, names = _check_inputs(features, labels, action_names)
+    parts = [np.asarray(part) for part in split]
+    every = np.concatenate(parts)
+    if every.size and (every.min() < 0 or every.max() >= features.shape[0]):
+        raise ValueError(f"split indices must lie in [0, {features.shape[0]})")
+    if np.unique(every).size != every.size:
+        raise ValueError("the split's parts must be disjoint and without repeats")
+    if parts[0].size < 2 or parts[1].size < 1 or parts[2].size < 1:
+        raise ValueError("a split needs at least 2 ReliefF, 1 selection and 1 test episode")
+    return _run_on_split(features, labels, names, params, Split(*parts), seed)
 
 
 @dataclass(eq=False)
