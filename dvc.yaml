@@ -165,3 +165,43 @@ stages:
       - generalization.lateral_max_m
     outs:
       - data/generalization
+
+  05_generalization:
+    cmd: >-
+      papermill -k python3 --no-progress-bar
+      notebooks/05_generalization.ipynb reports/05_generalization.ipynb
+      -p params_path params.yaml -p reports_dir reports
+    deps:
+      - notebooks/05_generalization.ipynb
+      - data/generalization
+      - traversa/single_object.py
+      - traversa/generalization.py
+      - traversa/dataset.py
+      - traversa/learn.py
+      - traversa/relieff.py
+      - traversa/models.py
+      - traversa/report.py
+    params:
+      - world
+      - robot
+      - actions
+      - scanner
+      - features
+      - generalization
+      - learning.relieff_neighbors
+      - learning.candidate_counts
+      - learning.svm_c
+    outs:
+      - reports/05_generalization.ipynb:
+          cache: false
+      - reports/table1.csv:
+          cache: false
+      - reports/table1.md:
+          cache: false
+      - reports/figures/table1_heatmap.png:
+          cache: false
+      - reports/figures/table1_scenes.png:
+          cache: false
+    metrics:
+      - reports/metrics/generalization.json:
+          cache: false

@@ -21,3 +21,12 @@ learning:
   spread_seeds: [1, 2]
   curve_sizes: [4, 8]
   models_path: data/models/affordances.json
+generalization:
+  episodes_per_shape: 16
+  workers: 1
+  out_dir: data/generalization
+  chunk_size: 8
+  n_test_per_shape: 4
+  n_relief: 6
+  n_select: 6
+  split_seeds: [1, 2]

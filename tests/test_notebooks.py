@@ -71,3 +71,19 @@ def test_03_relevant_grids(workspace):
     metrics = json.loads((reports / "metrics" / "relevant_grids.json").read_text())
     assert len(metrics["actions"]) == 7
     assert (reports / "figures" / "fig4_relevant_grids.png").stat().st_size > 5_000
+
+
+def test_05_generalization(workspace, tiny_params):
+    from traversa.single_object import generate_all
+
+    generate_all(tiny_params, root=workspace, progress=False)
+    execute("05_generalization.ipynb", workspace)
+    reports = workspace / "reports"
+    table = (reports / "table1.csv").read_text().splitlines()
+    assert table[0] == "case,trained_on,box,sphere,cylinder_upright,cylinder_lying"
+    assert len(table) == 16
+    assert "(94.7)" in (reports / "table1.md").read_text()
+    metrics = json.loads((reports / "metrics" / "generalization.json").read_text())
+    assert [c["case"] for c in metrics["cases"]] == list(range(1, 16))
+    for figure in ("table1_heatmap.png", "table1_scenes.png"):
+        assert (reports / "figures" / figure).stat().st_size > 5_000

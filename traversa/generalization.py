@@ -256,3 +256,28 @@ def metrics(result: TableResult, data: GeneralizationData, params: Params) -> di
             for i, m in enumerate(result.mean.itertuples())
         ],
     }
+
+
+def table1_markdown(result: TableResult, data: GeneralizationData, params: Params) -> str:
+    """``reports/table1.md``: Table I, ours (mean +- std over splits) beside the paper's."""
+    g = params.generalization
+    share = data.traversable_share()
+    n_seeds = result.runs["seed"].nunique()
+    lines = [
+        "# Table I: generalization to novel objects (paper Sec. V-C)",
+        "",
+        f"Accuracy (%) of the `{g.action}` model on each test type alone: ours as mean ± std "
+        f"over {n_seeds} random splits, the paper's in brackets. Rows: the types trained on "
+        f"({g.n_relief} ReliefF + {g.n_select} threshold episodes per case, shared equally by "
+        f"the case's types); {g.n_test_per_shape} held-out test episodes per type and split.",
+        "",
+        comparison_table(result).to_markdown(index=False),
+        "",
+        "Traversable share of the test types in our episodes: "
+        + ", ".join(f"{s} {100 * v:.1f}%" for s, v in share.items())
+        + " (the paper's lying cylinders: 46.6%, from its cases 1 and 2).",
+        "",
+        "Made by `notebooks/05_generalization.ipynb` (DVC stage `05_generalization`).",
+        "",
+    ]
+    return "\n".join(lines)

@@ -420,3 +420,66 @@ def relevant_grid_centroids(masks, names, headings, scanner, feats) -> pd.DataFr
             }
         )
     return pd.DataFrame(rows)
+
+
+SHAPE_SHORT = {
+    "box": "box",
+    "sphere": "sphere",
+    "cylinder_upright": "upright cyl.",
+    "cylinder_lying": "lying cyl.",
+}
+
+
+def plot_table1_heatmap(mean: pd.DataFrame, std: pd.DataFrame, paper: pd.DataFrame):
+    """Table I as two heat maps, ours (mean +- std over splits) beside the paper's: rows are
+    the cases (training types), columns the test type, colour the accuracy (%)."""
+    shapes = list(SHAPE_SHORT)
+    rows = [
+        f"{case}: " + ", ".join(SHAPE_SHORT[s] for s in trained.split("+"))
+        for case, trained in zip(mean["case"], mean["trained_on"], strict=True)
+    ]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 7.5), sharey=True)
+    panels = (
+        ("ours: mean ± std over splits", mean[shapes].to_numpy(), std[shapes].to_numpy()),
+        ("paper (Table I)", paper[shapes].to_numpy(), None),
+    )
+    for ax, (title, values, spread) in zip(axes, panels, strict=True):
+        im = ax.imshow(values, cmap="RdYlGn", vmin=0, vmax=100, aspect="auto")
+        for i in range(values.shape[0]):
+            for j in range(values.shape[1]):
+                text = f"{values[i, j]:.1f}"
+                if spread is not None:
+                    text += f"\n±{spread[i, j]:.1f}"
+                ax.text(j, i, text, ha="center", va="center", fontsize=7)
+        ax.set_xticks(range(len(shapes)), [SHAPE_SHORT[s] for s in shapes])
+        ax.xaxis.tick_top()
+        ax.set_title(title, pad=24)
+        ax.set_yticks(range(len(rows)), rows, fontsize=8)
+    axes[0].set_ylabel("trained on")
+    fig.colorbar(im, ax=axes, fraction=0.03, label="accuracy on the test type (%)")
+    return fig
+
+
+def plot_single_object_scenes(episodes: pd.DataFrame, labels, robot: RobotParams, per_shape=40):
+    """Table I's scenes, top-down: the first ``per_shape`` objects of each shape over the
+    robot at the origin; outlined green where the forward action was afforded, red if not."""
+    from traversa.scene import scene_from_dict
+
+    shapes = list(SHAPE_SHORT)
+    fig, axes = plt.subplots(1, len(shapes), figsize=(3.2 * len(shapes), 3.4), sharey=True)
+    labels = np.asarray(labels, dtype=bool)
+    for ax, shape in zip(axes, shapes, strict=True):
+        rows = np.flatnonzero(episodes["shape"].to_numpy() == shape)[:per_shape]
+        for i in rows:
+            (o,) = scene_from_dict(json.loads(episodes["scene"].iloc[i]))
+            draw_object(ax, o, alpha=0.15)
+            ax.plot(o.x, o.y, "o", ms=3, color="tab:green" if labels[i] else "tab:red")
+        draw_robot(ax, robot)
+        ax.set_title(f"{SHAPE_SHORT[shape]}: {labels[rows].mean():.0%} afforded", fontsize=9)
+        ax.set_xlim(-0.3, 1.2)
+        ax.set_ylim(-0.55, 0.55)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m), forward")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("y (m), left")
+    return fig
