@@ -1,6 +1,7 @@
 """The command line: documented outputs, and one clear line plus exit 2 on bad input."""
 
 import json
+import re
 import subprocess
 import sys
 
@@ -90,3 +91,32 @@ def test_generate_makes_a_dataset(tmp_path, tiny_params):
     assert f"{n} episodes, 975 features each" in proc.stdout  # 5 x 5 grids of 39
     assert "forward" in proc.stdout
     assert json.loads((out / "meta.json").read_text())["n_episodes"] == n
+
+
+def test_generate_the_generalization_datasets(tmp_path, tiny_params):
+    from tests.conftest import TINY_PARAMS
+
+    out = tmp_path / "generalization"
+    proc = run_cli(
+        "generate", "--params", str(TINY_PARAMS), "--section", "generalization",
+        "--out", str(out), "--quiet",
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    n = tiny_params.generalization.episodes_per_shape
+    assert re.search(rf"box +{n} episodes +0\.0%", proc.stdout)
+    assert re.search(rf"sphere +{n} episodes +100\.0%", proc.stdout)
+    for shape in ("box", "sphere", "cylinder_upright", "cylinder_lying"):
+        meta = json.loads((out / shape / "meta.json").read_text())
+        assert meta["actions"] == ["forward"] and meta["scene_sampler"]["shape"] == shape
+
+
+def test_generalization_with_bad_params_writes_nothing(tmp_path):
+    params = tmp_path / "params.yaml"
+    params.write_text("generalization:\n  action: jump\n")
+    out = tmp_path / "generalization"
+    proc = run_cli(
+        "generate", "--params", str(params), "--section", "generalization", "--out", str(out)
+    )
+    assert proc.returncode == 2
+    assert "generalization.action: 'jump' is not one of actions.names" in proc.stderr
+    assert not out.exists()

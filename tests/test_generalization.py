@@ -177,6 +177,10 @@ def test_table_is_deterministic_and_shaped_like_the_papers(data, tiny_params):
     assert set(metrics["pattern"]["one_class_cases"]) >= {1, 2, 3, 6}
     assert len(metrics["cases"]) == 15
     assert not math.isnan(metrics["mean_abs_difference_to_paper_pct_points"])
+    band = generalization.lying_cylinder_band(data)
+    assert band["episodes"].sum() == tiny_params.generalization.episodes_per_shape
+    shares = band["traversable_share"].dropna()
+    assert ((0 <= shares) & (shares <= 1)).all()
     text = generalization.table1_markdown(first, data, tiny_params)
     assert "(53.4)" in text and "± " in text
 

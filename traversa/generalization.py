@@ -10,6 +10,7 @@ test set per type, and the table beside the paper's.
 from __future__ import annotations
 
 import itertools
+import json
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,6 +25,7 @@ __all__ = [
     "PAPER_TABLE1",
     "TableResult",
     "comparison_table",
+    "lying_cylinder_band",
     "metrics",
     "paper_table",
     "pattern",
@@ -238,6 +240,7 @@ def metrics(result: TableResult, data: GeneralizationData, params: Params) -> di
         "split_seeds": list(g.split_seeds),
         "mean_abs_difference_to_paper_pct_points": round(float(diff.mean()), 2),
         "pattern": pattern(result, data),
+        "lying_cylinder_band": lying_cylinder_band(data).round(4).to_dict(orient="records"),
         "cases": [
             {
                 "case": int(m.case),
@@ -273,7 +276,7 @@ def table1_markdown(result: TableResult, data: GeneralizationData, params: Param
         "",
         comparison_table(result).to_markdown(index=False),
         "",
-        "Traversable share of the test types in our episodes: "
+        "Traversable share of each type over all its episodes: "
         + ", ".join(f"{s} {100 * v:.1f}%" for s, v in share.items())
         + " (the paper's lying cylinders: 46.6%, from its cases 1 and 2).",
         "",
@@ -281,3 +284,25 @@ def table1_markdown(result: TableResult, data: GeneralizationData, params: Param
         "",
     ]
     return "\n".join(lines)
+
+
+def lying_cylinder_band(data: GeneralizationData, bin_deg: float = 15.0) -> pd.DataFrame:
+    """Traversable share of the lying cylinders by the angle between their axis and the
+    normal to the push (|yaw - 90| deg): where the physics lets them roll."""
+    rows = data.indices("cylinder_lying")
+    scenes = data.episodes["scene"].to_numpy()[rows]
+    yaw = np.array([json.loads(s)["objects"][0]["yaw_deg"] for s in scenes])
+    edges = np.arange(0.0, 90.0 + bin_deg, bin_deg)
+    which = np.clip(np.digitize(np.abs(yaw - 90.0), edges) - 1, 0, len(edges) - 2)
+    labels = data.labels[rows]
+    bins = range(len(edges) - 1)
+    return pd.DataFrame(
+        {
+            "off_axis_deg": [f"{edges[b]:.0f}-{edges[b + 1]:.0f}" for b in bins],
+            "episodes": [int(np.sum(which == b)) for b in bins],
+            "traversable_share": [
+                float(labels[which == b].mean()) if np.any(which == b) else float("nan")
+                for b in bins
+            ],
+        }
+    )

@@ -475,7 +475,9 @@ def plot_single_object_scenes(episodes: pd.DataFrame, labels, robot: RobotParams
             draw_object(ax, o, alpha=0.15)
             ax.plot(o.x, o.y, "o", ms=3, color="tab:green" if labels[i] else "tab:red")
         draw_robot(ax, robot)
-        ax.set_title(f"{SHAPE_SHORT[shape]}: {labels[rows].mean():.0%} afforded", fontsize=9)
+        ax.set_title(
+            f"{SHAPE_SHORT[shape]}: {labels[rows].mean():.0%} of {rows.size} afforded", fontsize=9
+        )
         ax.set_xlim(-0.3, 1.2)
         ax.set_ylim(-0.55, 0.55)
         ax.set_aspect("equal")
