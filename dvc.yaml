@@ -180,3 +180,74 @@ stages:
     metrics:
       - reports/metrics/relevant_grids.json:
           cache: false
+
+  generalization_episodes:
+    cmd: traversa generate --params params.yaml --section generalization --quiet
+    deps:
+      - traversa/scene.py
+      - traversa/robot.py
+      - traversa/sim.py
+      - traversa/scanner.py
+      - traversa/features.py
+      - traversa/episodes.py
+      - traversa/dataset.py
+      - traversa/raycast.py
+      - traversa/single_object.py
+    params:
+      - world
+      - robot
+      - actions
+      - scanner
+      - features
+      - generalization.action
+      - generalization.episodes_per_shape
+      - generalization.seed
+      - generalization.out_dir
+      - generalization.chunk_size
+      - generalization.size_min_m
+      - generalization.size_max_m
+      - generalization.gap_min_m
+      - generalization.gap_max_m
+      - generalization.lateral_max_m
+    outs:
+      - data/generalization
+
+  05_generalization:
+    cmd: >-
+      papermill -k python3 --no-progress-bar
+      notebooks/05_generalization.ipynb reports/05_generalization.ipynb
+      -p params_path params.yaml -p reports_dir reports
+    deps:
+      - notebooks/05_generalization.ipynb
+      - data/generalization
+      - traversa/single_object.py
+      - traversa/generalization.py
+      - traversa/dataset.py
+      - traversa/learn.py
+      - traversa/relieff.py
+      - traversa/models.py
+      - traversa/report.py
+    params:
+      - world
+      - robot
+      - actions
+      - scanner
+      - features
+      - generalization
+      - learning.relieff_neighbors
+      - learning.candidate_counts
+      - learning.svm_c
+    outs:
+      - reports/05_generalization.ipynb:
+          cache: false
+      - reports/table1.csv:
+          cache: false
+      - reports/table1.md:
+          cache: false
+      - reports/figures/table1_heatmap.png:
+          cache: false
+      - reports/figures/table1_scenes.png:
+          cache: false
+    metrics:
+      - reports/metrics/generalization.json:
+          cache: false

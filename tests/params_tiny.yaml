@@ -28,3 +28,13 @@ scene_sweep:
   n_episodes: 12
   seeds: [1]
   out_dir: data/scene_sweep
+
+generalization:
+  episodes_per_shape: 16
+  workers: 1
+  out_dir: data/generalization
+  chunk_size: 8
+  n_test_per_shape: 4
+  n_relief: 6
+  n_select: 6
+  split_seeds: [1, 2]
