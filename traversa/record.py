@@ -125,7 +125,7 @@ def rest_states(objects: Sequence[ObjectSpec]) -> np.ndarray:
     for o in objects:
         quat = _yaw_quaternion(math.radians(o.yaw_deg))
         z = o.height() / 2.0
-        if o.shape == "cylinder_lying":
+        if o.shape in ("cylinder_lying", "bin_lying"):
             quat = _quat_mul(
                 quat, np.array([0.0, math.sin(math.pi / 4), 0.0, math.cos(math.pi / 4)])
             )
@@ -136,7 +136,10 @@ def rest_states(objects: Sequence[ObjectSpec]) -> np.ndarray:
 def _object_shape(spec: ObjectSpec) -> rr.AsComponents:
     half = spec.size / 2.0
     if spec.shape == "box":
-        return rr.Boxes3D(half_sizes=[[half] * 3], colors=[_OBJECT_COLOR], fill_mode="solid")
+        halves = [e / 2.0 for e in spec.box_extents]
+        return rr.Boxes3D(half_sizes=[halves], colors=[_OBJECT_COLOR], fill_mode="solid")
+    if spec.shape in ("bin_upright", "bin_lying"):  # hollow in the physics; a wireframe here
+        return rr.Cylinders3D(lengths=[spec.cylinder_length], radii=[half], colors=[_OBJECT_COLOR])
     if spec.shape == "sphere":
         return rr.Ellipsoids3D(half_sizes=[[half] * 3], colors=[_OBJECT_COLOR], fill_mode="solid")
     if spec.shape in ("cylinder_upright", "cylinder_lying"):
@@ -369,6 +372,74 @@ def record_episode(
             rec.log(LOG, rr.TextLog(_outcome_text(action, outcome, label), level=level))
             t0 += max(action.duration_s, float(traj[-1, 0])) + _RESET_GAP_S
     return path
+
+
+def record_placements(
+    path: str | Path,
+    results: Sequence,
+    clouds: Sequence[np.ndarray],
+    actions: Sequence[Action],
+    robot_params: RobotParams,
+    *,
+    ray_m: float = 0.6,
+    max_points: int = MAX_CLOUD_POINTS,
+) -> Path:
+    """Sim-to-real placements (``sim_to_real.PlacementResult``), one per step: the objects
+    as scanned, the scan, an arrow per action the models afford (green if the physics
+    agrees, red if not; eliminated actions as short grey arrows, red if the physics
+    afforded them), each action's run coloured by its outcome, and a text line of all."""
+    if len(results) != len(clouds):
+        raise ValueError(f"got {len(results)} placements but {len(clouds)} clouds")
+    with open_recording(path) as rec:
+        log_robot_shape(rec, robot_params)
+        for k, (result, cloud) in enumerate(zip(results, clouds, strict=True)):
+            set_time(rec, k, float(k))
+            rec.log(OBJECTS, rr.Clear(recursive=True))
+            rec.log(TRAJECTORIES, rr.Clear(recursive=True))
+            for i, spec in enumerate(result.scan_objects):
+                rec.log(object_entity(i, spec), _object_shape(spec))
+            log_object_poses(rec, result.scan_objects, rest_states(result.scan_objects))
+            log_robot_pose(rec, (0.0, 0.0, 0.0))
+            log_scan(rec, result.image, cloud, max_points)
+            vectors, colours, lines = [], [], []
+            for a, predicted, truth, value in zip(
+                actions, result.predicted, result.truth, result.decisions, strict=True
+            ):
+                h = math.radians(a.heading_deg)
+                length = ray_m if predicted else 0.3 * ray_m
+                vectors.append([length * math.cos(h), length * math.sin(h), 0.0])
+                if predicted == truth:
+                    colours.append(_SUCCESS_COLOR if predicted else (150, 150, 150))
+                else:
+                    colours.append(_FAILURE_COLOR)
+                lines.append(
+                    f"{a.name}: model {'affords' if predicted else 'eliminates'} "
+                    f"({value:+.2f}), physics {'success' if truth else 'failure'}"
+                )
+            rec.log(
+                f"{WORLD}/predictions",
+                rr.Arrows3D(
+                    origins=[[0.0, 0.0, _TRAJECTORY_Z_M]] * len(vectors),
+                    vectors=vectors,
+                    colors=colours,
+                    labels=[a.name for a in actions],
+                ),
+            )
+            for a, outcome in zip(actions, result.outcomes, strict=True):
+                if len(outcome.trajectory):
+                    poses = np.vstack([[0.0, 0.0], outcome.trajectory[:, 1:3]])
+                    log_trajectory(rec, a.name, poses, outcome.success)
+            p = result.placement
+            rec.log(
+                LOG,
+                rr.TextLog(
+                    f"{result.world} world, {p.kind} at {p.distance_m:.2f} m, "
+                    f"{p.bearing_deg:+.0f} deg, tilt {result.tilt_deg[0]:+.2f}/"
+                    f"{result.tilt_deg[1]:+.2f} deg: " + "; ".join(lines),
+                    level=rr.TextLogLevel.INFO,
+                ),
+            )
+    return Path(path)
 
 
 # -- reading back -----------------------------------------------------------------------

@@ -5,6 +5,7 @@ Every function returns a matplotlib figure or a pandas table; saving is the call
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -25,6 +26,8 @@ SHAPE_COLOURS = {
     "sphere": "#3b7bb5",
     "cylinder_upright": "#8a5ab5",
     "cylinder_lying": "#3ba37a",
+    "bin_upright": "#6b6b6b",
+    "bin_lying": "#9a9a9a",
 }
 
 
@@ -58,8 +61,12 @@ def draw_object(ax, o: ObjectSpec, alpha: float = 0.85) -> None:
     if o.shape in ("sphere", "cylinder_upright"):
         ax.add_patch(patches.Circle((o.x, o.y), o.size / 2, color=colour, alpha=alpha))
         return
+    if o.shape == "bin_upright":  # an open top: a ring
+        ring = patches.Circle((o.x, o.y), o.size / 2, fill=False, color=colour, lw=1.5)
+        ax.add_patch(ring)
+        return
     if o.shape == "box":
-        w, h = o.size, o.size
+        w, h = o.box_extents[:2]
     else:
         w, h = o.cylinder_length, o.size
     rect = patches.Rectangle((-w / 2, -h / 2), w, h, color=colour, alpha=alpha)
@@ -420,3 +427,95 @@ def relevant_grid_centroids(masks, names, headings, scanner, feats) -> pd.DataFr
             }
         )
     return pd.DataFrame(rows)
+
+
+# -- Sec. V-D / Fig. 6: afforded and eliminated actions per placement -------------------
+
+AGREE_COLOUR, DISAGREE_COLOUR = "tab:green", "tab:red"
+
+
+def _fig6_panel(ax, placement, rows, robot: RobotParams, ray_m: float, limits) -> None:
+    """One placement, the robot facing up (plot x = -y, plot y = x): robot, object, and a
+    ray per action the models afford (solid) or eliminate (a short dotted stub); green
+    where the physics agrees, red where not."""
+    for o in placement.objects:
+        draw_object(ax, dataclasses.replace(o, x=-o.y, y=o.x, yaw_deg=o.yaw_deg + 90.0))
+    draw_robot(ax, robot, pose=(0.0, 0.0, math.pi / 2))
+    for r in rows.itertuples():
+        h = math.radians(r.heading_deg + 90.0)
+        colour = AGREE_COLOUR if r.predicted == r.truth else DISAGREE_COLOUR
+        length, style = (ray_m, "-") if r.predicted else (0.4 * ray_m, ":")
+        ax.plot([0, length * math.cos(h)], [0, length * math.sin(h)], style, color=colour, lw=1.4)
+    ax.set_xlim(*limits[0])
+    ax.set_ylim(*limits[1])
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def plot_fig6(rows: pd.DataFrame, placements, robot: RobotParams, worlds, kinds, ray_m=0.6):
+    """A block of panels per (kind, world): rows are distances (far at the top), columns
+    bearings (left, +, on the left), the robot facing up in each panel. Rows of ``rows``
+    for one repeat only (the first draw of a reality placement); ``placements`` is the
+    list the rows' ``placement`` indices point into."""
+    rows = rows[rows["repeat"] == 0]
+    grid = {}
+    for i, p in enumerate(placements):
+        if p.kind in kinds:
+            grid.setdefault(p.kind, []).append((i, p))
+    mine = [p for items in grid.values() for _, p in items]
+    distances = sorted({p.distance_m for p in mine}, reverse=True)
+    bearings = sorted({p.bearing_deg for p in mine}, reverse=True)
+    reach = max(distances) + 0.3
+    side = max(abs(d * math.sin(math.radians(b))) for d in distances for b in bearings) + 0.3
+    side = max(side, 0.7)
+    limits = ((-side, side), (-0.35, reach))
+    n_r, n_c = len(distances), len(bearings)
+    block_rows, block_cols = len(kinds), len(worlds)
+    panel_w = 0.95
+    panel_h = panel_w * (reach + 0.35) / (2 * side)
+    fig = plt.figure(
+        figsize=(panel_w * n_c * block_cols + 0.8, (panel_h * n_r + 0.6) * block_rows + 0.6)
+    )
+    outer = fig.add_gridspec(block_rows, block_cols, wspace=0.12, hspace=0.35)
+    for bi, kind in enumerate(kinds):
+        for bj, world in enumerate(worlds):
+            inner = outer[bi, bj].subgridspec(n_r, n_c, wspace=0.04, hspace=0.04)
+            here = rows[(rows["world"] == world) & (rows["kind"] == kind)]
+            right = float((here["predicted"] == here["truth"]).mean()) if len(here) else math.nan
+            for i, p in grid.get(kind, []):
+                r, c = distances.index(p.distance_m), bearings.index(p.bearing_deg)
+                ax = fig.add_subplot(inner[r, c])
+                _fig6_panel(ax, p, here[here["placement"] == i], robot, ray_m, limits)
+                if c == 0:
+                    ax.set_ylabel(f"{p.distance_m:.2f} m", fontsize=7)
+                if r == n_r - 1:
+                    ax.set_xlabel(f"{p.bearing_deg:+.0f}°", fontsize=7)
+            top = fig.add_subplot(outer[bi, bj], frameon=False)
+            top.set_xticks([])
+            top.set_yticks([])
+            top.set_title(
+                f"{kind.replace('_', ' ')}\n{world} world: {right:.0%} of actions right",
+                fontsize=8,
+            )
+    handles = [
+        plt.Line2D([], [], color=AGREE_COLOUR, label="afforded, physics agrees"),
+        plt.Line2D([], [], color=DISAGREE_COLOUR, label="afforded, physics: not"),
+        plt.Line2D([], [], color=AGREE_COLOUR, ls=":", label="eliminated, physics agrees"),
+        plt.Line2D([], [], color=DISAGREE_COLOUR, ls=":", label="eliminated, physics: afforded"),
+    ]
+    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
+    return fig
+
+
+def plot_accuracy_by_action(table: pd.DataFrame, ax=None):
+    """Per action, accuracy in each world (bars), over every placement of a group."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 3.2))
+    mine = table[(table["kind"] == "all")]
+    wide = mine.pivot_table(index="action", columns="world", values="accuracy", sort=False)
+    wide.plot.bar(ax=ax, rot=30)
+    ax.set_ylim(0, 1)
+    ax.set_ylabel("accuracy")
+    ax.grid(axis="y", alpha=0.3)
+    return ax

@@ -2,6 +2,11 @@
 
 The robot always starts at the origin facing +x; a scene lists objects in that frame
 (metres, degrees). ``size`` is a box's edge or a sphere's or cylinder's diameter.
+
+Beyond the training shapes, scenes may hold objects never seen in training (Sec. V-D's
+office objects): trash bins (open-top hollow cylinders, upright or lying) and boxes of
+three extents. Their extra fields are opt-in: an object without them reads and writes
+exactly the keys it always had.
 """
 
 from __future__ import annotations
@@ -12,6 +17,18 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from traversa.config import SHAPES
+
+#: Shapes that scenes may hold but the training sampler never draws: a trash bin is an
+#: open-top hollow cylinder of outer diameter ``size`` and height ``length``, with a
+#: wall and a bottom ``BIN_WALL_M`` thick.
+NOVEL_SHAPES = ("bin_upright", "bin_lying")
+ALL_SHAPES = SHAPES + NOVEL_SHAPES
+#: Wall and bottom thickness of a trash bin (a thin plastic or sheet-metal bin).
+BIN_WALL_M = 0.01
+_CYLINDRICAL = ("cylinder_upright", "cylinder_lying", "bin_upright", "bin_lying")
+_LYING = ("cylinder_lying", "bin_lying")
+#: Optional fields, written only when set, so old scenes keep their exact JSON.
+_OPTIONAL = ("length", "extents", "mass_kg", "friction")
 
 
 class SceneError(ValueError):
@@ -24,7 +41,9 @@ class ObjectSpec:
 
     ``yaw_deg`` turns the object about the vertical; for a lying cylinder it is the
     direction of its axis from +x (0: the robot driving forward pushes it along its axis,
-    90: across it, so it can roll). ``length`` is a cylinder's length (default: ``size``).
+    90: across it, so it can roll). ``length`` is a cylinder's or bin's length (default:
+    ``size``). Opt-in: ``extents`` (x, y, z) makes a box of three edges (``size`` is then
+    their maximum); ``mass_kg`` and ``friction`` override the world's shared material.
     """
 
     shape: str
@@ -33,28 +52,42 @@ class ObjectSpec:
     y: float
     yaw_deg: float = 0.0
     length: float | None = None
+    extents: tuple[float, float, float] | None = None
+    mass_kg: float | None = None
+    friction: float | None = None
 
     @property
     def cylinder_length(self) -> float:
         return self.size if self.length is None else self.length
 
+    @property
+    def box_extents(self) -> tuple[float, float, float]:
+        """A box's edges along its own x, y, z (a cube's are all ``size``)."""
+        return self.extents if self.extents is not None else (self.size,) * 3
+
     def footprint_radius(self) -> float:
         """Radius of a circle on the floor that contains the object's footprint."""
         if self.shape == "box":
-            return self.size / math.sqrt(2.0)
-        if self.shape == "cylinder_lying":
+            ex, ey, _ = self.box_extents
+            return math.hypot(ex, ey) / 2.0
+        if self.shape in _LYING:
             return math.hypot(self.size, self.cylinder_length) / 2.0
         return self.size / 2.0
 
     def height(self) -> float:
-        if self.shape == "cylinder_upright":
+        if self.shape in ("cylinder_upright", "bin_upright"):
             return self.cylinder_length
+        if self.shape == "box":
+            return self.box_extents[2]
         return self.size
 
     def to_dict(self) -> dict:
         d = asdict(self)
-        if d["length"] is None:
-            del d["length"]
+        for key in _OPTIONAL:
+            if d[key] is None:
+                del d[key]
+        if "extents" in d:
+            d["extents"] = list(d["extents"])
         return d
 
 
@@ -69,7 +102,21 @@ def _number(obj: dict, key: str, where: str, *, positive: bool = False) -> float
     return float(value)
 
 
-_OBJECT_KEYS = {"shape", "size", "x", "y", "yaw_deg", "length"}
+_OBJECT_KEYS = {"shape", "size", "x", "y", "yaw_deg", *_OPTIONAL}
+
+
+def _extents(obj: dict, where: str) -> tuple[float, float, float]:
+    value = obj["extents"]
+    if not isinstance(value, list | tuple) or len(value) != 3:
+        raise SceneError(f"{where}.extents: expected a list of 3 numbers, got {value!r}")
+    out = []
+    for k, v in enumerate(value):
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise SceneError(f"{where}.extents[{k}]: expected a finite number, got {v!r}")
+        if not 0 < v <= 5.0:
+            raise SceneError(f"{where}.extents[{k}]: must be in (0, 5] m, got {v!r}")
+        out.append(float(v))
+    return tuple(out)
 
 
 def object_from_dict(obj: dict, where: str) -> ObjectSpec:
@@ -80,16 +127,37 @@ def object_from_dict(obj: dict, where: str) -> ObjectSpec:
     if unknown:
         raise SceneError(f"{where}: unknown key {unknown[0]!r}; known: {sorted(_OBJECT_KEYS)}")
     shape = obj.get("shape")
-    if shape not in SHAPES:
-        raise SceneError(f"{where}.shape: {shape!r} is not one of {list(SHAPES)}")
-    size = _number(obj, "size", where, positive=True)
+    if shape not in ALL_SHAPES:
+        raise SceneError(f"{where}.shape: {shape!r} is not one of {list(ALL_SHAPES)}")
+    extents = None
+    if "extents" in obj:
+        if shape != "box":
+            raise SceneError(f"{where}.extents: only boxes have extents")
+        extents = _extents(obj, where)
+        if "size" in obj and _number(obj, "size", where) != max(extents):
+            raise SceneError(f"{where}.size: a box with extents has size max(extents) or none")
+        size = max(extents)
+    else:
+        size = _number(obj, "size", where, positive=True)
     if size > 5.0:
         raise SceneError(f"{where}.size: {size} m is larger than 5 m")
     length = None
     if "length" in obj:
         length = _number(obj, "length", where, positive=True)
-        if shape not in ("cylinder_upright", "cylinder_lying"):
-            raise SceneError(f"{where}.length: only cylinders have a length")
+        if shape not in _CYLINDRICAL:
+            raise SceneError(f"{where}.length: only cylinders and bins have a length")
+    if shape in NOVEL_SHAPES and (size <= 4 * BIN_WALL_M or (length or size) <= 2 * BIN_WALL_M):
+        raise SceneError(f"{where}.size: a bin must be wider than {4 * BIN_WALL_M} m")
+    mass = None
+    if "mass_kg" in obj:
+        mass = _number(obj, "mass_kg", where, positive=True)
+        if mass > 1000.0:
+            raise SceneError(f"{where}.mass_kg: {mass} kg is more than 1000 kg")
+    friction = None
+    if "friction" in obj:
+        friction = _number(obj, "friction", where)
+        if not 0.0 <= friction <= 10.0:
+            raise SceneError(f"{where}.friction: must be in [0, 10], got {friction!r}")
     yaw = _number(obj, "yaw_deg", where) if "yaw_deg" in obj else 0.0
     return ObjectSpec(
         shape=shape,
@@ -98,6 +166,9 @@ def object_from_dict(obj: dict, where: str) -> ObjectSpec:
         y=_number(obj, "y", where),
         yaw_deg=yaw,
         length=length,
+        extents=extents,
+        mass_kg=mass,
+        friction=friction,
     )
 
 

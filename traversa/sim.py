@@ -20,7 +20,7 @@ import numpy as np
 from traversa import raycast
 from traversa.config import RobotParams, WorldParams
 from traversa.robot import Action
-from traversa.scene import ObjectSpec
+from traversa.scene import BIN_WALL_M, ObjectSpec
 
 
 @contextlib.contextmanager
@@ -58,6 +58,9 @@ _POSITION_GAIN = 4.0
 _YAW_GAIN = 4.0
 _VELOCITY_TAU = 0.05
 _MAX_YAW_RATE = 3.0
+#: Wall segments of a trash bin's compound shape: with the bottom, pybullet's limit of 16
+#: children per compound (MAX_COMPOUND_COLLISION_SHAPES; more are silently dropped).
+_BIN_SEGMENTS = 15
 
 
 @dataclass
@@ -171,9 +174,22 @@ class World:
         b, w = self._bullet, self.params
         yaw = math.radians(o.yaw_deg)
         quat = _yaw_quaternion(yaw)
-        if o.shape == "box":
+        inertia = None
+        if o.shape == "box" and o.extents is not None:
+            shape = b.createCollisionShape(
+                pybullet.GEOM_BOX, halfExtents=[e / 2 for e in o.extents]
+            )
+            z = o.extents[2] / 2
+        elif o.shape == "box":
             shape = b.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[o.size / 2] * 3)
             z = o.size / 2
+        elif o.shape in ("bin_upright", "bin_lying"):
+            shape, inertia = self._bin_shape(o)
+            z = o.cylinder_length / 2 if o.shape == "bin_upright" else o.size / 2
+            if o.shape == "bin_lying":
+                quat = b.multiplyTransforms(
+                    [0, 0, 0], quat, [0, 0, 0], b.getQuaternionFromEuler([0, math.pi / 2, 0])
+                )[1]
         elif o.shape == "sphere":
             shape = b.createCollisionShape(pybullet.GEOM_SPHERE, radius=o.size / 2)
             z = o.size / 2
@@ -190,16 +206,19 @@ class World:
             quat = b.multiplyTransforms(
                 [0, 0, 0], quat, [0, 0, 0], b.getQuaternionFromEuler([0, math.pi / 2, 0])
             )[1]
+        mass = w.object_mass_kg if o.mass_kg is None else o.mass_kg
         body = b.createMultiBody(
-            baseMass=w.object_mass_kg,
+            baseMass=mass,
             baseCollisionShapeIndex=shape,
             basePosition=[o.x, o.y, z],
             baseOrientation=quat,
         )
+        if inertia is not None:
+            b.changeDynamics(body, -1, localInertiaDiagonal=[mass * i for i in inertia])
         b.changeDynamics(
             body,
             -1,
-            lateralFriction=w.object_friction,
+            lateralFriction=w.object_friction if o.friction is None else o.friction,
             rollingFriction=w.object_rolling_friction,
             spinningFriction=w.object_rolling_friction,
             restitution=0.0,
@@ -209,6 +228,34 @@ class World:
             | pybullet.ACTIVATION_STATE_SLEEP,
         )
         return body
+
+    def _bin_shape(self, o: ObjectSpec) -> tuple[int, tuple[float, float, float]]:
+        """An open-top hollow cylinder as one compound: ``_BIN_SEGMENTS`` thin wall boxes
+        on a ring and a bottom disc, axis along local z, centred at the body's origin.
+
+        Bullet gives a compound the inertia of its bounding box; a bin's is a thin tube's
+        (plus the disc), so the per-kilogram inertia diagonal is returned to be set.
+        """
+        b = self._bullet
+        r, h, t = o.size / 2, o.cylinder_length, BIN_WALL_M
+        n = _BIN_SEGMENTS
+        # Segments touch at their outer corners: a polygon circumscribing the outer circle.
+        half_width = r * math.tan(math.pi / n)
+        angles = [2 * math.pi * k / n for k in range(n)]
+        mid = r - t / 2
+        shape = b.createCollisionShapeArray(
+            shapeTypes=[pybullet.GEOM_BOX] * n + [pybullet.GEOM_CYLINDER],
+            halfExtents=[[t / 2, half_width, h / 2]] * n + [[0.0, 0.0, 0.0]],
+            radii=[0.0] * n + [r - t],
+            lengths=[0.0] * n + [t],
+            collisionFramePositions=[[mid * math.cos(a), mid * math.sin(a), 0.0] for a in angles]
+            + [[0.0, 0.0, -h / 2 + t / 2]],
+            collisionFrameOrientations=[_yaw_quaternion(a) for a in angles]
+            + [(0.0, 0.0, 0.0, 1.0)],
+        )
+        # Per kg: the tube's I_axis = r^2, I_across = r^2 / 2 + h^2 / 12 (bottom neglected).
+        across = r * r / 2 + h * h / 12
+        return shape, (across, across, r * r)
 
     # -- sensing ------------------------------------------------------------------
 
@@ -319,6 +366,16 @@ class World:
         b = self._bullet
         rows = [sum(b.getBasePositionAndOrientation(i), ()) for i in self.object_ids]
         return np.array(rows, dtype=np.float64).reshape(len(self.object_ids), 7)
+
+    def object_dynamics(self, index: int) -> dict:
+        """Mass, friction and inertia Bullet holds for scene object ``index`` (for checks)."""
+        info = self._bullet.getDynamicsInfo(self.object_ids[index], -1)
+        return {
+            "mass_kg": info[0],
+            "friction": info[1],
+            "inertia": tuple(info[2]),
+            "rolling_friction": info[6],
+        }
 
     def _touching(self) -> set[int]:
         found = set()
