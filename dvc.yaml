@@ -134,3 +134,55 @@ stages:
     metrics:
       - reports/metrics/relevant_grids.json:
           cache: false
+
+  06_sim_to_real:
+    cmd: >-
+      papermill -k python3 --no-progress-bar
+      notebooks/06_sim_to_real.ipynb reports/06_sim_to_real.ipynb
+      -p params_path params.yaml -p reports_dir reports
+    deps:
+      - notebooks/06_sim_to_real.ipynb
+      - data/models
+      - traversa/reality.py
+      - traversa/sim_to_real.py
+      - traversa/sim.py
+      - traversa/raycast.py
+      - traversa/scanner.py
+      - traversa/scene.py
+      - traversa/robot.py
+      - traversa/features.py
+      - traversa/models.py
+      - traversa/report.py
+      - traversa/record.py
+    params:                   # the models' fingerprint covers the dataset's sections
+      - world
+      - robot
+      - actions
+      - scanner
+      - features
+      - scenes
+      - episodes.seed
+      - episodes.chunk_size
+      - learning
+      - reality
+      - sim_to_real
+    outs:
+      - reports/06_sim_to_real.ipynb:
+          cache: false
+      - reports/figures/fig6_sim_to_real.png:
+          cache: false
+      - reports/figures/sim_to_real_office.png:
+          cache: false
+      - reports/figures/sim_to_real_accuracy.png:
+          cache: false
+      - reports/tables/sim_to_real.csv:
+          cache: false
+      - reports/tables/sim_to_real_ablation.csv:
+          cache: false
+      - reports/tables/sim_to_real_office.csv:
+          cache: false
+      - reports/recordings/06_sim_to_real.rrd:
+          cache: false
+    metrics:
+      - reports/metrics/sim_to_real.json:
+          cache: false

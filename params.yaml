@@ -72,3 +72,25 @@ learning:                     # the protocol of Sec. V-A
   spread_seeds: [1, 2, 3, 4, 5]
   curve_sizes: [100, 200, 500, 1000, 2000]
   models_path: data/models/affordances.json
+
+reality:                      # Sec. V-D: how the "real" robot differs from the training world
+  range_noise_std_m: 0.01     # SICK LMS200: range error of the order of 1 cm
+  dropout_share: 0.02         # lost echoes read max range
+  tilt_std_deg: 0.5           # scanner pitch and roll offset, per scan
+  downscale: 2                # read 720 x 720, average valid readings to 360 x 360 (Sec. IV-A)
+  mass_spread: 0.3            # per object: nominal x U(0.7, 1.3)
+  friction_spread: 0.3
+  pose_std_m: 0.02            # robot start pose error, per scan and per action run
+  pose_std_deg: 2.0
+
+sim_to_real:                  # Fig. 6: one object over a grid of placements
+  shapes: [box, cylinder_upright]
+  size_m: 0.3
+  distances_m: [0.5, 0.7, 0.9, 1.1, 1.3]
+  bearings_deg: [-60, -40, -20, 0, 20, 40, 60]
+  office_distances_m: [0.6, 0.9]
+  office_bearings_deg: [-20, 0, 20]
+  repeats: 2
+  seed: 2007
+  record_placements: 3
+  ablation_every: 2           # the profile's ablation on every 2nd Fig. 6 placement

@@ -21,3 +21,17 @@ learning:
   spread_seeds: [1, 2]
   curve_sizes: [4, 8]
   models_path: data/models/affordances.json
+reality:
+  range_noise_std_m: 0.01
+  dropout_share: 0.02
+  tilt_std_deg: 0.5
+  downscale: 2
+sim_to_real:
+  shapes: [box]
+  distances_m: [0.6]
+  bearings_deg: [0]
+  office_distances_m: [0.6]
+  office_bearings_deg: [0]
+  repeats: 1
+  record_placements: 1
+  ablation_every: 1

@@ -71,3 +71,20 @@ def test_03_relevant_grids(workspace):
     metrics = json.loads((reports / "metrics" / "relevant_grids.json").read_text())
     assert len(metrics["actions"]) == 7
     assert (reports / "figures" / "fig4_relevant_grids.png").stat().st_size > 5_000
+
+
+def test_06_sim_to_real(workspace):
+    execute("06_sim_to_real.ipynb", workspace)
+    reports = workspace / "reports"
+    metrics = json.loads((reports / "metrics" / "sim_to_real.json").read_text())
+    assert metrics["recording_replays_experiment"] is True
+    for group in ("fig6", "office"):
+        for world in ("training", "reality"):
+            assert 0.0 <= metrics[group][world]["accuracy"] <= 1.0
+    assert set(metrics["fig6"]["reality"]["by_kind"]) == {"box"}
+    assert "all" in metrics["ablation_accuracy"]
+    table = (reports / "tables" / "sim_to_real.csv").read_text().splitlines()
+    assert table[0].startswith("world,group,kind,action,n,accuracy")
+    for figure in ("fig6_sim_to_real.png", "sim_to_real_office.png", "sim_to_real_accuracy.png"):
+        assert (reports / "figures" / figure).stat().st_size > 5_000
+    assert (reports / "recordings" / "06_sim_to_real.rrd").stat().st_size > 10_000

@@ -280,6 +280,80 @@ class LearningParams:
         _check(bool(self.models_path), f"{where}.models_path", "must not be empty")
 
 
+@dataclass(frozen=True)
+class RealityParams:
+    """The "reality" profile of Sec. V-D's substitute: how a real Kurt3D differs from the
+    training world. All zero: the training world, bit for bit."""
+
+    range_noise_std_m: float = 0.01
+    """Gaussian range noise of hit pixels; the SICK LMS200's error is of the order of 1 cm."""
+    dropout_share: float = 0.02
+    """Share of hit pixels whose echo is lost (dark, shiny, grazing): they read max range."""
+    tilt_std_deg: float = 0.5
+    """Std of the scanner's pitch and roll offset, drawn per scan (servo and mount play)."""
+    downscale: int = 2
+    """The real scan has downscale x the image's rows and columns, and each pixel is the
+    mean of its valid readings (the paper's 720 x 720 -> 360 x 360); 1: read as is."""
+    mass_spread: float = 0.3
+    """Each object's mass is its nominal one times U(1 - spread, 1 + spread)."""
+    friction_spread: float = 0.3
+    """Each object's friction is its nominal one times U(1 - spread, 1 + spread)."""
+    pose_std_m: float = 0.02
+    """Std of the robot's start position error (x and y), drawn per scan and per action run."""
+    pose_std_deg: float = 2.0
+    """Std of the robot's start heading error."""
+
+    def validate(self, where: str) -> None:
+        for name in ("range_noise_std_m", "tilt_std_deg", "pose_std_m", "pose_std_deg"):
+            _check(getattr(self, name) >= 0, f"{where}.{name}", "must be >= 0")
+        _check(0 <= self.dropout_share < 1, f"{where}.dropout_share", "must be in [0, 1)")
+        for name in ("mass_spread", "friction_spread"):
+            _check(0 <= getattr(self, name) < 1, f"{where}.{name}", "must be in [0, 1)")
+        _check(self.tilt_std_deg <= 10, f"{where}.tilt_std_deg", "must be <= 10 deg")
+        _check(1 <= self.downscale <= 4, f"{where}.downscale", "must be in 1..4")
+
+
+@dataclass(frozen=True)
+class SimToRealParams:
+    """The experiment of Sec. V-D / Fig. 6: single objects over a grid of placements in
+    front of the robot, in the training world and in the reality profile."""
+
+    shapes: tuple[str, ...] = ("box", "cylinder_upright")
+    """The two sets of experiments (the paper: boxes, then cylinders)."""
+    size_m: float = 0.3
+    """Box edge, or cylinder diameter and height."""
+    distances_m: tuple[float, ...] = (0.5, 0.7, 0.9, 1.1, 1.3)
+    """Distances of the object's centre from the robot's centre."""
+    bearings_deg: tuple[float, ...] = (-60.0, -40.0, -20.0, 0.0, 20.0, 40.0, 60.0)
+    office_distances_m: tuple[float, ...] = (0.6, 0.9)
+    office_bearings_deg: tuple[float, ...] = (-20.0, 0.0, 20.0)
+    repeats: int = 2
+    """Independent draws of the reality profile per placement (the training world has one)."""
+    seed: int = 2007
+    record_placements: int = 3
+    """Reality-profile placements written to the rerun recording."""
+    ablation_every: int = 2
+    """The ablation of the profile runs every this-many-th Fig. 6 placement, one draw each."""
+
+    def validate(self, where: str) -> None:
+        _check(len(self.shapes) >= 1, f"{where}.shapes", "needs at least one shape")
+        for s in self.shapes:
+            _check(s in SHAPES, f"{where}.shapes", f"unknown shape {s!r}; known: {SHAPES}")
+        _check(0 < self.size_m <= 1, f"{where}.size_m", "must be in (0, 1] m")
+        for name in ("distances_m", "office_distances_m"):
+            values = getattr(self, name)
+            _check(len(values) >= 1, f"{where}.{name}", "needs at least one value")
+            _check(min(values) > 0, f"{where}.{name}", "must be > 0")
+        for name in ("bearings_deg", "office_bearings_deg"):
+            values = getattr(self, name)
+            _check(len(values) >= 1, f"{where}.{name}", "needs at least one value")
+            _check(max(abs(v) for v in values) <= 90, f"{where}.{name}", "must be in [-90, 90]")
+        _check(self.repeats >= 1, f"{where}.repeats", "must be >= 1")
+        _check(self.seed >= 0, f"{where}.seed", "must be >= 0")
+        _check(self.record_placements >= 0, f"{where}.record_placements", "must be >= 0")
+        _check(self.ablation_every >= 1, f"{where}.ablation_every", "must be >= 1")
+
+
 SHAPES = ("box", "sphere", "cylinder_upright", "cylinder_lying")
 
 
@@ -295,6 +369,8 @@ class Params:
     scenes: SceneParams = field(default_factory=SceneParams)
     episodes: EpisodeParams = field(default_factory=EpisodeParams)
     learning: LearningParams = field(default_factory=LearningParams)
+    reality: RealityParams = field(default_factory=RealityParams)
+    sim_to_real: SimToRealParams = field(default_factory=SimToRealParams)
 
     def validate(self) -> None:
         for f in dataclasses.fields(self):
