@@ -92,5 +92,5 @@ sim_to_real:                  # Fig. 6: one object over a grid of placements
   office_bearings_deg: [-20, 0, 20]
   repeats: 2
   seed: 2007
-  record_placements: 3
+  record_placements: 4
   ablation_every: 2           # the profile's ablation on every 2nd Fig. 6 placement

@@ -330,7 +330,7 @@ class SimToRealParams:
     repeats: int = 2
     """Independent draws of the reality profile per placement (the training world has one)."""
     seed: int = 2007
-    record_placements: int = 3
+    record_placements: int = 4
     """Reality-profile placements written to the rerun recording."""
     ablation_every: int = 2
     """The ablation of the profile runs every this-many-th Fig. 6 placement, one draw each."""

@@ -303,8 +303,9 @@ def points_in_world(result: PlacementResult, params: Params, world: World) -> np
 
 
 def ablation_profiles(profile: RealityParams) -> dict[str, RealityParams]:
-    """The profile, each of its perturbations alone, and all but the range noise; every
-    variant reads the scan at the profile's ``downscale``."""
+    """The profile, each of its perturbations alone, the range noise alone at a fifth and
+    a half of its value, and all but the range noise; every variant reads the scan at
+    the profile's ``downscale``."""
     base = dataclasses.replace(reality.OFF, downscale=profile.downscale)
     alone = {
         "range noise": ("range_noise_std_m",),
@@ -316,6 +317,11 @@ def ablation_profiles(profile: RealityParams) -> dict[str, RealityParams]:
     out = {"all": profile}
     for name, fields in alone.items():
         out[f"{name} only"] = dataclasses.replace(base, **{f: getattr(profile, f) for f in fields})
+    for share in (0.2, 0.5):
+        noise = profile.range_noise_std_m * share
+        out[f"range noise {noise * 1000:.0f} mm only"] = dataclasses.replace(
+            base, range_noise_std_m=noise
+        )
     out["all but range noise"] = dataclasses.replace(profile, range_noise_std_m=0.0)
     out["downscale only"] = base
     return out
@@ -352,10 +358,18 @@ def run_ablation(params: Params, model_set: ModelSet, placements: list[Placement
 
 
 def recorded_indices(placements: list[Placement], n: int) -> list[int]:
-    """``n`` placements spread evenly over the list (first and last included)."""
-    if n <= 0 or not placements:
-        return []
-    return sorted({int(round(v)) for v in np.linspace(0, len(placements) - 1, n)})
+    """Up to ``n`` placements, one per kind in order of appearance: each kind's nearest
+    placement, the most nearly straight ahead among those (where the action decisions
+    are hardest)."""
+    best: dict[str, int] = {}
+    for i, p in enumerate(placements):
+        j = best.get(p.kind)
+        if j is None or (p.distance_m, abs(p.bearing_deg)) < (
+            placements[j].distance_m,
+            abs(placements[j].bearing_deg),
+        ):
+            best[p.kind] = i
+    return list(best.values())[: max(n, 0)]
 
 
 def record_reality(
