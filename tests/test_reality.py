@@ -243,3 +243,84 @@ def test_lying_bin_rolls_away(world, params):
     outcome = world.run_action(forward, params.actions.success_fraction)
     assert outcome.success and outcome.touched == (0,)
     assert math.isfinite(outcome.object_shift_m[0]) and outcome.object_shift_m[0] > 0.2
+
+
+# -- the experiment ----------------------------------------------------------------------
+
+
+def _tiny_experiment(tiny_params):
+    from traversa.features import feature_layout
+    from traversa.models import ConstantModel, ModelSet
+
+    n = feature_layout(tiny_params.scanner, tiny_params.features).n_features
+    names = tiny_params.actions.names
+    headings = tiny_params.actions.headings_deg
+    model_set = ModelSet(
+        tuple(ConstantModel(a, h, True) for a, h in zip(names, headings, strict=True)), n
+    )
+    return model_set
+
+
+def test_a_placement_replays_exactly_and_the_profile_changes_it(world, tiny_params):
+    from traversa import sim_to_real
+
+    model_set = _tiny_experiment(tiny_params)
+    (placement,) = [p for p in sim_to_real.fig6_placements(tiny_params) if p.bearing_deg == 0]
+    runs = [
+        sim_to_real.run_placement(
+            world,
+            tiny_params,
+            model_set,
+            placement,
+            tiny_params.reality,
+            sim_to_real.placement_rng(7, "reality", 0, 0),
+        )
+        for _ in range(2)
+    ]
+    a, b = runs
+    assert np.array_equal(a.image.view(np.uint32), b.image.view(np.uint32))
+    assert [o.progress_m for o in a.outcomes] == [o.progress_m for o in b.outcomes]
+    assert a.run_objects == b.run_objects and a.tilt_deg == b.tilt_deg
+    train = sim_to_real.run_placement(
+        world, tiny_params, model_set, placement, reality.OFF, np.random.default_rng(0)
+    )
+    world.reset(list(placement.objects))
+    assert np.array_equal(train.image, scanner.scan(world, tiny_params.scanner))
+    assert not np.array_equal(train.image, a.image)
+    assert train.run_objects[0] == list(placement.objects) != a.run_objects[0]
+
+
+def test_accuracy_table_counts_both_errors():
+    import pandas as pd
+
+    from traversa.sim_to_real import accuracy_table
+
+    rows = pd.DataFrame(
+        {
+            "world": ["reality"] * 4,
+            "group": ["fig6"] * 4,
+            "kind": ["box", "box", "box", "cylinder_upright"],
+            "action": ["forward", "forward", "left_20", "forward"],
+            "predicted": [True, False, True, True],
+            "truth": [True, True, False, True],
+        }
+    )
+    t = accuracy_table(rows).set_index(["kind", "action"])
+    assert t.loc[("box", "forward"), "accuracy"] == 0.5
+    assert t.loc[("box", "all"), "false_afforded"] == 1
+    assert t.loc[("box", "all"), "false_eliminated"] == 1
+    assert t.loc[("all", "all"), "accuracy"] == 0.5
+    assert t.loc[("all", "forward"), "n"] == 3
+
+
+def test_a_box_of_three_extents_reads_the_same_analytically_and_in_bullet(world):
+    world.reset([office_object("pc_case", 0.7, 20.0), office_object("pc_case", 0.9, -30.0)])
+    origin, rotation = world.scanner_pose()
+    d = scanner.ray_directions(SCAN).reshape(-1, 3) @ rotation.T
+    ends = origin + SCAN.max_range_m * d
+    starts = np.broadcast_to(origin, ends.shape)
+    analytic, bullet = world.cast_rays(starts, ends), world.cast_rays_bullet(starts, ends)
+    agree = np.abs(analytic - bullet) * SCAN.max_range_m < 1e-3
+    assert agree.mean() > 0.98
+    on_case = origin[2] + analytic * SCAN.max_range_m * d[:, 2] > 0.01  # above the floor
+    assert on_case.sum() > 50 and agree[on_case].mean() > 0.95

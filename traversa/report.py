@@ -515,6 +515,7 @@ def plot_accuracy_by_action(table: pd.DataFrame, ax=None):
     mine = table[(table["kind"] == "all")]
     wide = mine.pivot_table(index="action", columns="world", values="accuracy", sort=False)
     wide.plot.bar(ax=ax, rot=30)
+    ax.legend(title="world", loc="lower left", fontsize=8)
     ax.set_ylim(0, 1)
     ax.set_ylabel("accuracy")
     ax.grid(axis="y", alpha=0.3)
