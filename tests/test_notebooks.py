@@ -11,6 +11,7 @@ import pytest
 from tests.conftest import TINY_PARAMS
 from traversa.cli import main
 from traversa.episodes import generate
+from traversa.record import read_entity_paths
 
 NOTEBOOKS = Path(__file__).parent.parent / "notebooks"
 
@@ -87,4 +88,6 @@ def test_06_sim_to_real(workspace):
     assert table[0].startswith("world,group,kind,action,n,accuracy")
     for figure in ("fig6_sim_to_real.png", "sim_to_real_office.png", "sim_to_real_accuracy.png"):
         assert (reports / "figures" / figure).stat().st_size > 5_000
-    assert (reports / "recordings" / "06_sim_to_real.rrd").stat().st_size > 10_000
+    assert set(metrics["office_afforded_share_in_physics"]) >= {"training/trash_bin"}
+    recording = reports / "recordings" / "06_sim_to_real.rrd"
+    assert {"/world/predictions", "/world/cloud"} <= set(read_entity_paths(recording))

@@ -426,6 +426,11 @@ def summary(rows: pd.DataFrame, table: pd.DataFrame, ablation: pd.DataFrame) -> 
     out["physics_changed_by_profile"] = {
         f"{r.group}/{r.kind}": round(float(r.flipped), 4) for r in flips.itertuples()
     }
+    if (rows["group"] == "office").any():
+        out["office_afforded_share_in_physics"] = {
+            f"{r.world}/{r.kind}": round(float(r.afforded_share), 4)
+            for r in traversability(rows).itertuples()
+        }
     out["ablation_accuracy"] = {
         r.profile: round(float(r.accuracy), 4) for r in ablation.itertuples()
     }
