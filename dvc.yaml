@@ -181,6 +181,10 @@ stages:
           cache: false
       - reports/tables/sim_to_real_office.csv:
           cache: false
+      - reports/tables/sim_to_real_noise_shift.csv:
+          cache: false
+      - reports/tables/sim_to_real_noise_features.csv:
+          cache: false
       - reports/recordings/06_sim_to_real.rrd:
           cache: false
     metrics:

@@ -84,6 +84,7 @@ def test_06_sim_to_real(workspace):
             assert 0.0 <= metrics[group][world]["accuracy"] <= 1.0
     assert set(metrics["fig6"]["reality"]["by_kind"]) == {"box"}
     assert "all" in metrics["ablation_accuracy"]
+    assert set(metrics["range_noise_flipped_share"]) >= {"forward", "left_60"}
     table = (reports / "tables" / "sim_to_real.csv").read_text().splitlines()
     assert table[0].startswith("world,group,kind,action,n,accuracy")
     for figure in ("fig6_sim_to_real.png", "sim_to_real_office.png", "sim_to_real_accuracy.png"):

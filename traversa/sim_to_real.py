@@ -397,9 +397,15 @@ def record_reality(
     return results
 
 
-def summary(rows: pd.DataFrame, table: pd.DataFrame, ablation: pd.DataFrame) -> dict:
+def summary(
+    rows: pd.DataFrame,
+    table: pd.DataFrame,
+    ablation: pd.DataFrame,
+    shift: pd.DataFrame | None = None,
+) -> dict:
     """The numbers of the stage's metrics file: accuracy per world, group, kind and action,
-    how often the profile changed the physics' verdict, and the ablation."""
+    how often the profile changed the physics' verdict, the ablation, and (``shift``, of
+    ``decision_shift``) how often range noise alone flips each model's prediction."""
 
     def pick(world, group, kind="all", action="all"):
         t = table[
@@ -434,6 +440,10 @@ def summary(rows: pd.DataFrame, table: pd.DataFrame, ablation: pd.DataFrame) -> 
     out["ablation_accuracy"] = {
         r.profile: round(float(r.accuracy), 4) for r in ablation.itertuples()
     }
+    if shift is not None:
+        out["range_noise_flipped_share"] = {
+            r.action: round(float(r.flipped_share), 4) for r in shift.itertuples()
+        }
     return out
 
 
@@ -446,3 +456,66 @@ def replays(results: list[PlacementResult], indices, rows: pd.DataFrame) -> bool
         if not np.array_equal(mine["truth"].to_numpy(), result.truth):
             return False
     return True
+
+
+def decision_shift(
+    params: Params, model_set: ModelSet, placements: list[Placement], profile: RealityParams
+):
+    """Why a perturbation costs accuracy: per placement, the same scene scanned clean and
+    through ``profile``; per action, the mean decision value of each, the share of
+    placements whose predicted class flipped, and the features that moved the decision
+    most (mean of weight x change of the scaled feature over the placements).
+
+    Returns (per-action table, top-3 features per action table).
+    """
+    from traversa.features import feature_index_table
+
+    names = feature_index_table(params.scanner, params.features)
+    clean, noisy = [], []
+    world = World(params.world, params.robot)
+    try:
+        for i, placement in enumerate(placements):
+            rng = np.random.default_rng(
+                np.random.SeedSequence(params.sim_to_real.seed, spawn_key=(1000, i))
+            )
+            world.reset(list(placement.objects))
+            image = scanner.scan(world, params.scanner)
+            clean.append(compute_features(image, params.scanner, params.features))
+            image = reality.scan(world, params.scanner, profile, rng)
+            noisy.append(compute_features(image, params.scanner, params.features))
+    finally:
+        world.close()
+    clean, noisy = np.stack(clean), np.stack(noisy)
+    summary_rows, top_rows = [], []
+    for m in model_set.models:
+        a = np.broadcast_to(m.decision(clean[:, m.feature_indices]), (len(clean),))
+        b = np.broadcast_to(m.decision(noisy[:, m.feature_indices]), (len(noisy),))
+        summary_rows.append(
+            {
+                "action": m.name,
+                "features": len(m.feature_indices),
+                "mean_decision_clean": float(a.mean()),
+                "mean_decision_perturbed": float(b.mean()),
+                "flipped_share": float(((a > 0) != (b > 0)).mean()),
+            }
+        )
+        if not hasattr(m, "weights"):
+            continue
+        shift = (
+            (m.scale(noisy[:, m.feature_indices]) - m.scale(clean[:, m.feature_indices]))
+            * m.weights
+        ).mean(axis=0)
+        for k in np.argsort(-np.abs(shift))[:3]:
+            row = names.loc[m.feature_indices[k]]
+            top_rows.append(
+                {
+                    "action": m.name,
+                    "feature": row["name"],
+                    "kind": row["kind"],
+                    "bin_centre_deg": row["bin_centre_deg"],
+                    "grid_row": int(row["grid_row"]),
+                    "grid_col": int(row["grid_col"]),
+                    "mean_decision_change": float(shift[k]),
+                }
+            )
+    return pd.DataFrame(summary_rows), pd.DataFrame(top_rows)
