@@ -11,6 +11,7 @@ import pytest
 from tests.conftest import TINY_PARAMS
 from traversa.cli import main
 from traversa.episodes import generate
+from traversa.record import read_entity_paths
 
 NOTEBOOKS = Path(__file__).parent.parent / "notebooks"
 
@@ -93,3 +94,23 @@ def test_05_generalization(workspace, tiny_params):
     assert [c["case"] for c in metrics["cases"]] == list(range(1, 16))
     for figure in ("table1_heatmap.png", "table1_scenes.png"):
         assert (reports / "figures" / figure).stat().st_size > 5_000
+
+
+def test_06_sim_to_real(workspace):
+    execute("06_sim_to_real.ipynb", workspace)
+    reports = workspace / "reports"
+    metrics = json.loads((reports / "metrics" / "sim_to_real.json").read_text())
+    assert metrics["recording_replays_experiment"] is True
+    for group in ("fig6", "office"):
+        for world in ("training", "reality"):
+            assert 0.0 <= metrics[group][world]["accuracy"] <= 1.0
+    assert set(metrics["fig6"]["reality"]["by_kind"]) == {"box"}
+    assert "all" in metrics["ablation_accuracy"]
+    assert set(metrics["range_noise_flipped_share"]) >= {"forward", "left_60"}
+    table = (reports / "tables" / "sim_to_real.csv").read_text().splitlines()
+    assert table[0].startswith("world,group,kind,action,n,accuracy")
+    for figure in ("fig6_sim_to_real.png", "sim_to_real_office.png", "sim_to_real_accuracy.png"):
+        assert (reports / "figures" / figure).stat().st_size > 5_000
+    assert set(metrics["office_afforded_share_in_physics"]) >= {"training/trash_bin"}
+    recording = reports / "recordings" / "06_sim_to_real.rrd"
+    assert {"/world/predictions", "/world/cloud"} <= set(read_entity_paths(recording))
