@@ -134,3 +134,56 @@ stages:
     metrics:
       - reports/metrics/relevant_grids.json:
           cache: false
+
+  04_wandering:
+    cmd: >-
+      papermill -k python3 --no-progress-bar
+      notebooks/04_wandering.ipynb reports/04_wandering.ipynb
+      -p params_path params.yaml -p reports_dir reports
+    deps:
+      - notebooks/04_wandering.ipynb
+      - data/models
+      - traversa/wandering.py
+      - traversa/room.py
+      - traversa/baselines.py
+      - traversa/control.py
+      - traversa/models.py
+      - traversa/sim.py
+      - traversa/raycast.py
+      - traversa/scanner.py
+      - traversa/features.py
+      - traversa/robot.py
+      - traversa/scene.py
+      - traversa/record.py
+      - traversa/report.py
+    params:
+      - world
+      - robot
+      - actions
+      - scanner
+      - features
+      - room
+      - wandering
+      # load_models checks the models' fingerprint of the dataset and learning parameters
+      - scenes
+      - episodes.seed
+      - episodes.chunk_size
+      - learning
+    outs:
+      - reports/04_wandering.ipynb:
+          cache: false
+      - reports/figures/fig5_wandering.png:
+          cache: false
+      - reports/figures/wandering_comparison.png:
+          cache: false
+      - reports/tables/wandering_runs.csv:
+          cache: false
+      - reports/tables/economy.csv:
+          cache: false
+      - reports/recordings/04_wandering.rrd:
+          cache: false
+    metrics:
+      - reports/metrics/wandering.json:
+          cache: false
+      - reports/metrics/economy.json:
+          cache: false

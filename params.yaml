@@ -72,3 +72,23 @@ learning:                     # the protocol of Sec. V-A
   spread_seeds: [1, 2, 3, 4, 5]
   curve_sizes: [100, 200, 500, 1000, 2000]
   models_path: data/models/affordances.json
+
+room:                         # the walled room of Sec. V-B, centred on the robot's start
+  size_m: 6.0                 # inner side of the square room
+  wall_thickness_m: 0.1
+  wall_height_m: 0.6
+  n_objects: 40
+  shapes: [box, sphere, cylinder_upright, cylinder_lying]
+  size_min_m: 0.2
+  size_max_m: 0.4
+  gap_m: 0.05                 # between objects, to the walls and to the robot's start
+
+wandering:                    # the room runs: every controller in the same rooms and seeds
+  n_rooms: 5
+  n_actions: 60               # actions per run
+  seed: 2007
+  obstacle_margin_m: 0.05     # obstacle avoidance: clearance around the swept footprint
+  obstacle_floor_m: 0.03      # obstacle avoidance: points above this are obstacles
+  remedy_run: true            # also run the affordance controller's stuck remedy (reported apart)
+  record_every: 8
+  economy_repeats: 15

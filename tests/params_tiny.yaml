@@ -21,3 +21,10 @@ learning:
   spread_seeds: [1, 2]
   curve_sizes: [4, 8]
   models_path: data/models/affordances.json
+room:
+  size_m: 2.5
+  n_objects: 6
+wandering:
+  n_rooms: 2
+  n_actions: 3
+  economy_repeats: 1

@@ -71,3 +71,19 @@ def test_03_relevant_grids(workspace):
     metrics = json.loads((reports / "metrics" / "relevant_grids.json").read_text())
     assert len(metrics["actions"]) == 7
     assert (reports / "figures" / "fig4_relevant_grids.png").stat().st_size > 5_000
+
+
+def test_04_wandering(workspace):
+    execute("04_wandering.ipynb", workspace)
+    reports = workspace / "reports"
+    metrics = json.loads((reports / "metrics" / "wandering.json").read_text())
+    assert list(metrics["controllers"]) == ["affordance", "oracle", "obstacle_avoidance", "random"]
+    for entry in metrics["controllers"].values():
+        assert entry["actions"]["mean"] == 3.0 and set(entry["distance_m"]) == {"mean", "std"}
+    assert metrics["room"]["n_objects"] == 6 and metrics["wandering"]["n_rooms"] == 2
+    economy = json.loads((reports / "metrics" / "economy.json").read_text())
+    assert 0.0 < economy["scan_time_saving"] < 1.0 and economy["rays"]["full"] == 3600
+    assert economy["decision_time"]["decisions"] == 6
+    for figure in ("fig5_wandering.png", "wandering_comparison.png"):
+        assert (reports / "figures" / figure).stat().st_size > 5_000
+    assert (reports / "recordings" / "04_wandering.rrd").stat().st_size > 10_000

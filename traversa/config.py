@@ -284,6 +284,74 @@ SHAPES = ("box", "sphere", "cylinder_upright", "cylinder_lying")
 
 
 @dataclass(frozen=True)
+class RoomParams:
+    """The walled room of Sec. V-B that the robot wanders in after learning."""
+
+    size_m: float = 6.0
+    """Inner side of the square room, centred on the robot's start (the origin)."""
+    wall_thickness_m: float = 0.1
+    wall_height_m: float = 0.6
+    """Higher than the robot's scanner, so a wall reads as a wall."""
+    n_objects: int = 40
+    shapes: tuple[str, ...] = SHAPES
+    size_min_m: float = 0.2
+    size_max_m: float = 0.4
+    gap_m: float = 0.05
+    """Smallest clearance between objects' footprint circles, to the walls and to the
+    robot's start footprint."""
+
+    def validate(self, where: str) -> None:
+        _check(self.size_m >= 1.0, f"{where}.size_m", "must be >= 1 m")
+        _check(self.wall_thickness_m > 0, f"{where}.wall_thickness_m", "must be > 0")
+        _check(self.wall_height_m > 0, f"{where}.wall_height_m", "must be > 0")
+        _check(self.n_objects >= 0, f"{where}.n_objects", "must be >= 0")
+        _check(len(self.shapes) >= 1, f"{where}.shapes", "needs at least one shape")
+        for s in self.shapes:
+            _check(s in SHAPES, f"{where}.shapes", f"unknown shape {s!r}; known: {SHAPES}")
+        _check(self.size_min_m > 0, f"{where}.size_min_m", "must be > 0")
+        _check(self.size_max_m >= self.size_min_m, f"{where}.size_max_m", "must be >= size_min_m")
+        _check(self.gap_m >= 0, f"{where}.gap_m", "must be >= 0")
+        _check(
+            self.size_max_m * 2 < self.size_m,
+            f"{where}.size_max_m",
+            f"objects of {self.size_max_m} m do not fit a {self.size_m} m room",
+        )
+
+
+@dataclass(frozen=True)
+class WanderingParams:
+    """The room runs of Sec. V-B: how many rooms and actions, and the baselines' settings."""
+
+    n_rooms: int = 5
+    """Rooms drawn; every controller wanders each of them from the same start."""
+    n_actions: int = 60
+    """Actions per run (one run: one controller in one room)."""
+    seed: int = 2007
+    """Root seed: each room's layout and each run's random turns are spawned from it."""
+    obstacle_margin_m: float = 0.05
+    """Obstacle avoidance: clearance added around the robot's swept footprint."""
+    obstacle_floor_m: float = 0.03
+    """Obstacle avoidance: scan points higher than this above the floor are obstacles."""
+    remedy_run: bool = True
+    """Also run the affordance controller with its stuck remedy (``skip_stopped``, off by
+    default in the controller: an action just stopped is not asked in the next decision),
+    reported apart from the four controllers."""
+    record_every: int = 8
+    """Physics steps between recorded trajectory samples."""
+    economy_repeats: int = 15
+    """Repeats of each timing in the economy table (the median is kept)."""
+
+    def validate(self, where: str) -> None:
+        _check(self.n_rooms >= 1, f"{where}.n_rooms", "must be >= 1")
+        _check(self.n_actions >= 1, f"{where}.n_actions", "must be >= 1")
+        _check(self.seed >= 0, f"{where}.seed", "must be >= 0")
+        _check(self.obstacle_margin_m >= 0, f"{where}.obstacle_margin_m", "must be >= 0")
+        _check(self.obstacle_floor_m > 0, f"{where}.obstacle_floor_m", "must be > 0")
+        _check(self.record_every >= 1, f"{where}.record_every", "must be >= 1")
+        _check(self.economy_repeats >= 1, f"{where}.economy_repeats", "must be >= 1")
+
+
+@dataclass(frozen=True)
 class Params:
     """All of ``params.yaml``."""
 
@@ -295,6 +363,8 @@ class Params:
     scenes: SceneParams = field(default_factory=SceneParams)
     episodes: EpisodeParams = field(default_factory=EpisodeParams)
     learning: LearningParams = field(default_factory=LearningParams)
+    room: RoomParams = field(default_factory=RoomParams)
+    wandering: WanderingParams = field(default_factory=WanderingParams)
 
     def validate(self) -> None:
         for f in dataclasses.fields(self):

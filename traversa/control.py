@@ -37,7 +37,8 @@ __all__ = [
     "wander",
 ]
 
-#: An object whose centre moved farther than this during one action was pushed.
+#: An object whose centre moved farther than this during one action moved; it was
+#: pushed (set in motion) if it had not moved so far during the action before.
 PUSH_SHIFT_M = 0.05
 
 
@@ -181,8 +182,14 @@ class Controller:
         priorities: Sequence[str] | None = None,
         rng: np.random.Generator | int | None = None,
         scan_rng: np.random.Generator | None = None,
+        skip_stopped: bool = False,
     ):
         self.models = models
+        self.skip_stopped = skip_stopped
+        """The stuck remedy (off by default): an action the physics just stopped is not
+        asked in the next decision, so a robot pressed against an object that its model
+        still calls traversable tries the next priority instead of pushing again."""
+        self._stopped: str | None = None
         self.actions = {a.name: a for a in actions}
         self.priorities = (
             list(priorities) if priorities is not None else default_priorities(actions)
@@ -214,6 +221,8 @@ class Controller:
         executed = None
         start = time.perf_counter()
         for name in self.priorities:
+            if self.skip_stopped and name == self._stopped:
+                continue
             perception = self.perceptions[name]
             x = perception.perceive(world, self.scan_rng)
             value = float(self.models[name].decision(x))
@@ -242,6 +251,14 @@ class Controller:
             grids_per_request=grids,
         )
 
+    def step(self, world, action: Action, success_fraction: float, record_every: int = 0):
+        """Run the decided ``action`` from the current state: (its outcome, the same
+        decision). A look-ahead controller may instead hand back the outcome it already
+        ran; every controller of ``wander`` goes through here."""
+        outcome = world.run_action(action, success_fraction, record_every)
+        self._stopped = None if outcome.success else action.name
+        return outcome
+
     def economy(self) -> pd.DataFrame:
         """Per action, in priority order: features, grids and rays against the full image's."""
         rows = [{"action": name, **p.economy()} for name, p in self.perceptions.items()]
@@ -260,23 +277,36 @@ class WanderLog:
 
     @property
     def summary(self) -> dict:
-        """Totals. ``pushes`` counts (step, object) pairs with an object pushed;
-        ``confirmed`` is the share of afforded decisions (not random turns) whose executed
-        action the physics let through; random turns are scored in ``random_turn_success``."""
+        """Totals. ``stops``: actions stopped touching an object (``wall_stops``: touching
+        only a wall; ``failures``: all stopped actions); ``pushes``: objects set in motion;
+        ``confirmed``: share of afforded decisions (not random turns) whose executed action
+        the physics let through (random turns are scored in ``random_turn_success``).
+        ``repeat_stops`` counts stops right after a stop, ``longest_stop_streak`` the most
+        stops in a row: a robot stuck against an object it keeps calling traversable."""
         s = self.steps
-        chosen = s[~s["random_turn"]] if len(s) else s
-        turns = s[s["random_turn"]] if len(s) else s
+        if not len(s):
+            return {"actions": 0, "distance_m": 0.0}
+        chosen, turns = s[~s["random_turn"]], s[s["random_turn"]]
+        stopped = s["stopped"].to_numpy(dtype=bool)
+        streak, longest = 0, 0
+        for value in stopped:
+            streak = streak + 1 if value else 0
+            longest = max(longest, streak)
         return {
             "actions": len(s),
-            "distance_m": float(s["distance_m"].sum()) if len(s) else 0.0,
-            "stops": int(s["stopped"].sum()) if len(s) else 0,
-            "pushes": int(s["n_pushed"].sum()) if len(s) else 0,
-            "touches": int(s["n_touched"].sum()) if len(s) else 0,
-            "random_turns": int(s["random_turn"].sum()) if len(s) else 0,
+            "distance_m": float(s["distance_m"].sum()),
+            "stops": int(stopped.sum()),
+            "wall_stops": int(s["wall_stopped"].sum()),
+            "failures": int(s["failed"].sum()),
+            "pushes": int(s["n_pushed"].sum()),
+            "touches": int(s["n_touched"].sum()),
+            "random_turns": int(s["random_turn"].sum()),
             "confirmed": float(chosen["success"].mean()) if len(chosen) else math.nan,
             "random_turn_success": float(turns["success"].mean()) if len(turns) else math.nan,
-            "mean_decide_ms": float(s["decide_s"].mean() * 1e3) if len(s) else math.nan,
-            "mean_rays": float(s["rays"].mean()) if len(s) else math.nan,
+            "repeat_stops": int((stopped[1:] & stopped[:-1]).sum()),
+            "longest_stop_streak": longest,
+            "mean_decide_ms": float(s["decide_s"].mean() * 1e3),
+            "mean_rays": float(s["rays"].mean()),
         }
 
 
@@ -291,8 +321,12 @@ def wander(
     n_steps: int,
     success_fraction: float,
     record_every: int = 0,
+    observer=None,
 ) -> WanderLog:
     """Decide, then run the executed action from the current state, ``n_steps`` times.
+
+    ``observer`` (e.g. a recorder) gets ``before_action(world, step, decision)`` and
+    ``after_action(world, step, decision, outcome)``; it must not change the world.
 
     The world is not reset: the robot moves on through the room. ``distance_m`` of a step
     is the path length of the robot's centre: along the recorded samples with
@@ -302,18 +336,28 @@ def wander(
     rows, decisions = [], []
     x, y, yaw = world.robot_pose()
     trajectory = [(world.time_s, x, y, yaw)]
+    was_moving = np.zeros(len(world.object_ids), dtype=bool)
     for step in range(n_steps):
         before = world.robot_pose()
         t0 = world.time_s
         decision = controller.decide(world)
-        outcome = world.run_action(by_name[decision.executed], success_fraction, record_every)
+        if observer is not None:
+            observer.before_action(world, step, decision)
+        outcome = controller.step(world, by_name[decision.executed], success_fraction, record_every)
+        if observer is not None:
+            observer.after_action(world, step, decision, outcome)
         after = world.robot_pose()
         path = [(t0, *before)]
         path += [(t0 + t, px, py, pyaw) for t, px, py, pyaw in outcome.trajectory]
         if path[-1][1:] != after:
             path.append((world.time_s, *after))
         trajectory.extend(path[1:])
-        pushed = tuple(int(i) for i in np.flatnonzero(outcome.object_shift_m > PUSH_SHIFT_M))
+        moving = outcome.object_shift_m > PUSH_SHIFT_M
+        # A pushed ball keeps rolling through the next actions: count it once, when set
+        # in motion (by the robot, or by an object the robot set in motion).
+        pushed = tuple(int(i) for i in np.flatnonzero(moving & ~was_moving))
+        was_moving = moving
+        failed = not outcome.success
         rows.append(
             {
                 "step": step,
@@ -330,12 +374,16 @@ def wander(
                 "values": tuple(decision.values),
                 "success": outcome.success,
                 "confirmed": None if decision.random_turn else outcome.success,
-                "stopped": not outcome.success,
+                "failed": failed,
+                "stopped": failed and bool(outcome.touched),
+                "wall_stopped": failed and not outcome.touched and outcome.touched_wall,
                 "progress_m": outcome.progress_m,
                 "distance_m": _path_length(np.array(path)[:, 1:]),
                 "touched": outcome.touched,
                 "pushed": pushed,
+                "moving": tuple(int(i) for i in np.flatnonzero(moving)),
                 "n_touched": len(outcome.touched),
+                "touched_wall": outcome.touched_wall,
                 "n_pushed": len(pushed),
                 "rays": decision.rays,
                 "grids": decision.grids,

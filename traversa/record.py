@@ -17,6 +17,7 @@ import numpy as np
 import rerun as rr
 from rerun.chunk import RrdReader
 
+from traversa import scanner
 from traversa.config import RobotParams
 from traversa.robot import Action
 from traversa.scene import ObjectSpec
@@ -404,3 +405,106 @@ def read_column(path: str | Path, entity: str, component: str) -> list:
         rows.extend(zip(steps, values, strict=True))
     rows.sort(key=lambda r: r[0])
     return [value for _, value in rows]
+
+
+# -- wandering ------------------------------------------------------------------------
+
+WALLS = "/world/walls"
+DECISION = "/decision"
+#: A wander's scans are logged small: every k-th pixel of the range image, few points.
+WANDER_IMAGE_STRIDE = 4
+WANDER_CLOUD_POINTS = 3000
+_WALL_COLOR = (120, 120, 120)
+
+
+def log_walls(rec: rr.RecordingStream, walls) -> None:
+    """The room's static walls (``scene.WallSpec``), once."""
+    if not walls:
+        return
+    rec.log(
+        WALLS,
+        rr.Boxes3D(
+            half_sizes=[[w.half_x_m, w.half_y_m, w.height_m / 2] for w in walls],
+            centers=[[w.x, w.y, w.height_m / 2] for w in walls],
+            colors=[_WALL_COLOR],
+            fill_mode="solid",
+        ),
+        static=True,
+    )
+
+
+class WanderRecorder:
+    """An observer for ``control.wander`` writing to an open stream: before each action
+    a full scan (downsampled: every WANDER_IMAGE_STRIDE-th pixel, WANDER_CLOUD_POINTS
+    points), the decision (requests, decision values, executed action); then the robot's
+    and the objects' recorded samples, and the outcome. The extra scan casts rays only;
+    it changes neither the world nor any random stream, so the run is the same."""
+
+    def __init__(self, rec: rr.RecordingStream, objects, walls, robot_params, scanner_params):
+        self.rec, self.objects = rec, list(objects)
+        self.scanner_params = scanner_params
+        self._sample = 0
+        self._logged = np.full((len(self.objects), 7), np.inf)
+        log_object_shapes(rec, self.objects)
+        log_walls(rec, walls)
+        log_robot_shape(rec, robot_params)
+
+    def _points_world(self, world, image) -> np.ndarray:
+        origin, rotation = world.scanner_pose()
+        points = scanner.scan_points(image, self.scanner_params)
+        return points @ rotation.T + origin
+
+    def _log_moved(self, states: np.ndarray) -> None:
+        """Poses of the objects that moved since last logged: most never move, and 40
+        objects' poses at every sample would make the file several times larger."""
+        moved = np.flatnonzero(np.abs(states - self._logged).max(axis=1) > 1e-4)
+        for i in moved:
+            self.rec.log(
+                object_entity(int(i), self.objects[i]),
+                rr.Transform3D(
+                    translation=states[i, :3], quaternion=rr.Quaternion(xyzw=states[i, 3:])
+                ),
+            )
+        self._logged[moved] = states[moved]
+
+    def before_action(self, world, step: int, decision) -> None:
+        rec = self.rec
+        set_time(rec, self._sample, world.time_s)
+        image = scanner.scan(world, self.scanner_params)
+        s = WANDER_IMAGE_STRIDE
+        cloud = downsample(self._points_world(world, image).astype(np.float32), WANDER_CLOUD_POINTS)
+        rec.log(RANGE_IMAGE, rr.DepthImage(image[::s, ::s], meter=1.0))
+        rec.log(CLOUD, rr.Points3D(cloud, radii=0.01))
+        log_robot_pose(rec, world.robot_pose())
+        self._log_moved(world.object_states())
+        asked = ", ".join(
+            f"{n} {v:+.2f}" for n, v in zip(decision.requested, decision.values, strict=True)
+        )
+        verdict = "random turn" if decision.random_turn else "afforded"
+        rec.log(
+            DECISION,
+            rr.TextLog(
+                f"step {step}: asked [{asked}] -> {decision.executed} ({verdict}), "
+                f"{decision.rays} rays, {decision.time_s * 1e3:.1f} ms",
+                level=rr.TextLogLevel.WARN if decision.random_turn else rr.TextLogLevel.INFO,
+            ),
+        )
+        for name, value in zip(decision.requested, decision.values, strict=True):
+            rec.log(f"{DECISION}/value/{name}", rr.Scalars(float(value)))
+
+    def after_action(self, world, step: int, decision, outcome) -> None:
+        rec, t0 = self.rec, world.time_s - outcome.steps * world.params.time_step_s
+        for row, states in zip(outcome.trajectory, outcome.object_trajectory, strict=True):
+            self._sample += 1
+            set_time(rec, self._sample, t0 + float(row[0]))
+            log_robot_pose(rec, row[1:4])
+            self._log_moved(states)
+        self._sample += 1
+        set_time(rec, self._sample, world.time_s)
+        log_robot_pose(rec, world.robot_pose())
+        verdict = "success" if outcome.success else "stopped"
+        text = f"step {step}: {decision.executed} {verdict}, progress {outcome.progress_m:.3f} m"
+        if outcome.touched:
+            text += f", touched {list(outcome.touched)}"
+        level = rr.TextLogLevel.INFO if outcome.success else rr.TextLogLevel.WARN
+        rec.log(LOG, rr.TextLog(text, level=level))

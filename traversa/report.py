@@ -420,3 +420,95 @@ def relevant_grid_centroids(masks, names, headings, scanner, feats) -> pd.DataFr
             }
         )
     return pd.DataFrame(rows)
+
+
+# -- wandering (Sec. V-B, Fig. 5) ---------------------------------------------------------
+
+CONTROLLER_COLOURS = {
+    "affordance": "tab:blue",
+    "affordance_skip_stopped": "tab:cyan",
+    "oracle": "tab:green",
+    "obstacle_avoidance": "tab:orange",
+    "random": "tab:gray",
+}
+
+
+def draw_walls(ax, walls) -> None:
+    for w in walls:
+        ax.add_patch(
+            patches.Rectangle(
+                (w.x - w.half_x_m, w.y - w.half_y_m), 2 * w.half_x_m, 2 * w.half_y_m, color="0.35"
+            )
+        )
+
+
+def plot_wander(room, log, final_objects, robot: RobotParams, ax=None, title=None):
+    """Top-down course of one wander (Fig. 5): walls, the objects where they started
+    (faint, dashed) and where they ended, the robot's path, pushes (objects set in motion:
+    an arrow from start to end) and stops (red crosses where an object stopped the robot)."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6, 6))
+    draw_walls(ax, room.walls)
+    for o in room.objects:
+        draw_object(ax, o, alpha=0.18)
+    for o in final_objects:
+        draw_object(ax, o, alpha=0.85)
+    pushed = sorted({i for p in log.steps["pushed"] for i in p})
+    for i in pushed:
+        a, b = room.objects[i], final_objects[i]
+        ax.annotate(
+            "", (b.x, b.y), (a.x, a.y), arrowprops={"arrowstyle": "->", "color": "k", "lw": 0.8}
+        )
+    ax.plot(log.trajectory[:, 1], log.trajectory[:, 2], color="tab:blue", lw=1.2, label="path")
+    steps = log.steps
+    stops = steps[steps["stopped"]]
+    ax.scatter(stops["x1"], stops["y1"], marker="x", color="red", s=40, zorder=5, label="stop")
+    turns = steps[steps["random_turn"]]
+    ax.scatter(
+        turns["x0"],
+        turns["y0"],
+        marker="o",
+        facecolor="none",
+        edgecolor="k",
+        s=30,
+        zorder=5,
+        label="random turn",
+    )
+    draw_robot(ax, robot, tuple(log.trajectory[0, 1:]), colour="0.6")
+    draw_robot(ax, robot, tuple(log.trajectory[-1, 1:]))
+    half = room.size_m / 2 + 0.2
+    ax.set_xlim(-half, half)
+    ax.set_ylim(-half, half)
+    ax.set_aspect("equal")
+    ax.legend(loc="upper right", fontsize=7)
+    s = log.summary
+    ax.set_title(
+        title
+        or f"{s['distance_m']:.1f} m, {s['stops']} stops, {s['pushes']} pushes, "
+        f"{s['random_turns']} random turns",
+        fontsize=9,
+    )
+    return ax
+
+
+def plot_controller_comparison(
+    metrics: dict, quantities=("distance_m", "stops", "pushes", "confirmed")
+):
+    """Mean +- std over rooms of each quantity, one bar per controller."""
+    fig, axes = plt.subplots(1, len(quantities), figsize=(3.2 * len(quantities), 3.4))
+    names = list(metrics)
+    for ax, q in zip(np.atleast_1d(axes), quantities, strict=True):
+        means = [metrics[n][q]["mean"] or 0.0 for n in names]
+        stds = [metrics[n][q]["std"] or 0.0 for n in names]
+        ax.bar(
+            range(len(names)),
+            means,
+            yerr=stds,
+            capsize=3,
+            color=[CONTROLLER_COLOURS.get(n, "0.5") for n in names],
+        )
+        ax.set_xticks(range(len(names)), [n.replace("_", "\n") for n in names], fontsize=7)
+        ax.set_title(q.replace("_", " "), fontsize=9)
+        ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    return fig

@@ -58,6 +58,17 @@ class ObjectSpec:
         return d
 
 
+@dataclass(frozen=True)
+class WallSpec:
+    """A static wall: an axis-aligned box standing on the floor, centred at (x, y)."""
+
+    x: float
+    y: float
+    half_x_m: float
+    half_y_m: float
+    height_m: float
+
+
 def _number(obj: dict, key: str, where: str, *, positive: bool = False) -> float:
     if key not in obj:
         raise SceneError(f"{where}: missing key {key!r}")

@@ -13,6 +13,7 @@ import gc
 import math
 import os
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -20,7 +21,7 @@ import numpy as np
 from traversa import raycast
 from traversa.config import RobotParams, WorldParams
 from traversa.robot import Action
-from traversa.scene import ObjectSpec
+from traversa.scene import ObjectSpec, WallSpec
 
 
 @contextlib.contextmanager
@@ -78,6 +79,8 @@ class ActionOutcome:
     """Rows (t, x, y, yaw) of the robot, when recorded."""
     object_trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 7)))
     """(samples, objects, 7): position and quaternion of each object, when recorded."""
+    touched_wall: bool = False
+    """The robot touched a wall (a static body of ``reset(..., walls)``)."""
 
 
 def _yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
@@ -103,13 +106,18 @@ class World:
         with _silenced_c_output():
             self._bullet = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
         self.object_ids: list[int] = []
+        self.wall_ids: list[int] = []
         self.robot_id = -1
         self.time_s = 0.0
 
     # -- building -----------------------------------------------------------------
 
-    def reset(self, objects: list[ObjectSpec]) -> None:
-        """Rebuild the world from scratch: bitwise repeatable, unlike restoreState."""
+    def reset(self, objects: list[ObjectSpec], walls: Sequence[WallSpec] = ()) -> None:
+        """Rebuild the world from scratch: bitwise repeatable, unlike restoreState.
+
+        ``walls`` (opt-in, default none) are static boxes built after the objects, so the
+        objects' body ids, and so every episode, are the same with or without them.
+        """
         b = self._bullet
         b.resetSimulation()
         b.setGravity(0, 0, -self.params.gravity_mps2)
@@ -124,6 +132,7 @@ class World:
         b.changeDynamics(self.floor_id, -1, lateralFriction=self.params.floor_friction)
         self._build_robot()
         self.object_ids = [self._build_object(o) for o in objects]
+        self.wall_ids = [self._build_wall(w) for w in walls]
         for _ in range(self.params.settle_steps):
             b.stepSimulation()
 
@@ -209,6 +218,37 @@ class World:
             | pybullet.ACTIVATION_STATE_SLEEP,
         )
         return body
+
+    def _build_wall(self, wall: WallSpec) -> int:
+        """A static (mass 0) box standing on the floor: it never moves; the robot's contact
+        with it is reported as ``touched_wall``, not among the touched objects."""
+        b = self._bullet
+        shape = b.createCollisionShape(
+            pybullet.GEOM_BOX, halfExtents=[wall.half_x_m, wall.half_y_m, wall.height_m / 2]
+        )
+        body = b.createMultiBody(
+            baseMass=0.0,
+            baseCollisionShapeIndex=shape,
+            basePosition=[wall.x, wall.y, wall.height_m / 2],
+        )
+        b.changeDynamics(body, -1, lateralFriction=self.params.object_friction, restitution=0.0)
+        return body
+
+    # -- look-ahead ---------------------------------------------------------------
+
+    def save_state(self) -> int:
+        """Bullet's in-memory snapshot of the whole simulation (for a look-ahead that is
+        then undone). Deterministic, but not bitwise equal to a rebuild (about 4e-7 m
+        after contacts) and it does not restore sleeping: never used for the dataset."""
+        return self._bullet.saveState()
+
+    def restore_state(self, state_id: int, time_s: float) -> None:
+        """Back to ``save_state``'s snapshot; ``time_s`` is the clock to restore with it."""
+        self._bullet.restoreState(stateId=state_id)
+        self.time_s = time_s
+
+    def remove_state(self, state_id: int) -> None:
+        self._bullet.removeState(state_id)
 
     # -- sensing ------------------------------------------------------------------
 
@@ -362,6 +402,7 @@ class World:
         m, inertia = self._robot_mass, self._robot_yaw_inertia
         id_to_index = {body: i for i, body in enumerate(self.object_ids)}
         touched: set[int] = set()
+        walls, touched_wall = set(self.wall_ids), False
         samples, object_samples = [], []
         progress = 0.0
         step = 0
@@ -396,7 +437,10 @@ class World:
             pos, quat = get_pose(robot, physicsClientId=cid)
             lin, ang = get_velocity(robot, physicsClientId=cid)
             if step % _CONTACT_EVERY == 0 or step == n_steps:
-                touched |= {id_to_index[i] for i in self._touching() if i in id_to_index}
+                touching = self._touching()
+                touched |= {id_to_index[i] for i in touching if i in id_to_index}
+                if walls and not walls.isdisjoint(touching):
+                    touched_wall = True
             dx, dy = pos[0] - x0, pos[1] - y0
             # Progress in the start frame, along the expected chord.
             progress = (c0 * dx + s0 * dy) * dir_x + (-s0 * dx + c0 * dy) * dir_y
@@ -420,6 +464,7 @@ class World:
             object_trajectory=np.array(object_samples).reshape(
                 len(samples), len(self.object_ids), 7
             ),
+            touched_wall=touched_wall,
         )
 
     def close(self) -> None:

@@ -1,0 +1,177 @@
+"""The room runs: the baselines behave as defined, every controller repeats bit for bit
+from the same seed, the stuck remedy is an option, and the metrics are computed."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from tests.test_control import ORDER, StubModel, StubModels, stubs
+from traversa import wandering
+from traversa.baselines import (
+    ObstacleAvoidanceController,
+    RandomController,
+    corridor_mask,
+)
+from traversa.control import Controller, wander
+from traversa.robot import make_actions
+from traversa.room import room_walls
+from traversa.scene import ObjectSpec
+from traversa.sim import World
+
+
+@pytest.fixture(scope="module")
+def small(params):
+    """A 60 x 60 image, a 2.5 m room of 6 objects, 6 actions per run, 2 rooms."""
+    return dataclasses.replace(
+        params,
+        scanner=dataclasses.replace(params.scanner, rows=60, cols=60),
+        room=dataclasses.replace(params.room, size_m=2.5, n_objects=6),
+        wandering=dataclasses.replace(params.wandering, n_rooms=2, n_actions=6),
+    )
+
+
+@pytest.fixture(scope="module")
+def world(params):
+    w = World(params.world, params.robot)
+    yield w
+    w.close()
+
+
+def obstacle_controller(p, rng=0):
+    return ObstacleAvoidanceController(
+        make_actions(p.actions),
+        p.scanner,
+        p.robot,
+        p.wandering.obstacle_margin_m,
+        p.wandering.obstacle_floor_m,
+        rng=rng,
+    )
+
+
+def test_corridor_covers_the_arc_and_nothing_behind(params):
+    actions = {a.name: a for a in make_actions(params.actions)}
+    pts = np.array([[0.85, 0.0], [0.9, 0.45], [-0.5, 0.0], [0.5, -0.6]])
+    assert corridor_mask(pts, actions["forward"], params.robot, 0.05).tolist() == [
+        True,
+        False,
+        False,
+        False,
+    ]
+    # left_60 ends about 0.6 m away at +60 deg: its end pose covers that point.
+    end = 0.6 * np.array([math.cos(math.pi / 3), math.sin(math.pi / 3)])
+    assert corridor_mask(end[None], actions["left_60"], params.robot, 0.05)[0]
+    assert not corridor_mask(end[None], actions["forward"], params.robot, 0.05)[0]
+
+
+def test_obstacle_avoidance_treats_a_sphere_as_an_obstacle(small, world):
+    world.reset([ObjectSpec("sphere", 0.3, 0.8, 0.0)])
+    d = obstacle_controller(small).decide(world)
+    assert d.requested[0] == "forward" and d.afforded[0] is False and d.values[0] < 0
+    assert d.executed != "forward" and not d.random_turn
+    world.reset([])
+    assert obstacle_controller(small).decide(world).executed == "forward"
+
+
+class Before:
+    """Records the object states before each action."""
+
+    def __init__(self):
+        self.states = []
+
+    def before_action(self, world, step, decision):
+        self.states.append((world.robot_pose(), world.object_states()))
+
+    def after_action(self, world, step, decision, outcome):
+        pass
+
+
+def test_obstacle_avoidance_never_drives_into_a_seen_object(small):
+    """Every executed afforded action's corridor ahead of the bumper is free of every
+    object's centre (what lies there the scanner sees; beside and behind the robot it
+    is blind, and a turn's swinging rear may still touch)."""
+    actions = make_actions(small.actions)
+    by_name = {a.name: a for a in actions}
+    checked = 0
+    for room, seed in wandering.rooms(small):
+        with World(small.world, small.robot) as w:
+            w.reset(room.objects, room.walls)
+            before = Before()
+            log = wander(w, obstacle_controller(small, seed), actions, 6, 0.9, 0, before)
+        for row, (pose, states) in zip(log.steps.itertuples(), before.states, strict=True):
+            if row.random_turn:
+                continue
+            x, y, yaw = pose
+            c, s = math.cos(yaw), math.sin(yaw)
+            rel = states[:, :2] - [x, y]
+            local = np.column_stack([c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1]])
+            ahead = local[:, 0] > small.robot.length_m / 2
+            inside = corridor_mask(local, by_name[row.executed], small.robot, 0.0)
+            assert not (ahead & inside).any(), (row.step, row.executed)
+            checked += 1
+    assert checked >= 3
+
+
+def test_oracle_confirms_every_afforded_decision(small):
+    runs = wandering.run_rooms(small, None, ["oracle"])
+    for run in runs:
+        steps = run.log.steps
+        afforded = steps[~steps["random_turn"]]
+        assert len(afforded) and afforded["success"].all()
+        assert run.log.summary["confirmed"] == 1.0
+        # A random turn only when the oracle found no action the physics lets through.
+        for d in (d for d in run.log.decisions if d.random_turn):
+            assert d.requested == ORDER and not any(d.afforded)
+
+
+def test_random_controller_draws_all_actions(params, world):
+    c = RandomController(make_actions(params.actions), rng=4)
+    names = [c.decide(world).executed for _ in range(60)]
+    assert set(names) == set(ORDER)
+
+
+def log_columns(log):
+    return log.steps.drop(columns=["decide_s"])
+
+
+@pytest.mark.parametrize("name", ["affordance", "oracle", "obstacle_avoidance", "random"])
+def test_same_seed_gives_the_same_wander_log(small, name):
+    models = stubs({"forward": -1.0, "left_20": -1.0, "right_20": 1.0}, [5, 300])
+    room, seed = wandering.rooms(small)[0]
+    a, final_a = wandering.run_room(small, models, room, seed, name)
+    b, final_b = wandering.run_room(small, models, room, seed, name)
+    assert log_columns(a).equals(log_columns(b))
+    np.testing.assert_array_equal(a.trajectory, b.trajectory)
+    np.testing.assert_array_equal(final_a, final_b)
+
+
+def test_stuck_remedy_is_off_by_default_and_skips_the_stopped_action(small, world):
+    box = [ObjectSpec("box", 0.4, 0.75, 0.0)]
+    actions = make_actions(small.actions)
+    models = stubs(dict.fromkeys(ORDER, 1.0), [5])
+    logs = {}
+    for skip in (False, True):
+        world.reset(box, room_walls(small.room))
+        c = Controller(models, actions, small.scanner, small.features, rng=0, skip_stopped=skip)
+        logs[skip] = wander(world, c, actions, 4, small.actions.success_fraction)
+    plain, remedy = logs[False].steps, logs[True].steps
+    assert list(plain["executed"]) == ["forward"] * 4 and plain["stopped"].sum() >= 3
+    assert logs[False].summary["repeat_stops"] >= 2
+    first_stop = int(np.flatnonzero(remedy["stopped"])[0])
+    assert remedy["executed"].iloc[first_stop + 1] == "left_20"
+    assert "forward" not in remedy["requested"].iloc[first_stop + 1]
+
+
+def test_metrics_have_mean_and_std_per_controller(small):
+    models = StubModels([StubModel(n, [5], 1.0 if n == "forward" else -1.0) for n in ORDER])
+    runs = wandering.run_rooms(small, models)
+    metrics = wandering.wandering_metrics(small, runs)
+    assert list(metrics["controllers"]) == list(wandering.CONTROLLERS)
+    assert list(metrics["options"]) == [wandering.REMEDY]
+    for entry in metrics["controllers"].values():
+        for key in ("distance_m", "actions", "stops", "pushes", "random_turns", "confirmed"):
+            assert set(entry[key]) == {"mean", "std"}
+        assert entry["actions"] == {"mean": 6.0, "std": 0.0}
+    assert metrics["room"]["n_objects"] == 6 and metrics["wandering"]["n_rooms"] == 2
+    assert metrics["controllers"]["oracle"]["confirmed"]["mean"] == 1.0

@@ -1,0 +1,346 @@
+"""The room experiment of Sec. V-B: every controller wanders the same rooms from the same
+start with the same random-turn seeds, and the perceptual economy is timed there.
+
+``run_rooms`` gives one ``Run`` per (room, controller); ``controller_metrics`` reduces
+them to mean and standard deviation over rooms; ``economy`` times the relevant-only
+perception against the full one in the rooms' start states.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from traversa import record
+from traversa.baselines import ObstacleAvoidanceController, OracleController, RandomController
+from traversa.config import Params
+from traversa.control import Controller, WanderLog, economy_table, wander
+from traversa.robot import make_actions
+from traversa.room import Room, objects_at, room_seeds, sample_room
+from traversa.sim import World
+
+CONTROLLERS = ("affordance", "oracle", "obstacle_avoidance", "random")
+#: The stuck remedy as a separate run of the affordance controller (off by default).
+REMEDY = "affordance_skip_stopped"
+#: Per-run quantities reported as mean and std over rooms.
+METRICS = (
+    "distance_m",
+    "actions",
+    "stops",
+    "pushes",
+    "random_turns",
+    "confirmed",
+    "wall_stops",
+    "failures",
+    "repeat_stops",
+    "longest_stop_streak",
+)
+
+
+@dataclass
+class Run:
+    """One controller's wander through one room."""
+
+    room_index: int
+    controller: str
+    room: Room
+    log: WanderLog
+    final_states: np.ndarray
+    """(objects, 7): where the objects ended, xyz + xyzw."""
+
+
+def make_controller(name: str, params: Params, models, seed, skip_stopped: bool = False):
+    """The named controller, its random turns drawn from ``seed``."""
+    actions = make_actions(params.actions)
+    rng = np.random.default_rng(seed)
+    w = params.wandering
+    if name in ("affordance", REMEDY):
+        return Controller(
+            models,
+            actions,
+            params.scanner,
+            params.features,
+            rng=rng,
+            skip_stopped=skip_stopped or name == REMEDY,
+        )
+    if name == "oracle":
+        return OracleController(actions, params.actions.success_fraction, w.record_every, rng=rng)
+    if name == "obstacle_avoidance":
+        return ObstacleAvoidanceController(
+            actions, params.scanner, params.robot, w.obstacle_margin_m, w.obstacle_floor_m, rng=rng
+        )
+    if name == "random":
+        return RandomController(actions, rng=rng)
+    raise ValueError(f"controller: unknown {name!r}; known: {[*CONTROLLERS, REMEDY]}")
+
+
+def rooms(params: Params) -> list[tuple[Room, np.random.SeedSequence]]:
+    """The ``n_rooms`` rooms and each one's run seed, from ``wandering.seed``."""
+    return [
+        (sample_room(layout, params.room, params.robot), run_seed)
+        for layout, run_seed in room_seeds(params.wandering.seed, params.wandering.n_rooms)
+    ]
+
+
+def run_room(
+    params: Params,
+    models,
+    room: Room,
+    run_seed,
+    name: str,
+    world: World | None = None,
+    observer=None,
+) -> tuple[WanderLog, np.ndarray]:
+    """One controller from the room's start for ``n_actions``; (log, final object states)."""
+    own = world is None
+    world = world or World(params.world, params.robot)
+    try:
+        world.reset(room.objects, room.walls)
+        controller = make_controller(name, params, models, run_seed)
+        log = wander(
+            world,
+            controller,
+            make_actions(params.actions),
+            params.wandering.n_actions,
+            params.actions.success_fraction,
+            params.wandering.record_every,
+            observer,
+        )
+        return log, world.object_states()
+    finally:
+        if own:
+            world.close()
+
+
+def run_rooms(
+    params: Params, models, controllers: Sequence[str] | None = None, progress=None
+) -> list[Run]:
+    """Every controller (default: the four, plus the remedy if ``remedy_run``) in every
+    room. ``progress(room_index, name)`` is called before each run."""
+    if controllers is None:
+        controllers = [*CONTROLLERS, *([REMEDY] if params.wandering.remedy_run else [])]
+    runs = []
+    with World(params.world, params.robot) as world:
+        for i, (room, run_seed) in enumerate(rooms(params)):
+            for name in controllers:
+                if progress is not None:
+                    progress(i, name)
+                log, final = run_room(params, models, room, run_seed, name, world)
+                runs.append(Run(i, name, room, log, final))
+    return runs
+
+
+def run_table(runs: Iterable[Run]) -> pd.DataFrame:
+    """One row per run: the room, the controller and its log's summary."""
+    return pd.DataFrame(
+        [{"room": r.room_index, "controller": r.controller, **r.log.summary} for r in runs]
+    )
+
+
+def _mean_std(values: pd.Series) -> dict:
+    values = values.dropna().astype(float)
+    if not len(values):
+        return {"mean": None, "std": None}
+    std = float(values.std(ddof=1)) if len(values) > 1 else 0.0
+    return {"mean": round(float(values.mean()), 4), "std": round(std, 4)}
+
+
+def controller_metrics(table: pd.DataFrame) -> dict:
+    """Per controller, each of METRICS as {"mean", "std"} over rooms (sample std)."""
+    return {
+        name: {m: _mean_std(group[m]) for m in METRICS}
+        for name, group in table.groupby("controller", sort=False)
+    }
+
+
+def decision_times(runs: Iterable[Run], controller: str = "affordance") -> dict:
+    """Wall time of the controller's decisions (perception and prediction of every
+    request of a decision), in ms over all its decisions in all rooms."""
+    times = np.concatenate(
+        [r.log.steps["decide_s"].to_numpy() for r in runs if r.controller == controller]
+    )
+    requests = np.concatenate(
+        [r.log.steps["requested"].map(len).to_numpy() for r in runs if r.controller == controller]
+    )
+    ms = times * 1e3
+    return {
+        "decisions": int(len(ms)),
+        "median_ms": round(float(np.median(ms)), 3),
+        "mean_ms": round(float(ms.mean()), 3),
+        "p95_ms": round(float(np.percentile(ms, 95)), 3),
+        "max_ms": round(float(ms.max()), 3),
+        "mean_requests": round(float(requests.mean()), 3),
+    }
+
+
+def economy(params: Params, models, room_list: Sequence[Room], repeats: int) -> pd.DataFrame:
+    """``economy_table`` in each room's start state: per room and action, the median
+    times of the relevant-only scan, features and prediction against the full ones."""
+    tables = []
+    with World(params.world, params.robot) as world:
+        for i, room in enumerate(room_list):
+            world.reset(room.objects, room.walls)
+            controller = make_controller("affordance", params, models, 0)
+            table = economy_table(world, controller, repeats)
+            table.insert(0, "room", i)
+            tables.append(table)
+    return pd.concat(tables, ignore_index=True)
+
+
+def economy_summary(table: pd.DataFrame, runs: Iterable[Run]) -> dict:
+    """The savings per request (mean over actions of each action's median times) and per
+    decision (actions weighted by how often the affordance runs asked them), with the ray
+    and grid counts behind them."""
+    per_action = table.groupby("action", sort=False).median(numeric_only=True)
+    full_scan, full_features = (
+        per_action["full_scan_ms"].mean(),
+        per_action["full_features_ms"].mean(),
+    )
+    asked = pd.Series(
+        [
+            n
+            for r in runs
+            if r.controller == "affordance"
+            for req in r.log.steps["requested"]
+            for n in req
+        ]
+    ).value_counts()
+    weights = asked.reindex(per_action.index).fillna(0.0)
+    n_decisions = sum(len(r.log.steps) for r in runs if r.controller == "affordance")
+
+    def per_decision(column: str, full: float) -> float:
+        return float(1.0 - (weights * per_action[column]).sum() / (n_decisions * full))
+
+    first = table.iloc[0]
+    return {
+        "scan_time_saving": round(float(1.0 - per_action["scan_ms"].mean() / full_scan), 4),
+        "feature_time_saving": round(
+            float(1.0 - per_action["features_ms"].mean() / full_features), 4
+        ),
+        "paper": {"scan_time_saving": 0.766, "feature_time_saving": 0.81},
+        "per_decision": {
+            "scan_time_saving": round(per_decision("scan_ms", full_scan), 4),
+            "feature_time_saving": round(per_decision("features_ms", full_features), 4),
+            "requests_per_decision": round(float(weights.sum() / n_decisions), 4)
+            if n_decisions
+            else None,
+        },
+        "rays": {
+            "full": int(first["full_rays"]),
+            "per_action": {a: int(v) for a, v in per_action["rays"].items()},
+            "mean": round(float(per_action["rays"].mean()), 1),
+            "saving": round(float(1.0 - per_action["rays"].mean() / first["full_rays"]), 4),
+        },
+        "grids": {
+            "full": int(first["full_grids"]),
+            "per_action": {a: int(v) for a, v in per_action["grids"].items()},
+            "mean": round(float(per_action["grids"].mean()), 2),
+            "saving": round(float(1.0 - per_action["grids"].mean() / first["full_grids"]), 4),
+        },
+        "times_ms": {
+            "full_scan": round(float(full_scan), 3),
+            "full_features": round(float(full_features), 3),
+            "per_action": {
+                a: {
+                    k: round(float(row[f"{k}_ms"]), 3)
+                    for k in ("scan", "features", "predict", "relevant_total")
+                }
+                for a, row in per_action.iterrows()
+            },
+        },
+        "timing": "median of repeats per room and action, then the median over rooms",
+    }
+
+
+def stuck_episodes(log: WanderLog, min_streak: int = 2) -> list[dict]:
+    """Runs of at least ``min_streak`` stops in a row: where the robot stood, which
+    actions it kept choosing, and how often the first choice was forward."""
+    steps = log.steps
+    out, start = [], None
+    stopped = list(steps["stopped"]) + [False]
+    for i, value in enumerate(stopped):
+        if value and start is None:
+            start = i
+        elif not value and start is not None:
+            if i - start >= min_streak:
+                seg = steps.iloc[start:i]
+                out.append(
+                    {
+                        "first_step": int(start),
+                        "length": int(i - start),
+                        "x": round(float(seg["x0"].iloc[0]), 3),
+                        "y": round(float(seg["y0"].iloc[0]), 3),
+                        "executed": sorted(set(seg["executed"])),
+                        "forward_afforded": int((seg["executed"] == "forward").sum()),
+                        "objects": sorted({o for t in seg["touched"] for o in t}),
+                    }
+                )
+            start = None
+    return out
+
+
+def stuck_summary(runs: Iterable[Run], controller: str = "affordance") -> dict:
+    """How often the controller got stuck (two or more stops in a row), and for how long."""
+    episodes = [e for r in runs if r.controller == controller for e in stuck_episodes(r.log)]
+    chosen = [r for r in runs if r.controller == controller]
+    total_steps = sum(len(r.log.steps) for r in chosen)
+    stuck_steps = sum(e["length"] for e in episodes)
+    return {
+        "controller": controller,
+        "episodes": len(episodes),
+        "stuck_steps": int(stuck_steps),
+        "share_of_actions": round(stuck_steps / total_steps, 4) if total_steps else math.nan,
+        "longest": max((e["length"] for e in episodes), default=0),
+        "forward_afforded_while_stuck": int(sum(e["forward_afforded"] for e in episodes)),
+        "runs_with_an_episode": int(sum(bool(stuck_episodes(r.log)) for r in chosen)),
+    }
+
+
+def record_run(path, params: Params, models, room: Room, run_seed, name: str = "affordance"):
+    """Run one controller again with a ``WanderRecorder`` and write its rerun recording;
+    the log is the same as without recording (the recorder only casts rays)."""
+    with record.open_recording(path, recording_id=f"wander_{name}") as rec:
+        observer = record.WanderRecorder(
+            rec, room.objects, room.walls, params.robot, params.scanner
+        )
+        log, _ = run_room(params, models, room, run_seed, name, observer=observer)
+    return log
+
+
+def final_objects(run: Run):
+    """The run's objects where they ended, for top-down drawing."""
+    return objects_at(run.room.objects, run.final_states)
+
+
+def wandering_metrics(params: Params, runs: Sequence[Run]) -> dict:
+    """The content of ``wandering.json``: the room parameters, the four controllers'
+    metrics (mean and sample std over rooms), the remedy apart, and how often the
+    affordance controller got stuck."""
+    table = run_table(runs)
+    metrics = controller_metrics(table)
+    controllers = {n: metrics[n] for n in CONTROLLERS if n in metrics}
+    options = {n: m for n, m in metrics.items() if n not in CONTROLLERS}
+    names = [n for n in ("affordance", REMEDY) if n in metrics]
+    return {
+        "room": dataclasses.asdict(params.room),
+        "wandering": {k: getattr(params.wandering, k) for k in ("n_rooms", "n_actions", "seed")},
+        "controllers": controllers,
+        "options": options,
+        "stuck": {n: stuck_summary(runs, n) for n in names},
+        "definitions": {
+            "distance_m": "path length of the robot's centre",
+            "stops": "actions stopped (progress < success fraction) touching an object",
+            "wall_stops": "actions stopped touching only a wall",
+            "failures": "all stopped actions",
+            "pushes": "objects set in motion (moved > 5 cm in an action, not in the one before)",
+            "random_turns": "decisions with no afforded action",
+            "confirmed": "share of afforded decisions (not random turns) the physics let through",
+            "repeat_stops": "stops right after a stop",
+            "std": "sample standard deviation over rooms (ddof=1)",
+        },
+    }
