@@ -85,7 +85,7 @@ room:                         # the walled room of Sec. V-B, centred on the robo
 
 wandering:                    # the room runs: every controller in the same rooms and seeds
   n_rooms: 5
-  n_actions: 60               # actions per run
+  n_actions: 80               # actions per run (one controller in one room)
   seed: 2007
   obstacle_margin_m: 0.05     # obstacle avoidance: clearance around the swept footprint
   obstacle_floor_m: 0.03      # obstacle avoidance: points above this are obstacles

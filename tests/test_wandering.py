@@ -132,7 +132,7 @@ def test_random_controller_draws_all_actions(params, world):
 
 
 def log_columns(log):
-    return log.steps.drop(columns=["decide_s"])
+    return log.steps.drop(columns=["decide_s", "decide_cpu_s"])
 
 
 @pytest.mark.parametrize("name", ["affordance", "oracle", "obstacle_avoidance", "random"])

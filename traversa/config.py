@@ -324,7 +324,7 @@ class WanderingParams:
 
     n_rooms: int = 5
     """Rooms drawn; every controller wanders each of them from the same start."""
-    n_actions: int = 60
+    n_actions: int = 80
     """Actions per run (one run: one controller in one room)."""
     seed: int = 2007
     """Root seed: each room's layout and each run's random turns are spawned from it."""

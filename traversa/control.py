@@ -158,6 +158,9 @@ class Decision:
     """Grids whose features were computed (summed over the requests)."""
     time_s: float
     """Wall time of perception and prediction, all requests."""
+    cpu_s: float = 0.0
+    """CPU time of the same (this process only): what the decision costs on a machine
+    shared with other jobs, where wall time also counts waiting for a core."""
     rays_per_request: list[int] = field(default_factory=list)
     grids_per_request: list[int] = field(default_factory=list)
 
@@ -219,7 +222,7 @@ class Controller:
     def decide(self, world) -> Decision:
         requested, values, afforded, rays, grids = [], [], [], [], []
         executed = None
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.process_time()
         for name in self.priorities:
             if self.skip_stopped and name == self._stopped:
                 continue
@@ -235,10 +238,12 @@ class Controller:
                 executed = name
                 break
         elapsed = time.perf_counter() - start
+        cpu = time.process_time() - cpu_start
         random_turn = executed is None
         if random_turn:
             executed = self.turns[int(self.rng.integers(len(self.turns)))]
         return Decision(
+            cpu_s=cpu,
             requested=requested,
             values=values,
             afforded=afforded,
@@ -388,6 +393,7 @@ def wander(
                 "rays": decision.rays,
                 "grids": decision.grids,
                 "decide_s": decision.time_s,
+                "decide_cpu_s": decision.cpu_s,
             }
         )
         decisions.append(decision)

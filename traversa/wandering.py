@@ -167,9 +167,13 @@ def decision_times(runs: Iterable[Run], controller: str = "affordance") -> dict:
     requests = np.concatenate(
         [r.log.steps["requested"].map(len).to_numpy() for r in runs if r.controller == controller]
     )
+    cpu = np.concatenate(
+        [r.log.steps["decide_cpu_s"].to_numpy() for r in runs if r.controller == controller]
+    )
     ms = times * 1e3
     return {
         "decisions": int(len(ms)),
+        "median_cpu_ms": round(float(np.median(cpu * 1e3)), 3),
         "median_ms": round(float(np.median(ms)), 3),
         "mean_ms": round(float(ms.mean()), 3),
         "p95_ms": round(float(np.percentile(ms, 95)), 3),
