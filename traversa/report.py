@@ -480,7 +480,9 @@ def plot_wander(room, log, final_objects, robot: RobotParams, ax=None, title=Non
     ax.set_xlim(-half, half)
     ax.set_ylim(-half, half)
     ax.set_aspect("equal")
-    ax.legend(loc="upper right", fontsize=7)
+    shapes = [patches.Patch(color=c, label=k.replace("_", " ")) for k, c in SHAPE_COLOURS.items()]
+    handles, _ = ax.get_legend_handles_labels()
+    ax.legend(handles=handles + shapes, loc="lower left", fontsize=6, framealpha=0.7, ncol=2)
     s = log.summary
     ax.set_title(
         title

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+from threadpoolctl import threadpool_limits
 
 from traversa import record
 from traversa.baselines import ObstacleAvoidanceController, OracleController, RandomController
@@ -40,6 +41,15 @@ METRICS = (
     "repeat_stops",
     "longest_stop_streak",
 )
+
+
+def one_blas_thread():
+    """BLAS on one thread while wandering and timing. The ray caster's cone test is a
+    (primitives x 3) @ (3 x rays) float32 product; OpenBLAS splits it over both cores
+    and, on this shared 2-core machine, waits for the other one: 7.8 ms instead of
+    0.12 ms for the 7300 rays of one decision, 36 instead of 22 ms for a full scan
+    (measured under load). The product's values are the same either way."""
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 @dataclass
@@ -125,7 +135,7 @@ def run_rooms(
     if controllers is None:
         controllers = [*CONTROLLERS, *([REMEDY] if params.wandering.remedy_run else [])]
     runs = []
-    with World(params.world, params.robot) as world:
+    with one_blas_thread(), World(params.world, params.robot) as world:
         for i, (room, run_seed) in enumerate(rooms(params)):
             for name in controllers:
                 if progress is not None:
@@ -186,7 +196,7 @@ def economy(params: Params, models, room_list: Sequence[Room], repeats: int) -> 
     """``economy_table`` in each room's start state: per room and action, the median
     times of the relevant-only scan, features and prediction against the full ones."""
     tables = []
-    with World(params.world, params.robot) as world:
+    with one_blas_thread(), World(params.world, params.robot) as world:
         for i, room in enumerate(room_list):
             world.reset(room.objects, room.walls)
             controller = make_controller("affordance", params, models, 0)
@@ -308,7 +318,7 @@ def stuck_summary(runs: Iterable[Run], controller: str = "affordance") -> dict:
 def record_run(path, params: Params, models, room: Room, run_seed, name: str = "affordance"):
     """Run one controller again with a ``WanderRecorder`` and write its rerun recording;
     the log is the same as without recording (the recorder only casts rays)."""
-    with record.open_recording(path, recording_id=f"wander_{name}") as rec:
+    with one_blas_thread(), record.open_recording(path, recording_id=f"wander_{name}") as rec:
         observer = record.WanderRecorder(
             rec, room.objects, room.walls, params.robot, params.scanner
         )
