@@ -158,6 +158,10 @@ def test_stuck_remedy_is_off_by_default_and_skips_the_stopped_action(small, worl
     plain, remedy = logs[False].steps, logs[True].steps
     assert list(plain["executed"]) == ["forward"] * 4 and plain["stopped"].sum() >= 3
     assert logs[False].summary["repeat_stops"] >= 2
+    (episode,) = wandering.stuck_episodes(logs[False])
+    assert (
+        episode["length"] >= 3 and episode["objects"] == [0] and episode["executed"] == ["forward"]
+    )
     first_stop = int(np.flatnonzero(remedy["stopped"])[0])
     assert remedy["executed"].iloc[first_stop + 1] == "left_20"
     assert "forward" not in remedy["requested"].iloc[first_stop + 1]

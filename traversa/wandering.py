@@ -299,9 +299,16 @@ def stuck_episodes(log: WanderLog, min_streak: int = 2) -> list[dict]:
 
 
 def stuck_summary(runs: Iterable[Run], controller: str = "affordance") -> dict:
-    """How often the controller got stuck (two or more stops in a row), and for how long."""
-    episodes = [e for r in runs if r.controller == controller for e in stuck_episodes(r.log)]
+    """How often the controller got stuck (two or more stops in a row), for how long, and
+    against which shapes (of the objects touched during the streaks)."""
     chosen = [r for r in runs if r.controller == controller]
+    episodes, shapes = [], {}
+    for r in chosen:
+        for e in stuck_episodes(r.log):
+            episodes.append(e)
+            for i in e["objects"]:
+                shape = r.room.objects[i].shape
+                shapes[shape] = shapes.get(shape, 0) + 1
     total_steps = sum(len(r.log.steps) for r in chosen)
     stuck_steps = sum(e["length"] for e in episodes)
     return {
@@ -312,6 +319,7 @@ def stuck_summary(runs: Iterable[Run], controller: str = "affordance") -> dict:
         "longest": max((e["length"] for e in episodes), default=0),
         "forward_afforded_while_stuck": int(sum(e["forward_afforded"] for e in episodes)),
         "runs_with_an_episode": int(sum(bool(stuck_episodes(r.log)) for r in chosen)),
+        "objects_touched_by_shape": dict(sorted(shapes.items())),
     }
 
 
