@@ -45,7 +45,9 @@ class OracleController:
     The look-ahead is Bullet's saveState/restoreState. A successful try is not undone:
     its outcome *is* the executed action, so every afforded decision is confirmed by
     construction (no second run that could drift from the first). A failed try is undone;
-    if none succeeds, a random turn from ``rng`` is run from the restored state.
+    if none succeeds, a random turn from ``rng`` is run from the restored state. Its
+    ``values`` are each try's progress over the success threshold, minus 1. (An observer
+    of ``wander`` sees the state after a successful try in ``before_action``.)
     """
 
     def __init__(
@@ -86,7 +88,16 @@ class OracleController:
         random_turn = executed is None
         if random_turn:
             executed = self.turns[int(self.rng.integers(len(self.turns)))]
-        return Decision(requested, values, afforded, executed, random_turn, 0, 0, elapsed)
+        return Decision(
+            requested=requested,
+            values=values,
+            afforded=afforded,
+            executed=executed,
+            random_turn=random_turn,
+            rays=0,
+            grids=0,
+            time_s=elapsed,
+        )
 
     def step(self, world, action: Action, success_fraction: float, record_every: int = 0):
         pending, self._pending = self._pending, None
@@ -184,7 +195,14 @@ class ObstacleAvoidanceController:
         if random_turn:
             executed = self.turns[int(self.rng.integers(len(self.turns)))]
         return Decision(
-            requested, values, afforded, executed, random_turn, self.full_rays, 0, elapsed
+            requested=requested,
+            values=values,
+            afforded=afforded,
+            executed=executed,
+            random_turn=random_turn,
+            rays=self.full_rays,
+            grids=0,
+            time_s=elapsed,
         )
 
     def step(self, world, action: Action, success_fraction: float, record_every: int = 0):
@@ -202,7 +220,16 @@ class RandomController:
 
     def decide(self, world) -> Decision:
         name = self.names[int(self.rng.integers(len(self.names)))]
-        return Decision([name], [math.nan], [True], name, False, 0, 0, 0.0)
+        return Decision(
+            requested=[name],
+            values=[math.nan],
+            afforded=[True],
+            executed=name,
+            random_turn=False,
+            rays=0,
+            grids=0,
+            time_s=0.0,
+        )
 
     def step(self, world, action: Action, success_fraction: float, record_every: int = 0):
         return world.run_action(action, success_fraction, record_every)

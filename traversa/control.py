@@ -257,9 +257,9 @@ class Controller:
         )
 
     def step(self, world, action: Action, success_fraction: float, record_every: int = 0):
-        """Run the decided ``action`` from the current state: (its outcome, the same
-        decision). A look-ahead controller may instead hand back the outcome it already
-        ran; every controller of ``wander`` goes through here."""
+        """Run the decided ``action`` from the current state and return its outcome (and
+        remember a stop, for ``skip_stopped``). ``wander`` runs every controller's actions
+        through its ``step``: a look-ahead controller hands back the outcome it already ran."""
         outcome = world.run_action(action, success_fraction, record_every)
         self._stopped = None if outcome.success else action.name
         return outcome
