@@ -99,7 +99,6 @@ generalization:               # Table I (Sec. V-C): one object ahead, forward ac
   n_select: 500
   split_seeds: [1, 2, 3, 4, 5]
 
-
 reality:                      # Sec. V-D: how the "real" robot differs from the training world
   range_noise_std_m: 0.01     # SICK LMS200: range error of the order of 1 cm
   dropout_share: 0.02         # lost echoes read max range
@@ -121,3 +120,24 @@ sim_to_real:                  # Fig. 6: one object over a grid of placements
   seed: 2007
   record_placements: 4
   ablation_every: 2           # the profile's ablation on every 2nd Fig. 6 placement
+
+
+room:                         # the walled room of Sec. V-B, centred on the robot's start
+  size_m: 6.0                 # inner side of the square room
+  wall_thickness_m: 0.1
+  wall_height_m: 0.6
+  n_objects: 40
+  shapes: [box, sphere, cylinder_upright, cylinder_lying]
+  size_min_m: 0.2
+  size_max_m: 0.4
+  gap_m: 0.05                 # between objects, to the walls and to the robot's start
+
+wandering:                    # the room runs: every controller in the same rooms and seeds
+  n_rooms: 5
+  n_actions: 80               # actions per run (one controller in one room)
+  seed: 2007
+  obstacle_margin_m: 0.05     # obstacle avoidance: clearance around the swept footprint
+  obstacle_floor_m: 0.03      # obstacle avoidance: points above this are obstacles
+  remedy_run: true            # also run the affordance controller's stuck remedy (reported apart)
+  record_every: 8
+  economy_repeats: 15

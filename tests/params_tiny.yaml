@@ -53,3 +53,11 @@ sim_to_real:
   repeats: 1
   record_placements: 1
   ablation_every: 1
+
+room:
+  size_m: 2.5
+  n_objects: 6
+wandering:
+  n_rooms: 2
+  n_actions: 3
+  economy_repeats: 1
