@@ -125,3 +125,14 @@ def test_class_balance_is_reported(tiny_params, tmp_path):
     data = dataset.load_dataset(tmp_path, tiny_params)
     for i, name in enumerate(data.actions):
         assert meta["traversable_share"][name] == pytest.approx(data.labels[:, i].mean(), abs=1e-4)
+
+
+def test_a_one_worker_generation_gives_the_callers_blas_threads_back(tiny_params, tmp_path):
+    from threadpoolctl import threadpool_info
+
+    def blas_threads():
+        return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+
+    before = blas_threads()
+    generate(tiny_params, out_dir=tmp_path / "d", workers=1, progress=False)
+    assert blas_threads() == before

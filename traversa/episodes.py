@@ -174,9 +174,25 @@ class EpisodeRunner:
 _worker_runner: EpisodeRunner | None = None
 
 
+def _one_blas_thread():
+    """BLAS on one thread: episodes run in parallel processes already, and OpenBLAS's own
+    threads only oversubscribe the cores (the ray caster's small cone-test products wait
+    for the other core). 150 episodes with 2 workers: 10 s instead of 15-17 s, the same
+    bytes (OpenBLAS splits the products' outputs, not their sums)."""
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 def _init_worker(params: Params, sampler=None) -> None:
     global _worker_runner
     _worker_runner = EpisodeRunner(params, sampler)
+
+
+def _init_pool_worker(params: Params, sampler=None) -> None:
+    """A pool process: one BLAS thread for its whole life, then a runner."""
+    _one_blas_thread()
+    _init_worker(params, sampler)
 
 
 def _run_chunk(task: tuple[int, np.ndarray, np.ndarray, str]) -> tuple[int, int]:
@@ -250,11 +266,12 @@ def generate(
     bar = tqdm(total=ep.n_episodes, initial=done, unit="episode", desc=desc, disable=not progress)
     if workers == 1 or len(tasks) <= 1:
         _init_worker(params, sampler)
-        for task in tasks:
-            bar.update(_run_chunk(task)[1])
+        with _one_blas_thread():  # restored afterwards: the caller's process keeps its BLAS
+            for task in tasks:
+                bar.update(_run_chunk(task)[1])
     else:
         context = multiprocessing.get_context("spawn")
-        with context.Pool(min(workers, len(tasks)), _init_worker, (params, sampler)) as pool:
+        with context.Pool(min(workers, len(tasks)), _init_pool_worker, (params, sampler)) as pool:
             for _, n in pool.imap_unordered(_run_chunk, tasks):
                 bar.update(n)
     bar.close()
