@@ -533,7 +533,7 @@ AGREE_COLOUR, DISAGREE_COLOUR = "tab:green", "tab:red"
 
 def _fig6_panel(ax, placement, rows, robot: RobotParams, ray_m: float, limits) -> None:
     """One placement, the robot facing up (plot x = -y, plot y = x): robot, object, and a
-    ray per action the models afford (solid) or eliminate (a short dotted stub); green
+    ray per action the models afford (solid) or eliminate (dotted, from the front); green
     where the physics agrees, red where not."""
     for o in placement.objects:
         draw_object(ax, dataclasses.replace(o, x=-o.y, y=o.x, yaw_deg=o.yaw_deg + 90.0))
@@ -541,8 +541,15 @@ def _fig6_panel(ax, placement, rows, robot: RobotParams, ray_m: float, limits) -
     for r in rows.itertuples():
         h = math.radians(r.heading_deg + 90.0)
         colour = AGREE_COLOUR if r.predicted == r.truth else DISAGREE_COLOUR
-        length, style = (ray_m, "-") if r.predicted else (0.4 * ray_m, ":")
-        ax.plot([0, length * math.cos(h)], [0, length * math.sin(h)], style, color=colour, lw=1.4)
+        # Eliminated: a dotted stub beyond the robot's front, where the body does not hide it.
+        start, end, style = (0.0, ray_m, "-") if r.predicted else (robot.length_m / 2, ray_m, ":")
+        ax.plot(
+            [start * math.cos(h), end * math.cos(h)],
+            [start * math.sin(h), end * math.sin(h)],
+            style,
+            color=colour,
+            lw=1.4,
+        )
     ax.set_xlim(*limits[0])
     ax.set_ylim(*limits[1])
     ax.set_aspect("equal")
