@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from traversa import dataset, episodes
-from traversa.episodes import EpisodeRunner, _robot_clearance, episode_seeds, generate, sample_scene
-from traversa.scene import scene_from_dict
+from traversa.episodes import EpisodeRunner, episode_seeds, generate, sample_scene
+from traversa.scene import robot_clearance, scene_from_dict
 
 FILES = ("features.npz", "outcomes.parquet", "episodes.parquet", "meta.json")
 
@@ -31,7 +31,7 @@ def test_scenes_follow_the_documented_distribution(params):
             assert s.size_min_m <= o.size <= s.size_max_m
             assert s.distance_min_m - 1e-3 <= math.hypot(o.x, o.y) <= s.distance_max_m + 1e-3
             assert abs(math.degrees(math.atan2(o.y, o.x))) <= s.bearing_deg + 1e-6
-            assert _robot_clearance(o, params.robot) >= s.gap_m - 1e-3
+            assert robot_clearance(o, params.robot) >= s.gap_m - 1e-3
             for p in objects[:i]:
                 gap = math.hypot(o.x - p.x, o.y - p.y) - o.footprint_radius() - p.footprint_radius()
                 assert gap >= s.gap_m - 1e-3

@@ -19,7 +19,7 @@ from traversa import features as feature_module
 from traversa import scanner
 from traversa.config import Params, RobotParams, SceneParams
 from traversa.robot import make_actions
-from traversa.scene import ObjectSpec, scene_to_dict
+from traversa.scene import ObjectSpec, place_apart, scene_to_dict
 from traversa.sim import World
 
 #: Draws allowed per object before the whole scene is drawn again.
@@ -30,13 +30,6 @@ def episode_seeds(root_seed: int, n: int) -> np.ndarray:
     """The 64-bit seed of each of ``n`` episodes, spawned from the root seed."""
     children = np.random.SeedSequence(root_seed).spawn(n)
     return np.array([c.generate_state(1, dtype=np.uint64)[0] for c in children], dtype=np.uint64)
-
-
-def _robot_clearance(o: ObjectSpec, robot: RobotParams) -> float:
-    """Distance from the object's footprint circle to the robot's footprint rectangle."""
-    dx = max(abs(o.x) - robot.length_m / 2, 0.0)
-    dy = max(abs(o.y) - robot.width_m / 2, 0.0)
-    return math.hypot(dx, dy) - o.footprint_radius()
 
 
 def sample_object(rng: np.random.Generator, scenes: SceneParams) -> ObjectSpec:
@@ -63,22 +56,14 @@ def sample_scene(
     """``n_objects`` objects in the robot's frontal band, not overlapping each other or the
     robot (footprint circles kept ``gap_m`` apart)."""
     while True:
-        placed: list[ObjectSpec] = []
-        for _ in range(scenes.n_objects):
-            for _ in range(_PLACEMENT_TRIES):
-                o = sample_object(rng, scenes)
-                if _robot_clearance(o, robot) < scenes.gap_m:
-                    continue
-                if all(
-                    math.hypot(o.x - p.x, o.y - p.y)
-                    >= o.footprint_radius() + p.footprint_radius() + scenes.gap_m
-                    for p in placed
-                ):
-                    placed.append(o)
-                    break
-            else:
-                break
-        if len(placed) == scenes.n_objects:
+        placed = place_apart(
+            lambda: sample_object(rng, scenes),
+            scenes.n_objects,
+            scenes.gap_m,
+            robot,
+            _PLACEMENT_TRIES,
+        )
+        if placed is not None:
             return placed
 
 

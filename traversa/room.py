@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from traversa.config import RobotParams, RoomParams
-from traversa.scene import ObjectSpec, WallSpec
+from traversa.scene import ObjectSpec, WallSpec, place_apart
 
 #: Draws allowed per object before the whole room is drawn again, and rooms before giving up.
 _PLACEMENT_TRIES = 500
@@ -57,13 +57,6 @@ def room_walls(params: RoomParams) -> list[WallSpec]:
     return walls
 
 
-def _start_clearance(o: ObjectSpec, robot: RobotParams) -> float:
-    """Distance from the object's footprint circle to the robot's start footprint."""
-    dx = max(abs(o.x) - robot.length_m / 2, 0.0)
-    dy = max(abs(o.y) - robot.width_m / 2, 0.0)
-    return math.hypot(dx, dy) - o.footprint_radius()
-
-
 def _sample_object(rng: np.random.Generator, params: RoomParams) -> ObjectSpec:
     """Shape, size, yaw and position uniform; the centre anywhere the footprint fits."""
     shape = params.shapes[rng.integers(len(params.shapes))]
@@ -80,22 +73,14 @@ def sample_room(seed: np.random.SeedSequence | int, params: RoomParams, robot: R
     from each other, from the walls and from the robot's start footprint."""
     rng = np.random.default_rng(seed)
     for _ in range(_ROOM_TRIES):
-        placed: list[ObjectSpec] = []
-        for _ in range(params.n_objects):
-            for _ in range(_PLACEMENT_TRIES):
-                o = _sample_object(rng, params)
-                if _start_clearance(o, robot) < params.gap_m:
-                    continue
-                if all(
-                    math.hypot(o.x - p.x, o.y - p.y)
-                    >= o.footprint_radius() + p.footprint_radius() + params.gap_m
-                    for p in placed
-                ):
-                    placed.append(o)
-                    break
-            else:
-                break
-        if len(placed) == params.n_objects:
+        placed = place_apart(
+            lambda: _sample_object(rng, params),
+            params.n_objects,
+            params.gap_m,
+            robot,
+            _PLACEMENT_TRIES,
+        )
+        if placed is not None:
             return Room(objects=placed, walls=room_walls(params), size_m=params.size_m)
     raise RoomError(
         f"room: cannot place {params.n_objects} objects of up to {params.size_max_m} m "

@@ -13,10 +13,11 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from traversa.config import SHAPES
+from traversa.config import SHAPES, RobotParams
 
 #: Shapes that scenes may hold but the training sampler never draws: a trash bin is an
 #: open-top hollow cylinder of outer diameter ``size`` and height ``length``, with a
@@ -100,6 +101,42 @@ class WallSpec:
     half_x_m: float
     half_y_m: float
     height_m: float
+
+
+def robot_clearance(o: ObjectSpec, robot: RobotParams) -> float:
+    """Distance from the object's footprint circle to the footprint rectangle of the robot
+    at the origin facing +x."""
+    dx = max(abs(o.x) - robot.length_m / 2, 0.0)
+    dy = max(abs(o.y) - robot.width_m / 2, 0.0)
+    return math.hypot(dx, dy) - o.footprint_radius()
+
+
+def place_apart(
+    draw: Callable[[], ObjectSpec],
+    n: int,
+    gap_m: float,
+    robot: RobotParams,
+    tries: int,
+) -> list[ObjectSpec] | None:
+    """``n`` objects from ``draw``, each drawn again (up to ``tries`` times) until its
+    footprint circle is ``gap_m`` clear of the robot's and of those already placed; None
+    when one cannot be placed, so the caller draws the whole scene again."""
+    placed: list[ObjectSpec] = []
+    for _ in range(n):
+        for _ in range(tries):
+            o = draw()
+            if robot_clearance(o, robot) < gap_m:
+                continue
+            if all(
+                math.hypot(o.x - p.x, o.y - p.y)
+                >= o.footprint_radius() + p.footprint_radius() + gap_m
+                for p in placed
+            ):
+                placed.append(o)
+                break
+        else:
+            return None
+    return placed
 
 
 def _number(obj: dict, key: str, where: str, *, positive: bool = False) -> float:
