@@ -179,3 +179,25 @@ def test_metrics_have_mean_and_std_per_controller(small):
         assert entry["actions"] == {"mean": 6.0, "std": 0.0}
     assert metrics["room"]["n_objects"] == 6 and metrics["wandering"]["n_rooms"] == 2
     assert metrics["controllers"]["oracle"]["confirmed"]["mean"] == 1.0
+
+
+def test_veto_remedy_never_asks_an_action_stopped_since_the_last_success(small, world):
+    """With ``veto_stopped``, once forward and then left_20 are stopped neither is asked
+    again (skip_stopped would ask forward again) until an action succeeds; off by default."""
+    box = [ObjectSpec("box", 0.4, 0.75, 0.0), ObjectSpec("box", 0.4, 0.6, 0.45)]
+    actions = make_actions(small.actions)
+    models = stubs(dict.fromkeys(ORDER, 1.0), [5])
+    world.reset(box, room_walls(small.room))
+    c = Controller(models, actions, small.scanner, small.features, rng=0, veto_stopped=True)
+    log = wander(world, c, actions, 6, small.actions.success_fraction)
+    s = log.steps
+    vetoed = set()
+    rows = zip(s["requested"], s["executed"], s["success"], strict=True)
+    for requested, executed, success in rows:
+        assert vetoed.isdisjoint(requested) and executed not in vetoed
+        vetoed = set() if success else vetoed | {executed}
+    assert list(s["executed"][:2]) == ["forward", "left_20"] and not s["success"][:2].any()
+    assert s["requested"].iloc[2][0] == "right_20"
+    assert Controller(models, actions, small.scanner, small.features).veto_stopped is False
+    name = wandering.make_controller(wandering.VETO, small, models, 0)
+    assert name.veto_stopped and not name.skip_stopped

@@ -28,6 +28,9 @@ from traversa.sim import World
 CONTROLLERS = ("affordance", "oracle", "obstacle_avoidance", "random")
 #: The stuck remedy as a separate run of the affordance controller (off by default).
 REMEDY = "affordance_skip_stopped"
+#: The stronger remedy, only when asked by name: every action stopped since the last
+#: completed one is vetoed until one succeeds (``Controller.veto_stopped``).
+VETO = "affordance_veto_stopped"
 #: Per-run quantities reported as mean and std over rooms.
 METRICS = (
     "distance_m",
@@ -69,7 +72,7 @@ def make_controller(name: str, params: Params, models, seed, skip_stopped: bool 
     actions = make_actions(params.actions)
     rng = np.random.default_rng(seed)
     w = params.wandering
-    if name in ("affordance", REMEDY):
+    if name in ("affordance", REMEDY, VETO):
         return Controller(
             models,
             actions,
@@ -77,6 +80,7 @@ def make_controller(name: str, params: Params, models, seed, skip_stopped: bool 
             params.features,
             rng=rng,
             skip_stopped=skip_stopped or name == REMEDY,
+            veto_stopped=name == VETO,
         )
     if name == "oracle":
         return OracleController(actions, params.actions.success_fraction, w.record_every, rng=rng)
@@ -86,7 +90,7 @@ def make_controller(name: str, params: Params, models, seed, skip_stopped: bool 
         )
     if name == "random":
         return RandomController(actions, rng=rng)
-    raise ValueError(f"controller: unknown {name!r}; known: {[*CONTROLLERS, REMEDY]}")
+    raise ValueError(f"controller: unknown {name!r}; known: {[*CONTROLLERS, REMEDY, VETO]}")
 
 
 def rooms(params: Params) -> list[tuple[Room, np.random.SeedSequence]]:
@@ -347,7 +351,7 @@ def wandering_metrics(params: Params, runs: Sequence[Run]) -> dict:
     metrics = controller_metrics(table)
     controllers = {n: metrics[n] for n in CONTROLLERS if n in metrics}
     options = {n: m for n, m in metrics.items() if n not in CONTROLLERS}
-    names = [n for n in ("affordance", REMEDY) if n in metrics]
+    names = [n for n in ("affordance", REMEDY, VETO) if n in metrics]
     return {
         "room": dataclasses.asdict(params.room),
         "wandering": {k: getattr(params.wandering, k) for k in ("n_rooms", "n_actions", "seed")},
