@@ -402,6 +402,54 @@ def probe(params, models, size: float = 0.3) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def training_support(params) -> dict:
+    """How often the training scenes (re-drawn from the episode seeds, no physics) hold an
+    object near the bumper in the robot's corridor, and where forward's grids look."""
+    from traversa.episodes import episode_seeds, sample_scene
+
+    r = params.robot
+    near = []
+    end_on = 0
+    for seed in episode_seeds(params.episodes.seed, params.episodes.n_episodes):
+        objects = sample_scene(np.random.default_rng(int(seed)), params.scenes, r)
+        ahead = [
+            (_robot_clearance(o, r), o)
+            for o in objects
+            if o.x > 0 and abs(o.y) < r.width_m / 2 + o.footprint_radius()
+        ]
+        near.append(min((c for c, _ in ahead), default=math.inf))
+        end_on += any(
+            c < 0.1 and o.shape == "cylinder_lying" and min(o.yaw_deg, 180 - o.yaw_deg) < 20
+            for c, o in ahead
+        )
+    near = np.array(near)
+    return {
+        "episodes": len(near),
+        "corridor object, circle clearance < 5 cm": int((near < 0.05).sum()),
+        "corridor object, circle clearance < 10 cm": int((near < 0.10).sum()),
+        "end-on lying cylinder (axis within 20 deg) < 10 cm": int(end_on),
+    }
+
+
+def forward_view(params, models) -> str:
+    """The pitch and fan span of the forward model's grids, and the floor they cover."""
+    fwd = models["forward"]
+    per = 3 + 2 * params.features.bins
+    grids = np.unique(fwd.feature_indices // per)
+    g, sp = params.features.grid_px, params.scanner
+    pitch, fan = scanner.pixel_angles_deg(sp)
+    rows, cols = grids // (sp.cols // g), grids % (sp.cols // g)
+    lo = pitch[rows * g + g - 1].min()
+    hi = pitch[rows * g].max()
+    near = params.robot.scanner_height_m / math.tan(math.radians(-lo))
+    bumper = near - (params.robot.length_m / 2 - params.robot.scanner_forward_m)
+    return (
+        f"forward: {len(fwd.feature_indices)} features in {len(grids)} grids, pitch "
+        f"{lo:.1f}..{hi:.1f} deg, fan {fan[cols * g + g - 1].min():.1f}.."
+        f"{fan[cols * g].max():.1f} deg: the floor from {bumper:.2f} m ahead of the bumper"
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--params", default="params.yaml")
@@ -413,6 +461,8 @@ def main() -> None:
     params = load_params(args.params)
     models = load_models(params.learning.models_path, params)
     pd.set_option("display.width", 250, "display.max_columns", 40, "display.max_rows", 400)
+    print(forward_view(params, models))
+    print(training_support(params))
     print(probe(params, models).to_string())
     df = diagnose(params, models, args.rooms, args.actions, args.controller)
     pd.set_option("display.width", 250, "display.max_columns", 40, "display.max_rows", 400)
