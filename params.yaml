@@ -138,6 +138,6 @@ wandering:                    # the room runs: every controller in the same room
   seed: 2007
   obstacle_margin_m: 0.05     # obstacle avoidance: clearance around the swept footprint
   obstacle_floor_m: 0.03      # obstacle avoidance: points above this are obstacles
-  remedy_run: true            # also run the affordance controller's stuck remedy (reported apart)
+  remedy_run: true            # also run the affordance controller's two stuck remedies (reported apart)
   record_every: 8
   economy_repeats: 15

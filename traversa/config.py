@@ -507,9 +507,10 @@ class WanderingParams:
     obstacle_floor_m: float = 0.03
     """Obstacle avoidance: scan points higher than this above the floor are obstacles."""
     remedy_run: bool = True
-    """Also run the affordance controller with its stuck remedy (``skip_stopped``, off by
-    default in the controller: an action just stopped is not asked in the next decision),
-    reported apart from the four controllers."""
+    """Also run the affordance controller with each stuck remedy (off by default in the
+    controller): ``skip_stopped`` (an action just stopped is not asked next) and
+    ``veto_stopped`` (no action stopped since the last success is asked until one
+    succeeds); reported apart from the four controllers."""
     record_every: int = 8
     """Physics steps between recorded trajectory samples."""
     economy_repeats: int = 15

@@ -28,7 +28,7 @@ from traversa.sim import World
 CONTROLLERS = ("affordance", "oracle", "obstacle_avoidance", "random")
 #: The stuck remedy as a separate run of the affordance controller (off by default).
 REMEDY = "affordance_skip_stopped"
-#: The stronger remedy, only when asked by name: every action stopped since the last
+#: The stronger remedy (run beside REMEDY when ``remedy_run``): every action stopped since the last
 #: completed one is vetoed until one succeeds (``Controller.veto_stopped``).
 VETO = "affordance_veto_stopped"
 #: Per-run quantities reported as mean and std over rooms.
@@ -134,10 +134,10 @@ def run_room(
 def run_rooms(
     params: Params, models, controllers: Sequence[str] | None = None, progress=None
 ) -> list[Run]:
-    """Every controller (default: the four, plus the remedy if ``remedy_run``) in every
-    room. ``progress(room_index, name)`` is called before each run."""
+    """Every controller (default: the four, plus the two stuck remedies if ``remedy_run``)
+    in every room. ``progress(room_index, name)`` is called before each run."""
     if controllers is None:
-        controllers = [*CONTROLLERS, *([REMEDY] if params.wandering.remedy_run else [])]
+        controllers = [*CONTROLLERS, *([REMEDY, VETO] if params.wandering.remedy_run else [])]
     runs = []
     with one_blas_thread(), World(params.world, params.robot) as world:
         for i, (room, run_seed) in enumerate(rooms(params)):
