@@ -1,0 +1,119 @@
+"""Side experiment (not in the pipeline; prints, asserts nothing): does training on scenes
+whose objects may touch the robot cure the wandering robot's stuck states?
+
+Training scenes keep every object's footprint *circle* ``scenes.gap_m`` (2 cm) from the
+robot, so a box face never comes closer than 2-10 cm, while the stuck states of notebook
+04 are contacts (``benchmarks/diagnose_stuck.py``). Here the clearance is measured to the
+object's true footprint (square, rectangle or circle) and may go down to ``--gap``. Both
+kinds of scenes get a dataset of ``--episodes`` episodes, the protocol at a third per
+part, and the same rooms with the affordance controller (plain and with the veto).
+
+    .venv/bin/python benchmarks/experiment_contact_scenes.py --episodes 1500 --rooms 3 --actions 60
+
+Session 2 measured (1500 episodes, 3 rooms x 60 actions): circle 2 cm: accuracy
+93.8-97.0%, affordance stuck 52.8% of actions, veto 45.0%; true footprint 5 mm: accuracy
+91.8-95.2%, stuck 79.4%, veto 36.7%. Contact scenes alone made the plain controller worse.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+
+import traversa.scene as scene_module
+from traversa import dataset, learn, models, wandering
+from traversa.config import load_params
+from traversa.episodes import generate
+
+
+def _rectangle(cx, cy, hx, hy, yaw):
+    c, s = math.cos(yaw), math.sin(yaw)
+    corners = ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy))
+    return [np.array([cx + c * x - s * y, cy + s * x + c * y]) for x, y in corners]
+
+
+def _point_segment(x, a, b):
+    ab = b - a
+    t = np.clip(np.dot(x - a, ab) / max(float(np.dot(ab, ab)), 1e-18), 0.0, 1.0)
+    return float(np.linalg.norm(x - (a + t * ab)))
+
+
+def _inside(point, polygon):
+    """Inside a convex counter-clockwise polygon."""
+    for a, b in zip(polygon, polygon[1:] + polygon[:1], strict=True):
+        if (b[0] - a[0]) * (point[1] - a[1]) - (b[1] - a[1]) * (point[0] - a[0]) < 0:
+            return False
+    return True
+
+
+def footprint_clearance(o, robot) -> float:
+    """Distance from the object's true footprint to the robot's rectangle (< 0: overlap)."""
+    if o.shape in ("sphere", "cylinder_upright"):
+        dx = max(abs(o.x) - robot.length_m / 2, 0.0)
+        dy = max(abs(o.y) - robot.width_m / 2, 0.0)
+        return math.hypot(dx, dy) - o.size / 2
+    half_long = o.size / 2 if o.shape == "box" else o.cylinder_length / 2
+    shape = _rectangle(o.x, o.y, half_long, o.size / 2, math.radians(o.yaw_deg))
+    body = _rectangle(0.0, 0.0, robot.length_m / 2, robot.width_m / 2, 0.0)
+    if any(_inside(v, body) for v in shape) or any(_inside(v, shape) for v in body):
+        return -1.0
+    edges = lambda poly: zip(poly, poly[1:] + poly[:1], strict=True)  # noqa: E731
+    return min(
+        min(_point_segment(p, a, b), _point_segment(q, a, b), _point_segment(a, p, q))
+        for p, q in edges(shape)
+        for a, b in edges(body)
+    )
+
+
+def learn_and_wander(params, out: Path, rooms: int, actions: int, label: str) -> None:
+    generate(params, out_dir=out, workers=1, progress=False)
+    data = dataset.load_dataset(out, params)
+    n = data.features.shape[0]
+    protocol = dataclasses.replace(params.learning, n_test=n // 3, n_relief=n // 3)
+    result = learn.run_protocol(data.features, data.labels, data.actions, protocol, 2007)
+    accuracy = result.summary()["test_accuracy"]
+    main = load_params("params.yaml")
+    model_set = result.model_set(data.meta["headings_deg"], models.params_fingerprint(main))
+    room_params = dataclasses.replace(
+        main, wandering=dataclasses.replace(main.wandering, n_rooms=rooms, n_actions=actions)
+    )
+    runs = wandering.run_rooms(room_params, model_set, ["affordance", wandering.VETO])
+    metrics = wandering.controller_metrics(wandering.run_table(runs))
+    print(
+        f"{label}: afforded {data.labels.mean():.1%}, accuracy {accuracy.min():.1%}-{accuracy.max():.1%}"
+    )
+    for name in ("affordance", wandering.VETO):
+        stuck = wandering.stuck_summary(runs, name)["share_of_actions"]
+        print(
+            f"  {name:<24} distance {metrics[name]['distance_m']['mean']:5.1f} m"
+            f"  stops {metrics[name]['stops']['mean']:5.1f}  stuck {stuck:.1%}"
+        )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--gap", type=float, default=0.005)
+    parser.add_argument("--episodes", type=int, default=1500)
+    parser.add_argument("--rooms", type=int, default=3)
+    parser.add_argument("--actions", type=int, default=60)
+    parser.add_argument("--out", default="/tmp/traversa_contact_experiment")
+    args = parser.parse_args()
+    params = load_params("params.yaml")
+    params = dataclasses.replace(
+        params, episodes=dataclasses.replace(params.episodes, n_episodes=args.episodes)
+    )
+    out = Path(args.out)
+    learn_and_wander(params, out / "circle", args.rooms, args.actions, "footprint circles, 2 cm")
+    scene_module.robot_clearance = footprint_clearance  # place_apart looks it up at call time
+    contact = dataclasses.replace(params, scenes=dataclasses.replace(params.scenes, gap_m=args.gap))
+    learn_and_wander(
+        contact, out / "footprint", args.rooms, args.actions, f"true footprints, {args.gap} m"
+    )
+
+
+if __name__ == "__main__":
+    main()
