@@ -16,7 +16,7 @@ import numpy as np
 
 from traversa import scanner
 from traversa.config import RobotParams, ScannerParams
-from traversa.control import Decision, default_priorities
+from traversa.control import Decision, default_priorities, or_random_turn
 from traversa.robot import Action
 
 __all__ = [
@@ -85,9 +85,7 @@ class OracleController:
         finally:
             world.remove_state(state)
         elapsed = time.perf_counter() - start
-        random_turn = executed is None
-        if random_turn:
-            executed = self.turns[int(self.rng.integers(len(self.turns)))]
+        executed, random_turn = or_random_turn(executed, self.turns, self.rng)
         return Decision(
             requested=requested,
             values=values,
@@ -191,9 +189,7 @@ class ObstacleAvoidanceController:
                 executed = name
                 break
         elapsed = time.perf_counter() - start
-        random_turn = executed is None
-        if random_turn:
-            executed = self.turns[int(self.rng.integers(len(self.turns)))]
+        executed, random_turn = or_random_turn(executed, self.turns, self.rng)
         return Decision(
             requested=requested,
             values=values,

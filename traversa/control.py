@@ -165,6 +165,14 @@ class Decision:
     grids_per_request: list[int] = field(default_factory=list)
 
 
+def or_random_turn(executed: str | None, turns: Sequence[str], rng) -> tuple[str, bool]:
+    """The action to execute and whether it is a random turn: Fig. 3's fallback when no
+    requested action was afforded (``executed`` None), shared by every controller."""
+    if executed is not None:
+        return executed, False
+    return turns[int(rng.integers(len(turns)))], True
+
+
 class Controller:
     """Asks the actions in fixed priority order; executes the first one whose learned
     model says it is afforded, perceiving only that action's relevant features.
@@ -249,10 +257,8 @@ class Controller:
                 break
         elapsed = time.perf_counter() - start
         cpu = time.process_time() - cpu_start
-        random_turn = executed is None
-        if random_turn:
-            turns = [t for t in self.turns if t not in self.vetoed] or self.turns
-            executed = turns[int(self.rng.integers(len(turns)))]
+        turns = [t for t in self.turns if t not in self.vetoed] or self.turns
+        executed, random_turn = or_random_turn(executed, turns, self.rng)
         return Decision(
             cpu_s=cpu,
             requested=requested,
