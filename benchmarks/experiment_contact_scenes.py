@@ -13,6 +13,9 @@ part, and the same rooms with the affordance controller (plain and with the veto
 Session 2 measured (1500 episodes, 3 rooms x 60 actions): circle 2 cm: accuracy
 93.8-97.0%, affordance stuck 52.8% of actions, veto 45.0%; true footprint 5 mm: accuracy
 91.8-95.2%, stuck 79.4%, veto 36.7%. Contact scenes alone made the plain controller worse.
+With ``--contact-share 0.3`` (30% of the scenes get one object 2-30 mm from the front or
+front corner): accuracy 86.8-91.4% (78% afforded), stuck 45.0% with 27.0 stops per run
+(usual scenes: 33.3), veto 22.2% with 15.3 stops.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+import traversa.episodes as episodes_module
 import traversa.scene as scene_module
 from traversa import dataset, learn, models, wandering
 from traversa.config import load_params
@@ -69,6 +73,34 @@ def footprint_clearance(o, robot) -> float:
     )
 
 
+def with_contact(sample_scene, share: float):
+    """A scene sampler that, in ``share`` of the scenes, moves the first object to touch
+    the robot's front or front corner (true-footprint gap 2-30 mm, bearing +-70 deg)."""
+
+    def sample(rng, scenes, robot):
+        objects = sample_scene(rng, scenes, robot)
+        if rng.random() >= share:
+            return objects
+        first, others = objects[0], objects[1:]
+        for _ in range(2000):
+            bearing = math.radians(rng.uniform(-70.0, 70.0))
+            r = rng.uniform(0.2, 0.7)
+            moved = dataclasses.replace(
+                first, x=round(r * math.cos(bearing), 4), y=round(r * math.sin(bearing), 4)
+            )
+            if not 0.002 <= footprint_clearance(moved, robot) <= 0.03:
+                continue
+            if all(
+                math.hypot(moved.x - p.x, moved.y - p.y)
+                >= moved.footprint_radius() + p.footprint_radius() + scenes.gap_m
+                for p in others
+            ):
+                return [moved, *others]
+        return objects
+
+    return sample
+
+
 def learn_and_wander(params, out: Path, rooms: int, actions: int, label: str) -> None:
     generate(params, out_dir=out, workers=1, progress=False)
     data = dataset.load_dataset(out, params)
@@ -100,6 +132,12 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=1500)
     parser.add_argument("--rooms", type=int, default=3)
     parser.add_argument("--actions", type=int, default=60)
+    parser.add_argument(
+        "--contact-share",
+        type=float,
+        default=0.0,
+        help="also a third dataset: this share of scenes gets one object touching the front",
+    )
     parser.add_argument("--out", default="/tmp/traversa_contact_experiment")
     args = parser.parse_args()
     params = load_params("params.yaml")
@@ -113,6 +151,12 @@ def main() -> None:
     learn_and_wander(
         contact, out / "footprint", args.rooms, args.actions, f"true footprints, {args.gap} m"
     )
+    if args.contact_share > 0:
+        episodes_module.sample_scene = with_contact(
+            episodes_module.sample_scene, args.contact_share
+        )
+        label = f"true footprints, {args.contact_share:.0%} of scenes with a contact"
+        learn_and_wander(contact, out / "oversampled", args.rooms, args.actions, label)
 
 
 if __name__ == "__main__":
