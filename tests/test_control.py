@@ -63,13 +63,6 @@ def small(params):
     )
 
 
-@pytest.fixture(scope="module")
-def world(params):
-    w = World(params.world, params.robot)
-    yield w
-    w.close()
-
-
 def controller(models, p: Params, rng=0, priorities=None):
     return Controller(
         models, make_actions(p.actions), p.scanner, p.features, priorities=priorities, rng=rng

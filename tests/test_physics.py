@@ -11,13 +11,6 @@ from traversa.sim import World
 
 
 @pytest.fixture(scope="module")
-def world(params):
-    w = World(params.world, params.robot)
-    yield w
-    w.close()
-
-
-@pytest.fixture(scope="module")
 def actions(params):
     return {a.name: a for a in make_actions(params.actions)}
 

@@ -16,15 +16,6 @@ from traversa.inputs import InputError, range_image_of
 from traversa.models import AffordanceModel, ModelSet, params_fingerprint, save_models
 from traversa.pointcloud import project_points, read_point_cloud, write_pcd, write_ply
 from traversa.scene import ObjectSpec
-from traversa.sim import World
-
-
-@pytest.fixture(scope="module")
-def world():
-    p = Params()
-    w = World(p.world, p.robot)
-    yield w
-    w.close()
 
 
 def simulated_scan(world, params: Params, seed: int) -> np.ndarray:

@@ -11,7 +11,6 @@ import pytest
 from traversa import episodes, raycast, scanner
 from traversa.raycast import Primitive
 from traversa.scene import ObjectSpec
-from traversa.sim import World
 
 I3 = np.eye(3)
 
@@ -129,13 +128,6 @@ def test_quaternion_matrix_matches_bullet():
 
 
 # -- the world's caster -------------------------------------------------------------------
-
-
-@pytest.fixture(scope="module")
-def world(params):
-    w = World(params.world, params.robot)
-    yield w
-    w.close()
 
 
 def scan_rays(world, params):

@@ -8,10 +8,9 @@ import numpy as np
 import pytest
 
 from traversa import reality, scanner
-from traversa.config import ConfigError, Params, RealityParams, ScannerParams, params_from_dict
+from traversa.config import ConfigError, RealityParams, ScannerParams, params_from_dict
 from traversa.robot import make_actions
 from traversa.scene import ObjectSpec, SceneError, scene_from_dict, scene_to_dict
-from traversa.sim import World
 from traversa.sim_to_real import OFFICE_OBJECTS, office_object
 
 SCAN = ScannerParams(rows=60, cols=61)  # an odd width: column 30 looks straight ahead
@@ -22,14 +21,6 @@ SCENE = [
     ObjectSpec("cylinder_upright", 0.25, 1.1, -0.5),
     ObjectSpec("sphere", 0.3, 0.7, -0.1),
 ]
-
-
-@pytest.fixture(scope="module")
-def world():
-    p = Params()
-    w = World(p.world, p.robot)
-    yield w
-    w.close()
 
 
 def only(**fields) -> RealityParams:

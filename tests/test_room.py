@@ -13,14 +13,6 @@ from traversa.config import RoomParams
 from traversa.robot import make_actions
 from traversa.room import RoomError, objects_at, room_walls, sample_room
 from traversa.scene import ObjectSpec
-from traversa.sim import World
-
-
-@pytest.fixture(scope="module")
-def world(params):
-    w = World(params.world, params.robot)
-    yield w
-    w.close()
 
 
 def test_room_objects_do_not_overlap_and_stay_inside(params):

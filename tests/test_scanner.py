@@ -8,18 +8,10 @@ import pytest
 
 from traversa import features, scanner
 from traversa.scene import ObjectSpec
-from traversa.sim import World
 
 WALL_M = 1.0
 """Distance from the scanner to the wall's face."""
 WALL_SIZE_M = 2.0
-
-
-@pytest.fixture(scope="module")
-def world(params):
-    w = World(params.world, params.robot)
-    yield w
-    w.close()
 
 
 def wall(params, distance_m=WALL_M) -> ObjectSpec:

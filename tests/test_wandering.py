@@ -32,13 +32,6 @@ def small(params):
     )
 
 
-@pytest.fixture(scope="module")
-def world(params):
-    w = World(params.world, params.robot)
-    yield w
-    w.close()
-
-
 def obstacle_controller(p, rng=0):
     return ObstacleAvoidanceController(
         make_actions(p.actions),
