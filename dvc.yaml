@@ -181,6 +181,49 @@ stages:
       - reports/metrics/relevant_grids.json:
           cache: false
 
+  experience:
+    cmd: traversa generate --params params.yaml --section experience --quiet
+    deps:
+      - traversa/scene.py
+      - traversa/robot.py
+      - traversa/sim.py
+      - traversa/scanner.py
+      - traversa/features.py
+      - traversa/episodes.py
+      - traversa/dataset.py
+      - traversa/raycast.py
+      - traversa/room.py
+      - traversa/experience.py
+    params:
+      - world
+      - robot
+      - actions
+      - scanner
+      - features
+      - room
+      - experience.n_rooms
+      - experience.steps_per_room
+      - experience.policy
+      - experience.seed
+      - experience.out_dir
+    outs:
+      - data/experience
+
+  learn_experienced:
+    cmd: traversa learn --params params.yaml --section experience
+    deps:
+      - data/episodes
+      - data/experience
+      - traversa/relieff.py
+      - traversa/learn.py
+      - traversa/models.py
+      - traversa/experience.py
+    params:
+      - learning
+      - experience
+    outs:
+      - data/models_experienced
+
   04_wandering:
     cmd: >-
       papermill -k python3 --no-progress-bar
@@ -189,6 +232,10 @@ stages:
     deps:
       - notebooks/04_wandering.ipynb
       - data/models
+      - data/models_experienced
+      - data/experience
+      - data/episodes
+      - traversa/experience.py
       - traversa/wandering.py
       - traversa/room.py
       - traversa/baselines.py
@@ -215,6 +262,7 @@ stages:
       - episodes.seed
       - episodes.chunk_size
       - learning
+      - experience
     outs:
       - reports/04_wandering.ipynb:
           cache: false
@@ -226,12 +274,16 @@ stages:
           cache: false
       - reports/tables/economy.csv:
           cache: false
+      - reports/tables/experience_accuracy.csv:
+          cache: false
       - reports/recordings/04_wandering.rrd:
           cache: false
     metrics:
       - reports/metrics/wandering.json:
           cache: false
       - reports/metrics/economy.json:
+          cache: false
+      - reports/metrics/experience.json:
           cache: false
 
   generalization_episodes:

@@ -138,6 +138,6 @@ wandering:                    # the room runs: every controller in the same room
   seed: 2007
   obstacle_margin_m: 0.05     # obstacle avoidance: clearance around the swept footprint
   obstacle_floor_m: 0.03      # obstacle avoidance: points above this are obstacles
-  remedy_run: true            # also run the affordance controller's two stuck remedies (reported apart)
+  variants_run: true          # also run the learned controllers without the veto and/or the walks (reported apart)
   record_every: 8
   economy_repeats: 15

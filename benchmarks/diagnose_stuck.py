@@ -11,7 +11,11 @@ and at rest, robot at rest at the origin, no walls) and labelled by the physics,
 model is asked there too. Prints tables; asserts nothing.
 
     .venv/bin/python benchmarks/diagnose_stuck.py [--rooms 2] [--actions 40] [--csv out.csv]
-        [--controller affordance|affordance_skip_stopped|affordance_veto_stopped]
+        [--controller affordance|affordance_veto_stopped] [--models scenes_only|experienced]
+
+``--models scenes_only`` (default): notebook 02's models, learned from the episodes alone,
+the ones that get stuck; ``experienced``: the models that also learned from the robot's
+walks through training rooms (``traversa.experience``).
 """
 
 from __future__ import annotations
@@ -27,13 +31,13 @@ import pybullet
 from traversa import scanner, wandering
 from traversa.config import load_params
 from traversa.control import wander
-from traversa.episodes import _robot_clearance
+from traversa.experience import load_experienced_models
 from traversa.features import compute_features
 from traversa.models import load_models
 from traversa.robot import make_actions
 from traversa.room import objects_at
 from traversa.scanner import pixels_of_grids
-from traversa.scene import ObjectSpec
+from traversa.scene import ObjectSpec, robot_clearance
 from traversa.sim import World
 
 #: Objects closer than this to the robot's collision shape count as in contact.
@@ -238,7 +242,7 @@ def diagnose(
                 outcome = fresh.run_action(actions["forward"], p.actions.success_fraction)
                 fresh_obj = scene[near]
                 alone = _ask(fresh, [fresh_obj], p, fwd, actions["forward"])
-                back = 0.02 - _robot_clearance(fresh_obj, p.robot)
+                back = 0.02 - robot_clearance(fresh_obj, p.robot)
                 backed_obj = dataclasses.replace(fresh_obj, x=fresh_obj.x + max(back, 0.0))
                 backed = _ask(fresh, [backed_obj], p, fwd, actions["forward"])
                 rel_yaw = (fresh_obj.yaw_deg + 90.0) % 180.0 - 90.0
@@ -266,7 +270,7 @@ def diagnose(
                         if o.shape != "cylinder_lying"
                         else round(state[2] - o.size / 2, 3),
                         "obj_shift_m": round(math.hypot(state[0] - o.x, state[1] - o.y), 3),
-                        "clearance_circle_m": round(_robot_clearance(fresh_obj, p.robot), 3),
+                        "clearance_circle_m": round(robot_clearance(fresh_obj, p.robot), 3),
                         "px_seen": int(mask.sum()),
                         "px_in_fwd_grids": int((mask & fwd_pixels).sum()),
                         "fan_min_deg": round(float(np.abs(fan[cols]).min()), 1)
@@ -394,7 +398,7 @@ def probe(params, models, size: float = 0.3) -> pd.DataFrame:
                         "yaw": yaw,
                         "y": round(y, 3),
                         "gap_m": gap,
-                        "in_training": _robot_clearance(o, params.robot) >= params.scenes.gap_m,
+                        "in_training": robot_clearance(o, params.robot) >= params.scenes.gap_m,
                         "physics": "afforded" if success else "stopped",
                         "fwd_value": value,
                     }
@@ -413,7 +417,7 @@ def training_support(params) -> dict:
     for seed in episode_seeds(params.episodes.seed, params.episodes.n_episodes):
         objects = sample_scene(np.random.default_rng(int(seed)), params.scenes, r)
         ahead = [
-            (_robot_clearance(o, r), o)
+            (robot_clearance(o, r), o)
             for o in objects
             if o.x > 0 and abs(o.y) < r.width_m / 2 + o.footprint_radius()
         ]
@@ -456,10 +460,14 @@ def main() -> None:
     ap.add_argument("--rooms", type=int, default=2)
     ap.add_argument("--actions", type=int, default=40)
     ap.add_argument("--controller", default="affordance")
+    ap.add_argument("--models", choices=("scenes_only", "experienced"), default="scenes_only")
     ap.add_argument("--csv", default=None)
     args = ap.parse_args()
     params = load_params(args.params)
-    models = load_models(params.learning.models_path, params)
+    if args.models == "experienced":
+        models = load_experienced_models(params)
+    else:
+        models = load_models(params.learning.models_path, params)
     pd.set_option("display.width", 250, "display.max_columns", 40, "display.max_rows", 400)
     print(forward_view(params, models))
     print(training_support(params))

@@ -113,12 +113,13 @@ def learn_and_wander(params, out: Path, rooms: int, actions: int, label: str) ->
     room_params = dataclasses.replace(
         main, wandering=dataclasses.replace(main.wandering, n_rooms=rooms, n_actions=actions)
     )
-    runs = wandering.run_rooms(room_params, model_set, ["affordance", wandering.VETO])
+    names = ["affordance_memoryless", "affordance"]  # without and with the veto
+    runs = wandering.run_rooms(room_params, model_set, names)
     metrics = wandering.controller_metrics(wandering.run_table(runs))
     print(
         f"{label}: afforded {data.labels.mean():.1%}, accuracy {accuracy.min():.1%}-{accuracy.max():.1%}"
     )
-    for name in ("affordance", wandering.VETO):
+    for name in names:
         stuck = wandering.stuck_summary(runs, name)["share_of_actions"]
         print(
             f"  {name:<24} distance {metrics[name]['distance_m']['mean']:5.1f} m"

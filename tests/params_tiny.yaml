@@ -61,3 +61,10 @@ wandering:
   n_rooms: 2
   n_actions: 3
   economy_repeats: 1
+
+experience:
+  n_rooms: 3
+  steps_per_room: 4
+  workers: 1
+  out_dir: data/experience
+  models_path: data/models_experienced/affordances.json

@@ -26,6 +26,9 @@ def workspace(tmp_path_factory, tiny_params):
     with contextlib.chdir(root):  # the CLI's paths are relative to where it runs
         assert main(["learn", "--params", "params.yaml"]) == 0
         assert main(["sweep", "--params", "params.yaml", "--quiet"]) == 0
+        experience = ["--params", "params.yaml", "--section", "experience"]
+        assert main(["generate", *experience, "--quiet"]) == 0
+        assert main(["learn", *experience]) == 0
     return root
 
 
@@ -124,9 +127,20 @@ def test_04_wandering(workspace):
     for entry in metrics["controllers"].values():
         assert entry["actions"]["mean"] == 3.0 and set(entry["distance_m"]) == {"mean", "std"}
     assert metrics["room"]["n_objects"] == 6 and metrics["wandering"]["n_rooms"] == 2
+    assert list(metrics["options"]) == [
+        "affordance_memoryless",
+        "affordance_scenes_only",
+        "affordance_as_paper",
+    ]
     economy = json.loads((reports / "metrics" / "economy.json").read_text())
     assert 0.0 < economy["scan_time_saving"] < 1.0 and economy["rays"]["full"] == 3600
     assert economy["decision_time"]["decisions"] == 6
+    assert economy["as_paper"]["decision_time"]["decisions"] == 6
+    experience = json.loads((reports / "metrics" / "experience.json").read_text())
+    assert experience["walks"]["states"] == 12
+    assert set(experience["accuracy"]) == {
+        f"{m}_on_{p}" for m in ("experienced", "scenes_only") for p in ("episodes", "walks")
+    }
     for figure in ("fig5_wandering.png", "wandering_comparison.png"):
         assert (reports / "figures" / figure).stat().st_size > 5_000
     assert (reports / "recordings" / "04_wandering.rrd").stat().st_size > 10_000

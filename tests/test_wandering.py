@@ -1,5 +1,6 @@
 """The room runs: the baselines behave as defined, every controller repeats bit for bit
-from the same seed, the stuck remedy is an option, and the metrics are computed."""
+from the same seed, the veto is an option, each learned run gets its own models, and the
+metrics are computed."""
 
 import dataclasses
 import math
@@ -139,25 +140,41 @@ def test_same_seed_gives_the_same_wander_log(small, name):
     np.testing.assert_array_equal(final_a, final_b)
 
 
-def test_stuck_remedy_is_off_by_default_and_skips_the_stopped_action(small, world):
+def test_a_plain_controller_that_affords_forward_stays_stuck_against_a_box(small, world):
+    """What the veto option is for: without it, forward afforded forever means forward
+    stopped by the box again and again, and the stuck streak says so."""
     box = [ObjectSpec("box", 0.4, 0.75, 0.0)]
     actions = make_actions(small.actions)
     models = stubs(dict.fromkeys(ORDER, 1.0), [5])
-    logs = {}
-    for skip in (False, True):
-        world.reset(box, room_walls(small.room))
-        c = Controller(models, actions, small.scanner, small.features, rng=0, skip_stopped=skip)
-        logs[skip] = wander(world, c, actions, 4, small.actions.success_fraction)
-    plain, remedy = logs[False].steps, logs[True].steps
-    assert list(plain["executed"]) == ["forward"] * 4 and plain["stopped"].sum() >= 3
-    assert logs[False].summary["repeat_stops"] >= 2
-    (episode,) = wandering.stuck_episodes(logs[False])
+    world.reset(box, room_walls(small.room))
+    c = Controller(models, actions, small.scanner, small.features, rng=0)
+    log = wander(world, c, actions, 4, small.actions.success_fraction)
+    assert list(log.steps["executed"]) == ["forward"] * 4 and log.steps["stopped"].sum() >= 3
+    assert log.summary["repeat_stops"] >= 2
+    (episode,) = wandering.stuck_episodes(log)
     assert (
         episode["length"] >= 3 and episode["objects"] == [0] and episode["executed"] == ["forward"]
     )
-    first_stop = int(np.flatnonzero(remedy["stopped"])[0])
-    assert remedy["executed"].iloc[first_stop + 1] == "left_20"
-    assert "forward" not in remedy["requested"].iloc[first_stop + 1]
+
+
+def test_each_learned_controller_runs_its_own_models_and_veto(small):
+    """A mapping gives each learned controller its model set; a plain model set serves
+    every one; the default runs take the variants whose models are given."""
+    yes = stubs(dict.fromkeys(ORDER, 1.0), [5])
+    no = stubs(dict.fromkeys(ORDER, -1.0), [5])
+    mapping = {"experienced": yes, "scenes_only": no}
+    for name, (model_set, veto) in wandering.LEARNED.items():
+        assert wandering.models_for(name, mapping) is mapping[model_set]
+        assert wandering.models_for(name, yes) is yes
+        assert wandering.make_controller(name, small, mapping, 0).veto_stopped is veto
+    assert wandering.LEARNED["affordance"] == ("experienced", True)
+    runs = wandering.run_rooms(small, mapping, ["affordance", "affordance_as_paper"])
+    turns = {r.controller: set(r.log.steps["random_turn"]) for r in runs}
+    assert turns == {"affordance": {False}, "affordance_as_paper": {True}}
+    default = [r.controller for r in wandering.run_rooms(small, yes) if r.room_index == 0]
+    assert default == [*wandering.CONTROLLERS, "affordance_memoryless"]
+    with pytest.raises(ValueError, match="unknown 'greedy'"):
+        wandering.make_controller("greedy", small, yes, 0)
 
 
 def test_metrics_have_mean_and_std_per_controller(small):
@@ -165,7 +182,8 @@ def test_metrics_have_mean_and_std_per_controller(small):
     runs = wandering.run_rooms(small, models)
     metrics = wandering.wandering_metrics(small, runs)
     assert list(metrics["controllers"]) == list(wandering.CONTROLLERS)
-    assert list(metrics["options"]) == [wandering.REMEDY, wandering.VETO]
+    assert list(metrics["options"]) == ["affordance_memoryless"]
+    assert set(metrics["stuck"]) == {"affordance", "affordance_memoryless"}
     for entry in metrics["controllers"].values():
         for key in ("distance_m", "actions", "stops", "pushes", "random_turns", "confirmed"):
             assert set(entry[key]) == {"mean", "std"}
@@ -176,7 +194,7 @@ def test_metrics_have_mean_and_std_per_controller(small):
 
 def test_veto_remedy_never_asks_an_action_stopped_since_the_last_success(small, world):
     """With ``veto_stopped``, once forward and then left_20 are stopped neither is asked
-    again (skip_stopped would ask forward again) until an action succeeds; off by default."""
+    again until an action succeeds; off by default."""
     box = [ObjectSpec("box", 0.4, 0.75, 0.0), ObjectSpec("box", 0.4, 0.6, 0.45)]
     actions = make_actions(small.actions)
     models = stubs(dict.fromkeys(ORDER, 1.0), [5])
@@ -192,5 +210,4 @@ def test_veto_remedy_never_asks_an_action_stopped_since_the_last_success(small, 
     assert list(s["executed"][:2]) == ["forward", "left_20"] and not s["success"][:2].any()
     assert s["requested"].iloc[2][0] == "right_20"
     assert Controller(models, actions, small.scanner, small.features).veto_stopped is False
-    name = wandering.make_controller(wandering.VETO, small, models, 0)
-    assert name.veto_stopped and not name.skip_stopped
+    assert wandering.make_controller("affordance", small, models, 0).veto_stopped

@@ -34,6 +34,8 @@ def _cmd_generate(args) -> int:
     params = _params(args.params)
     if args.section == "generalization":
         return _generate_generalization(params, args)
+    if args.section == "experience":
+        return _generate_experience(params, args)
     from traversa.episodes import generate  # after the checks: importing Bullet is slow
 
     meta = generate(params, out_dir=args.out, workers=args.workers, progress=not args.quiet)
@@ -60,6 +62,29 @@ def _generate_generalization(params, args) -> int:
         share = meta["traversable_share"][action]
         print(f"  {shape:<17} {meta['n_episodes']:>5} episodes {share:6.1%}")
     print(f"written to {params.generalization.out_dir}/")
+    return 0
+
+
+def _generate_experience(params, args) -> int:
+    """The robot's own experience: walks through training rooms, every state labeled."""
+    from traversa import experience
+    from traversa.episodes import generate  # after the checks: importing Bullet is slow
+
+    walk_params = experience.experience_params(params)
+    meta = generate(
+        walk_params,
+        out_dir=args.out,
+        workers=args.workers,
+        progress=not args.quiet,
+        sampler=experience.walks_of(params),
+        desc="walk states",
+    )
+    e = params.experience
+    print(f"{e.n_rooms} walks of {e.steps_per_room} states ({e.policy} moves), every action tried")
+    print("traversable share per action:")
+    for name, share in meta["traversable_share"].items():
+        print(f"  {name:<10} {share:6.1%}")
+    print(f"written to {args.out or e.out_dir}/")
     return 0
 
 
@@ -91,11 +116,25 @@ def _cmd_learn(args) -> int:
     from traversa import dataset, learn, models
 
     data = dataset.load_dataset(args.data or params.episodes.out_dir, params)
-    out = Path(params.learning.models_path)
-    result = learn.run_protocol(
-        data.features, data.labels, data.actions, params.learning, seed=params.learning.split_seed
-    )
-    model_set = result.model_set(data.meta["headings_deg"], models.params_fingerprint(params))
+    if args.section == "experience":
+        from traversa import experience
+
+        walks = experience.load_walks(params)
+        out = Path(params.experience.models_path)
+        result = experience.learn_with_experience(data, walks, params)
+        fingerprint = experience.models_fingerprint(params)
+        print(f"{len(data.features)} episodes and {len(walks.features)} walk states")
+    else:
+        out = Path(params.learning.models_path)
+        result = learn.run_protocol(
+            data.features,
+            data.labels,
+            data.actions,
+            params.learning,
+            seed=params.learning.split_seed,
+        )
+        fingerprint = models.params_fingerprint(params)
+    model_set = result.model_set(data.meta["headings_deg"], fingerprint)
     models.save_models(out, model_set)
     learn.save_protocol(result, out.parent)
     summary = result.summary()
@@ -165,10 +204,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     gen.add_argument(
         "--section",
-        choices=("episodes", "generalization"),
+        choices=("episodes", "generalization", "experience"),
         default="episodes",
         help="episodes: the learning dataset (Sec. V-A); generalization: Table I's "
-        "single-object datasets, one per shape (Sec. V-C)",
+        "single-object datasets, one per shape (Sec. V-C); experience: the robot's walks "
+        "through training rooms, every state labeled (README, Deviations)",
     )
     gen.add_argument("--out", default=None, help="output folder (default: the section's out_dir)")
     gen.add_argument(
@@ -193,6 +233,13 @@ def build_parser() -> argparse.ArgumentParser:
     learn = sub.add_parser("learn", help="the paper's protocol: ReliefF, threshold, SVM per action")
     learn.add_argument("--params", default=None, help=PARAMS_HELP)
     learn.add_argument("--data", default=None, help="dataset folder (default: episodes.out_dir)")
+    learn.add_argument(
+        "--section",
+        choices=("learning", "experience"),
+        default="learning",
+        help="learning: the paper's models, from the episodes (to learning.models_path); "
+        "experience: from the episodes and the walks together (to experience.models_path)",
+    )
     learn.set_defaults(func=_cmd_learn)
 
     sweep = sub.add_parser(

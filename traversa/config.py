@@ -506,11 +506,9 @@ class WanderingParams:
     """Obstacle avoidance: clearance added around the robot's swept footprint."""
     obstacle_floor_m: float = 0.03
     """Obstacle avoidance: scan points higher than this above the floor are obstacles."""
-    remedy_run: bool = True
-    """Also run the affordance controller with each stuck remedy (off by default in the
-    controller): ``skip_stopped`` (an action just stopped is not asked next) and
-    ``veto_stopped`` (no action stopped since the last success is asked until one
-    succeeds); reported apart from the four controllers."""
+    variants_run: bool = True
+    """Also run the other learned controllers of ``wandering.LEARNED`` (each takes a
+    deviation away: no veto, the episodes' models alone, or both); reported apart."""
     record_every: int = 8
     """Physics steps between recorded trajectory samples."""
     economy_repeats: int = 15
@@ -524,6 +522,42 @@ class WanderingParams:
         _check(self.obstacle_floor_m > 0, f"{where}.obstacle_floor_m", "must be > 0")
         _check(self.record_every >= 1, f"{where}.record_every", "must be >= 1")
         _check(self.economy_repeats >= 1, f"{where}.economy_repeats", "must be >= 1")
+
+
+@dataclass(frozen=True)
+class ExperienceParams:
+    """The robot's own experience (a deviation, README "Deviations"): walks through
+    training rooms drawn like ``room`` from their own seed, every state labeled by trying
+    every action from it; the wandering robot's models learn from it beside the episodes."""
+
+    n_rooms: int = 20
+    """Training rooms, one walk each (never the rooms of ``wandering``: another seed)."""
+    steps_per_room: int = 150
+    """States per walk: each is scanned and labeled, then the robot makes its move."""
+    policy: str = "random"
+    """How the walking robot moves on: ``random`` (any action) or ``mixed`` (half the time
+    the first action in priority order that succeeds); see ``experience.POLICIES``."""
+    seed: int = 1977
+    workers: int = 2
+    out_dir: str = "data/experience"
+    test_share: float = 0.3
+    """Share of the walks held out (whole walks: a walk's states are alike) to test on."""
+    models_path: str = "data/models_experienced/affordances.json"
+    """The models learned from the episodes and the walks together."""
+
+    def validate(self, where: str) -> None:
+        _check(self.n_rooms >= 3, f"{where}.n_rooms", "must be >= 3 (ReliefF, selection, test)")
+        _check(self.steps_per_room >= 1, f"{where}.steps_per_room", "must be >= 1")
+        _check(
+            self.policy in ("random", "mixed"),
+            f"{where}.policy",
+            f"unknown {self.policy!r}; known: ['random', 'mixed']",
+        )
+        _check(self.seed >= 0, f"{where}.seed", "must be >= 0")
+        _check(self.workers >= 1, f"{where}.workers", "must be >= 1")
+        _check(bool(self.out_dir), f"{where}.out_dir", "must not be empty")
+        _check(0 < self.test_share < 1, f"{where}.test_share", "must be in (0, 1)")
+        _check(bool(self.models_path), f"{where}.models_path", "must not be empty")
 
 
 @dataclass(frozen=True)
@@ -544,6 +578,7 @@ class Params:
     sim_to_real: SimToRealParams = field(default_factory=SimToRealParams)
     room: RoomParams = field(default_factory=RoomParams)
     wandering: WanderingParams = field(default_factory=WanderingParams)
+    experience: ExperienceParams = field(default_factory=ExperienceParams)
 
     def validate(self) -> None:
         for f in dataclasses.fields(self):

@@ -193,21 +193,15 @@ class Controller:
         priorities: Sequence[str] | None = None,
         rng: np.random.Generator | int | None = None,
         scan_rng: np.random.Generator | None = None,
-        skip_stopped: bool = False,
         veto_stopped: bool = False,
     ):
         self.models = models
-        self.skip_stopped = skip_stopped
-        """The stuck remedy (off by default): an action the physics just stopped is not
-        asked in the next decision, so a robot pressed against an object that its model
-        still calls traversable tries the next priority instead of pushing again."""
         self.veto_stopped = veto_stopped
-        """The stronger remedy (off by default): every action stopped since the robot last
-        completed one is not asked (nor drawn as the random turn) until an action
-        succeeds. A stopped robot has barely moved, so the physics' answer outranks the
-        model's, which was trained on scenes at rest with no object touching the robot
-        and affords forward in most contact states (benchmarks/diagnose_stuck.py)."""
-        self._stopped: str | None = None
+        """An option, off by default: every action stopped since the robot last completed
+        one is not asked (nor drawn as the random turn) until an action succeeds. A
+        stopped robot has barely moved, so the physics' answer outranks the model's
+        (models learned from the episodes alone afford forward in most contact states,
+        benchmarks/diagnose_stuck.py)."""
         self.vetoed: set[str] = set()
         self.actions = {a.name: a for a in actions}
         self.priorities = (
@@ -240,8 +234,6 @@ class Controller:
         executed = None
         start, cpu_start = time.perf_counter(), time.process_time()
         for name in self.priorities:
-            if self.skip_stopped and name == self._stopped:
-                continue
             if name in self.vetoed:
                 continue
             perception = self.perceptions[name]
@@ -275,10 +267,9 @@ class Controller:
 
     def step(self, world, action: Action, success_fraction: float, record_every: int = 0):
         """Run the decided ``action`` from the current state and return its outcome (and
-        remember a stop, for ``skip_stopped`` and ``veto_stopped``). ``wander`` runs every controller's actions
+        remember a stop, for ``veto_stopped``). ``wander`` runs every controller's actions
         through its ``step``: a look-ahead controller hands back the outcome it already ran."""
         outcome = world.run_action(action, success_fraction, record_every)
-        self._stopped = None if outcome.success else action.name
         if outcome.success:
             self.vetoed.clear()
         elif self.veto_stopped:

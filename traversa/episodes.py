@@ -150,13 +150,26 @@ class EpisodeRunner:
             outcomes=outcomes,
         )
 
+    def run_chunk(self, seeds) -> list[EpisodeResult]:
+        """The episodes of one stored chunk, one per seed (a walk runner, see
+        ``experience.WalkRunner``, makes a chunk of one walk instead)."""
+        return [self.run(int(s)) for s in seeds]
+
     def close(self) -> None:
         self.world.close()
 
 
+def make_runner(params: Params, sampler=None):
+    """The runner of a dataset: ``sampler.make_runner(params)`` if the sampler makes its
+    own (a room walk), else an ``EpisodeRunner`` over the sampler's (or params') scenes."""
+    if sampler is not None and hasattr(sampler, "make_runner"):
+        return sampler.make_runner(params)
+    return EpisodeRunner(params, sampler)
+
+
 # -- the parallel generation of a dataset ---------------------------------------------
 
-_worker_runner: EpisodeRunner | None = None
+_worker_runner = None
 
 
 def _one_blas_thread():
@@ -171,7 +184,7 @@ def _one_blas_thread():
 
 def _init_worker(params: Params, sampler=None) -> None:
     global _worker_runner
-    _worker_runner = EpisodeRunner(params, sampler)
+    _worker_runner = make_runner(params, sampler)
 
 
 def _init_pool_worker(params: Params, sampler=None) -> None:
@@ -186,7 +199,7 @@ def _run_chunk(task: tuple[int, np.ndarray, np.ndarray, str]) -> tuple[int, int]
 
     index, episode_ids, seeds, path = task
     runner = _worker_runner
-    results = [runner.run(int(s)) for s in seeds]
+    results = runner.run_chunk(seeds)
     dist_idx, hist_idx = dataset.storage_layout(runner.params.scanner, runner.params.features)
     vectors = np.stack([r.features for r in results])
     counts = dataset.shares_to_counts(vectors[:, hist_idx], runner.params.features)

@@ -284,8 +284,11 @@ def _model_from_json(entry, where: str, n_features: int) -> Model:
     )
 
 
-def load_models(path: str | Path, params: Params | None = None) -> ModelSet:
-    """Read and check a model file; with ``params``, also demand their fingerprint.
+def load_models(
+    path: str | Path, params: Params | None = None, expected_fingerprint: str | None = None
+) -> ModelSet:
+    """Read and check a model file; with ``params``, also demand their fingerprint
+    (``expected_fingerprint`` if given, else ``params_fingerprint(params)``).
 
     Every problem is a one-line :class:`ModelError` that names the file.
     """
@@ -320,7 +323,7 @@ def load_models(path: str | Path, params: Params | None = None) -> ModelSet:
     fp = document.get("params_fingerprint", "")
     if not isinstance(fp, str):
         raise ModelError(f"{path}: 'params_fingerprint' must be a string")
-    if params is not None and fp != params_fingerprint(params):
+    if params is not None and fp != (expected_fingerprint or params_fingerprint(params)):
         raise ModelError(
             f"{path}: learned with other parameters than the given ones; re-run learning"
         )

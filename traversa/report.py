@@ -630,7 +630,9 @@ def plot_accuracy_by_action(table: pd.DataFrame, ax=None):
 
 CONTROLLER_COLOURS = {
     "affordance": "tab:blue",
-    "affordance_skip_stopped": "tab:cyan",
+    "affordance_memoryless": "tab:cyan",
+    "affordance_scenes_only": "tab:purple",
+    "affordance_as_paper": "tab:pink",
     "oracle": "tab:green",
     "obstacle_avoidance": "tab:orange",
     "random": "tab:gray",
@@ -701,7 +703,7 @@ def plot_controller_comparison(
     metrics: dict, quantities=("distance_m", "stops", "pushes", "confirmed")
 ):
     """Mean +- std over rooms of each quantity, one bar per controller."""
-    fig, axes = plt.subplots(1, len(quantities), figsize=(3.2 * len(quantities), 3.4))
+    fig, axes = plt.subplots(1, len(quantities), figsize=(3.6 * len(quantities), 3.6))
     names = list(metrics)
     for ax, q in zip(np.atleast_1d(axes), quantities, strict=True):
         means = [metrics[n][q]["mean"] or 0.0 for n in names]
@@ -713,7 +715,8 @@ def plot_controller_comparison(
             capsize=3,
             color=[CONTROLLER_COLOURS.get(n, "0.5") for n in names],
         )
-        ax.set_xticks(range(len(names)), [n.replace("_", "\n") for n in names], fontsize=7)
+        labels = [n.replace("affordance_", "aff. ").replace("_", "\n") for n in names]
+        ax.set_xticks(range(len(names)), labels, fontsize=7)
         ax.set_title(q.replace("_", " "), fontsize=9)
         ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()

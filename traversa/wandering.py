@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,11 +26,19 @@ from traversa.room import Room, objects_at, room_seeds, sample_room
 from traversa.sim import World
 
 CONTROLLERS = ("affordance", "oracle", "obstacle_avoidance", "random")
-#: The stuck remedy as a separate run of the affordance controller (off by default).
-REMEDY = "affordance_skip_stopped"
-#: The stronger remedy (run beside REMEDY when ``remedy_run``): every action stopped since the last
-#: completed one is vetoed until one succeeds (``Controller.veto_stopped``).
-VETO = "affordance_veto_stopped"
+#: The learned controllers: Fig. 3's loop with a model set and with or without the veto
+#: (``Controller.veto_stopped``: no action stopped since the robot last completed one is
+#: asked again until one succeeds). ``experienced``: models learned from the episodes and
+#: the robot's walks through training rooms (``traversa.experience``); ``scenes_only``:
+#: notebook 02's, from the episodes alone. ``affordance`` is the robot as deployed; the
+#: other three take one deviation away each (README, Deviations), ``affordance_as_paper``
+#: both: the paper's training and controller.
+LEARNED = {
+    "affordance": ("experienced", True),
+    "affordance_memoryless": ("experienced", False),
+    "affordance_scenes_only": ("scenes_only", True),
+    "affordance_as_paper": ("scenes_only", False),
+}
 #: Per-run quantities reported as mean and std over rooms.
 METRICS = (
     "distance_m",
@@ -67,20 +75,28 @@ class Run:
     """(objects, 7): where the objects ended, xyz + xyzw."""
 
 
-def make_controller(name: str, params: Params, models, seed, skip_stopped: bool = False):
-    """The named controller, its random turns drawn from ``seed``."""
+def models_for(name: str, models):
+    """The model set a learned controller runs: ``models`` itself, or its entry in a
+    mapping ``{"experienced": ..., "scenes_only": ...}`` (see ``LEARNED``)."""
+    if not isinstance(models, Mapping):
+        return models
+    return models[LEARNED[name][0]]
+
+
+def make_controller(name: str, params: Params, models, seed):
+    """The named controller, its random turns drawn from ``seed``; ``models``: see
+    ``models_for``."""
     actions = make_actions(params.actions)
     rng = np.random.default_rng(seed)
     w = params.wandering
-    if name in ("affordance", REMEDY, VETO):
+    if name in LEARNED:
         return Controller(
-            models,
+            models_for(name, models),
             actions,
             params.scanner,
             params.features,
             rng=rng,
-            skip_stopped=skip_stopped or name == REMEDY,
-            veto_stopped=name == VETO,
+            veto_stopped=LEARNED[name][1],
         )
     if name == "oracle":
         return OracleController(actions, params.actions.success_fraction, w.record_every, rng=rng)
@@ -90,7 +106,8 @@ def make_controller(name: str, params: Params, models, seed, skip_stopped: bool 
         )
     if name == "random":
         return RandomController(actions, rng=rng)
-    raise ValueError(f"controller: unknown {name!r}; known: {[*CONTROLLERS, REMEDY, VETO]}")
+    known = list(dict.fromkeys([*CONTROLLERS, *LEARNED]))
+    raise ValueError(f"controller: unknown {name!r}; known: {known}")
 
 
 def rooms(params: Params) -> list[tuple[Room, np.random.SeedSequence]]:
@@ -134,10 +151,18 @@ def run_room(
 def run_rooms(
     params: Params, models, controllers: Sequence[str] | None = None, progress=None
 ) -> list[Run]:
-    """Every controller (default: the four, plus the two stuck remedies if ``remedy_run``)
-    in every room. ``progress(room_index, name)`` is called before each run."""
+    """Every controller in every room; by default the four and, if ``variants_run``,
+    the other learned controllers whose model set ``models`` holds (all three for a
+    mapping, ``affordance_memoryless`` for a plain model set).
+    ``progress(room_index, name)`` is called before each run."""
     if controllers is None:
-        controllers = [*CONTROLLERS, *([REMEDY, VETO] if params.wandering.remedy_run else [])]
+        variants = [
+            name
+            for name, (model_set, _) in LEARNED.items()
+            if name != "affordance"
+            and (model_set in models if isinstance(models, Mapping) else model_set == "experienced")
+        ]
+        controllers = [*CONTROLLERS, *(variants if params.wandering.variants_run else [])]
     runs = []
     with one_blas_thread(), World(params.world, params.robot) as world:
         for i, (room, run_seed) in enumerate(rooms(params)):
@@ -196,23 +221,26 @@ def decision_times(runs: Iterable[Run], controller: str = "affordance") -> dict:
     }
 
 
-def economy(params: Params, models, room_list: Sequence[Room], repeats: int) -> pd.DataFrame:
+def economy(
+    params: Params, models, room_list: Sequence[Room], repeats: int, name: str = "affordance"
+) -> pd.DataFrame:
     """``economy_table`` in each room's start state: per room and action, the median
-    times of the relevant-only scan, features and prediction against the full ones."""
+    times of the relevant-only scan, features and prediction against the full ones, for
+    the models of the learned controller ``name``."""
     tables = []
     with one_blas_thread(), World(params.world, params.robot) as world:
         for i, room in enumerate(room_list):
             world.reset(room.objects, room.walls)
-            controller = make_controller("affordance", params, models, 0)
+            controller = make_controller(name, params, models, 0)
             table = economy_table(world, controller, repeats)
             table.insert(0, "room", i)
             tables.append(table)
     return pd.concat(tables, ignore_index=True)
 
 
-def economy_summary(table: pd.DataFrame, runs: Iterable[Run]) -> dict:
+def economy_summary(table: pd.DataFrame, runs: Iterable[Run], name: str = "affordance") -> dict:
     """The savings per request (mean over actions of each action's median times) and per
-    decision (actions weighted by how often the affordance runs asked them), with the ray
+    decision (actions weighted by how often the runs of ``name`` asked them), with the ray
     and grid counts behind them."""
     per_action = table.groupby("action", sort=False).median(numeric_only=True)
     full_scan, full_features = (
@@ -220,16 +248,10 @@ def economy_summary(table: pd.DataFrame, runs: Iterable[Run]) -> dict:
         per_action["full_features_ms"].mean(),
     )
     asked = pd.Series(
-        [
-            n
-            for r in runs
-            if r.controller == "affordance"
-            for req in r.log.steps["requested"]
-            for n in req
-        ]
+        [n for r in runs if r.controller == name for req in r.log.steps["requested"] for n in req]
     ).value_counts()
     weights = asked.reindex(per_action.index).fillna(0.0)
-    n_decisions = sum(len(r.log.steps) for r in runs if r.controller == "affordance")
+    n_decisions = sum(len(r.log.steps) for r in runs if r.controller == name)
 
     def per_decision(column: str, full: float) -> float:
         return float(1.0 - (weights * per_action[column]).sum() / (n_decisions * full))
@@ -345,13 +367,13 @@ def final_objects(run: Run):
 
 def wandering_metrics(params: Params, runs: Sequence[Run]) -> dict:
     """The content of ``wandering.json``: the room parameters, the four controllers'
-    metrics (mean and sample std over rooms), the remedy apart, and how often the
-    affordance controller got stuck."""
+    metrics (mean and sample std over rooms), the other learned runs apart as options,
+    and how often each learned controller got stuck."""
     table = run_table(runs)
     metrics = controller_metrics(table)
     controllers = {n: metrics[n] for n in CONTROLLERS if n in metrics}
     options = {n: m for n, m in metrics.items() if n not in CONTROLLERS}
-    names = [n for n in ("affordance", REMEDY, VETO) if n in metrics]
+    names = [n for n in LEARNED if n in metrics]
     return {
         "room": dataclasses.asdict(params.room),
         "wandering": {k: getattr(params.wandering, k) for k in ("n_rooms", "n_actions", "seed")},
@@ -368,5 +390,13 @@ def wandering_metrics(params: Params, runs: Sequence[Run]) -> dict:
             "confirmed": "share of afforded decisions (not random turns) the physics let through",
             "repeat_stops": "stops right after a stop",
             "std": "sample standard deviation over rooms (ddof=1)",
+            "affordance": "Fig. 3's controller with the veto (no action stopped since the "
+            "last success is asked again until one succeeds) and the models learned from "
+            "the episodes and the robot's walks through training rooms (README, Deviations)",
+            "affordance_memoryless": "the same models, Fig. 3's controller without the veto",
+            "affordance_scenes_only": "with the veto; models learned from the episodes alone "
+            "(notebook 02)",
+            "affordance_as_paper": "Fig. 3's controller without the veto, models learned from "
+            "the episodes alone: the paper's training and controller",
         },
     }
