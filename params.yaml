@@ -141,3 +141,14 @@ wandering:                    # the room runs: every controller in the same room
   variants_run: true          # also run the learned controllers without the veto and/or the walks (reported apart)
   record_every: 8
   economy_repeats: 15
+
+experience:                   # the robot's own bumps (a deviation, README): walks through training rooms
+  n_rooms: 20                 # rooms drawn like `room`, from their own seed (never the wandering rooms)
+  steps_per_room: 150         # states per walk, each scanned and labeled by trying every action from it
+  policy: random              # the walking robot's moves: random, or mixed (half the time the first success)
+  seed: 1977
+  workers: 2
+  out_dir: data/experience
+  test_share: 0.3             # whole walks held out for the test
+  max_features: 400           # the paper's 100-400; uncapped, 600-800 won by at most 1.1 points (README)
+  models_path: data/models_experienced/affordances.json

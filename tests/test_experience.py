@@ -147,6 +147,13 @@ def test_experienced_models_learn_and_are_checked_against_their_params(tmp_path,
         )
     defaults = params_from_dict({})
     assert defaults.experience.models_path != defaults.learning.models_path
+    capped = dataclasses.replace(
+        tiny, experience=dataclasses.replace(tiny.experience, max_features=2)
+    )
+    episodes = dataset.load_dataset(tiny.episodes.out_dir, tiny)
+    result = experience.learn_with_experience(episodes, experience.load_walks(tiny), capped)
+    assert set(result.search_curves()["m"]) <= {1, 2}
+    assert max(a.n_selected for a in result.actions) <= 2
 
 
 def test_accuracy_table_scores_each_model_set_on_each_part():
@@ -168,6 +175,7 @@ def test_accuracy_table_scores_each_model_set_on_each_part():
         ({"policy": "greedy"}, "experience.policy: unknown 'greedy'"),
         ({"n_rooms": 2}, "experience.n_rooms: must be >= 3"),
         ({"test_share": 1.0}, "experience.test_share: must be in (0, 1)"),
+        ({"max_features": 3}, "experience.max_features: 3 is below every"),
     ],
 )
 def test_bad_experience_params_are_named(section, message):

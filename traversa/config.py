@@ -542,6 +542,10 @@ class ExperienceParams:
     out_dir: str = "data/experience"
     test_share: float = 0.3
     """Share of the walks held out (whole walks: a walk's states are alike) to test on."""
+    max_features: int = 400
+    """The threshold search tries only ``learning.candidate_counts`` up to this: the
+    paper's models kept 100-400 features, and beyond 400 the search curves of the
+    experienced models are flat within a point while every feature costs perception time."""
     models_path: str = "data/models_experienced/affordances.json"
     """The models learned from the episodes and the walks together."""
 
@@ -557,6 +561,7 @@ class ExperienceParams:
         _check(self.workers >= 1, f"{where}.workers", "must be >= 1")
         _check(bool(self.out_dir), f"{where}.out_dir", "must not be empty")
         _check(0 < self.test_share < 1, f"{where}.test_share", "must be in (0, 1)")
+        _check(self.max_features >= 1, f"{where}.max_features", "must be >= 1")
         _check(bool(self.models_path), f"{where}.models_path", "must not be empty")
 
 
@@ -594,6 +599,11 @@ class Params:
             min(self.scene_sweep.distance_max_m) > self.scenes.distance_min_m,
             "scene_sweep.distance_max_m",
             f"values must be > scenes.distance_min_m ({self.scenes.distance_min_m})",
+        )
+        _check(
+            min(self.learning.candidate_counts) <= self.experience.max_features,
+            "experience.max_features",
+            f"{self.experience.max_features} is below every learning.candidate_counts value",
         )
         _check(
             self.generalization.action in self.actions.names,

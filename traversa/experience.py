@@ -114,6 +114,7 @@ def models_fingerprint(params: Params) -> str:
             "models": params_fingerprint(params),
             "walks": dataset_fingerprint(experience_params(params), walks_of(params)),
             "test_share": e.test_share,
+            "max_features": e.max_features,
         },
         sort_keys=True,
     )
@@ -261,15 +262,17 @@ def combined_split(n_episodes: int, n_states: int, params: Params) -> Split:
 
 def learn_with_experience(episodes, walks, params: Params) -> ProtocolResult:
     """The paper's protocol (ReliefF, threshold search, linear SVM per action) on the
-    episodes and the walks' states together, split by ``combined_split``."""
+    episodes and the walks' states together, split by ``combined_split``; the search tries
+    at most ``experience.max_features`` features."""
     if list(episodes.actions) != list(walks.actions):
         raise ValueError(f"actions differ: {episodes.actions} vs {walks.actions}")
     features = np.concatenate([episodes.features, walks.features])
     labels = np.concatenate([episodes.labels, walks.labels])
     split = combined_split(len(episodes.features), len(walks.features), params)
-    return run_on_split(
-        features, labels, episodes.actions, params.learning, split, params.learning.split_seed
-    )
+    lp = params.learning
+    counts = tuple(m for m in lp.candidate_counts if m <= params.experience.max_features)
+    lp = dataclasses.replace(lp, candidate_counts=counts)
+    return run_on_split(features, labels, episodes.actions, lp, split, lp.split_seed)
 
 
 def test_parts(split: Split, n_episodes: int) -> dict[str, np.ndarray]:
