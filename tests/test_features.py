@@ -173,6 +173,25 @@ def test_subset_reads_only_its_grids_and_their_ring():
     )
 
 
+def test_a_subset_checks_the_pixels_it_reads_and_only_those():
+    """A NaN where no requested grid looks is no concern of theirs; one in a grid's ring
+    is refused with the count, as for a full image; and a second call (the cached
+    windows) gives the same features."""
+    image = cluttered_image(9)
+    grids = np.array([0, 450])
+    reference = features.compute_features(image, SP, FP, grids=grids)
+    far = image.copy()
+    far[200, 200] = np.nan  # grid 16 * 30 + 16 = 496: not asked
+    np.testing.assert_array_equal(features.compute_features(far, SP, FP, grids=grids), reference)
+    ring = image.copy()
+    ring[12, 5] = np.nan  # just below grid 0: in its one-pixel ring
+    with pytest.raises(ValueError, match="range image has 1 NaN pixels"):
+        features.compute_features(ring, SP, FP, grids=grids)
+    with pytest.raises(ValueError, match="range image has shape"):
+        features.compute_features(image[:-1], SP, FP, grids=grids)
+    np.testing.assert_array_equal(features.compute_features(image, SP, FP, grids=grids), reference)
+
+
 def test_names_agree_with_the_vector():
     names = features.feature_names(SP, FP)
     idx = features.feature_indices_of_grids([3 * 30 + 17], SP, FP)

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -42,6 +43,8 @@ from traversa.config import FeatureParams, ScannerParams
 from traversa.scanner import (
     check_grid_indices,
     check_range_image,
+    check_range_image_shape,
+    check_range_values,
     miss_mask,
     pixels_of_grids,
     ray_directions,
@@ -190,24 +193,57 @@ def compute_features(
     (``pixels_for_grids``), so the rest of the image may be left at max_range_m.
     """
     layout = feature_layout(scanner_params, feature_params)
-    image = check_range_image(range_image, scanner_params)
     g, bins = layout.grid_px, layout.bins
-    padded = np.pad(image, 1, constant_values=scanner_params.max_range_m)
-    dirs = _padded_directions(scanner_params)
     if grids is None:
+        image = check_range_image(range_image, scanner_params)
+        padded = np.pad(image, 1, constant_values=scanner_params.max_range_m)
+        dirs = _padded_directions(scanner_params)
         phi_bin, theta_bin = _normal_bins(padded, dirs, scanner_params, bins)
         per_grid = [_blocks(a, layout) for a in (image, phi_bin, theta_bin)]
     else:
         index = check_grid_indices(grids, layout.n_grids)
-        span = np.arange(g + 2)
-        rows = ((index // layout.grid_cols) * g)[:, None, None] + span[:, None]
-        cols = ((index % layout.grid_cols) * g)[:, None, None] + span[None, :]
-        windows = padded[rows, cols]
-        phi_bin, theta_bin = _normal_bins(windows, dirs[:, rows, cols], scanner_params, bins)
+        image = check_range_image_shape(range_image, scanner_params).ravel()
+        gather = _window_gather(index.tobytes(), scanner_params, g)
+        check_range_values(image.take(gather.pixels), scanner_params)  # the pixels read
+        windows = image.take(gather.flat).astype(np.float64)
+        windows[gather.frame] = scanner_params.max_range_m
+        phi_bin, theta_bin = _normal_bins(windows, gather.dirs, scanner_params, bins)
         inner = windows[:, 1:-1, 1:-1]
         per_grid = [a.reshape(len(index), g * g) for a in (inner, phi_bin, theta_bin)]
     ranges, phi_bin, theta_bin = per_grid
     return _grid_features(np.ascontiguousarray(ranges), phi_bin, theta_bin, bins).ravel()
+
+
+class _WindowGather(NamedTuple):
+    """Where a set of grids' windows (each grid and its one-pixel frame) lie in the image."""
+
+    flat: np.ndarray
+    """(grids, g + 2, g + 2) flat pixel index of each window entry (clipped at the edges)."""
+    frame: np.ndarray
+    """Entries outside the image: read as max_range_m, as the full computation's padding."""
+    dirs: np.ndarray
+    """(3, grids, g + 2, g + 2) beam directions of the entries (zero outside the image)."""
+    pixels: np.ndarray
+    """The distinct pixels read."""
+
+
+@functools.lru_cache(maxsize=32)
+def _window_gather(grid_key: bytes, params: ScannerParams, g: int) -> _WindowGather:
+    """The windows of the grids in ``grid_key`` (their intp indices' bytes), cached: a
+    controller asks the same few grid sets at every decision, and building the index
+    arrays and beam directions costs as much as the features of a hundred grids."""
+    index = np.frombuffer(grid_key, dtype=np.intp)
+    grid_cols = params.cols // g
+    span = np.arange(-1, g + 1)
+    rows = ((index // grid_cols) * g)[:, None, None] + span[:, None]
+    cols = ((index % grid_cols) * g)[:, None, None] + span[None, :]
+    frame = (rows < 0) | (rows >= params.rows) | (cols < 0) | (cols >= params.cols)
+    flat = np.clip(rows, 0, params.rows - 1) * params.cols + np.clip(cols, 0, params.cols - 1)
+    dirs = _padded_directions(params)[:, rows + 1, cols + 1]
+    gather = _WindowGather(flat, frame, dirs, np.unique(flat[~frame]))
+    for array in gather:
+        array.setflags(write=False)
+    return gather
 
 
 def pixels_for_grids(grids, scanner_params: ScannerParams, feature_params: FeatureParams):

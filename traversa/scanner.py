@@ -141,13 +141,26 @@ def miss_mask(ranges: np.ndarray, params: ScannerParams) -> np.ndarray:
 
 def check_range_image(range_image, params: ScannerParams) -> np.ndarray:
     """The range image as float64, or a ValueError naming what is wrong with it."""
+    image = check_range_image_shape(range_image, params).astype(np.float64, copy=False)
+    check_range_values(image, params)
+    return image
+
+
+def check_range_image_shape(range_image, params: ScannerParams) -> np.ndarray:
+    """The range image as an array of real numbers of the scanner's shape (its values
+    unchecked: see ``check_range_values``), or a ValueError naming what is wrong."""
     image = np.asarray(range_image)
     expected = (params.rows, params.cols)
     if image.shape != expected:
         raise ValueError(f"range image has shape {image.shape}, expected {expected}")
     if not (np.issubdtype(image.dtype, np.floating) or np.issubdtype(image.dtype, np.integer)):
         raise ValueError(f"range image has dtype {image.dtype}, expected real numbers")
-    image = image.astype(np.float64, copy=False)
+    return image
+
+
+def check_range_values(image: np.ndarray, params: ScannerParams) -> None:
+    """A ValueError counting the NaN, infinite, negative or beyond-range values of some
+    (or all) of a range image's pixels."""
     limit = params.max_range_m * (1.0 + _MISS_TOLERANCE)
     for count, what in (
         (np.isnan(image).sum(), "NaN pixels"),
