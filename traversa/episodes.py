@@ -84,6 +84,25 @@ class EpisodeResult:
     outcomes: list = field(default_factory=list, repr=False)
     """The full ``ActionOutcome`` of every action (trajectories when recorded)."""
 
+    @classmethod
+    def of(cls, seed: int, objects, image, features, outcomes) -> EpisodeResult:
+        """The stored summary of each action's ``ActionOutcome``, beside the scan."""
+        return cls(
+            seed=int(seed),
+            objects=objects,
+            range_image=image,
+            features=features,
+            success=np.array([o.success for o in outcomes]),
+            progress_m=np.array([o.progress_m for o in outcomes], dtype=np.float32),
+            n_touched=np.array([len(o.touched) for o in outcomes], dtype=np.int16),
+            max_object_shift_m=np.array(
+                [o.object_shift_m.max() if len(o.object_shift_m) else 0.0 for o in outcomes],
+                dtype=np.float32,
+            ),
+            steps=np.array([o.steps for o in outcomes], dtype=np.int32),
+            outcomes=outcomes,
+        )
+
 
 class EpisodeRunner:
     """Runs episodes in one reusable world (one Bullet client per runner).
@@ -134,21 +153,7 @@ class EpisodeRunner:
         objects = self.sample(rng)
         image, vector = self.perceive(objects, rng)
         outcomes = self.try_actions(objects, record_every)
-        return EpisodeResult(
-            seed=int(seed),
-            objects=objects,
-            range_image=image,
-            features=vector,
-            success=np.array([o.success for o in outcomes]),
-            progress_m=np.array([o.progress_m for o in outcomes], dtype=np.float32),
-            n_touched=np.array([len(o.touched) for o in outcomes], dtype=np.int16),
-            max_object_shift_m=np.array(
-                [o.object_shift_m.max() if len(o.object_shift_m) else 0.0 for o in outcomes],
-                dtype=np.float32,
-            ),
-            steps=np.array([o.steps for o in outcomes], dtype=np.int32),
-            outcomes=outcomes,
-        )
+        return EpisodeResult.of(seed, objects, image, vector, outcomes)
 
     def run_chunk(self, seeds) -> list[EpisodeResult]:
         """The episodes of one stored chunk, one per seed (a walk runner, see

@@ -200,25 +200,7 @@ class WalkRunner:
             image = scanner.scan(world, p.scanner, rng=rng)
             vector = feature_module.compute_features(image, p.scanner, p.features)
             outcomes = self._label()
-            results.append(
-                EpisodeResult(
-                    seed=walk_seed,
-                    objects=seen,
-                    range_image=image,
-                    features=vector,
-                    success=np.array([o.success for o in outcomes]),
-                    progress_m=np.array([o.progress_m for o in outcomes], dtype=np.float32),
-                    n_touched=np.array([len(o.touched) for o in outcomes], dtype=np.int16),
-                    max_object_shift_m=np.array(
-                        [
-                            o.object_shift_m.max() if len(o.object_shift_m) else 0.0
-                            for o in outcomes
-                        ],
-                        dtype=np.float32,
-                    ),
-                    steps=np.array([o.steps for o in outcomes], dtype=np.int32),
-                )
-            )
+            results.append(EpisodeResult.of(walk_seed, seen, image, vector, outcomes))
             world.run_action(
                 self.actions[self._next_move(outcomes, rng)], p.actions.success_fraction
             )
