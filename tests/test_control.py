@@ -181,6 +181,25 @@ def test_rays_and_grids_counted(params, small, world):
     assert d.grids_per_request == [0, 1] and d.grids == 1 and d.time_s > 0
 
 
+def test_a_decision_casts_each_pixel_once(params, small, world):
+    """The second request reuses the pixels the first one cast: it casts only those of
+    its other grid, and still sees what its own perception would."""
+    rng = np.random.default_rng(5)
+    world.reset(sample_scene(rng, small.scenes, small.robot))
+    g = small.features.grid_px
+    layout = feature_layout(small.scanner, small.features)
+    a, b = 2 * layout.grid_cols + 1, 2 * layout.grid_cols + 2  # side by side
+    forward = StubModel("forward", [a * 39 + 4], -1.0)
+    left = StubModel("left_20", [a * 39 + 4, b * 39 + 30], 1.0)
+    models = StubModels([forward, left] + [StubModel(n) for n in ORDER[2:]])
+    d = controller(models, small).decide(world)
+    assert d.requested == ["forward", "left_20"]
+    both = (g + 2) * (2 * g + 2)
+    assert d.rays_per_request == [(g + 2) ** 2, both - (g + 2) ** 2] and d.rays == both
+    alone = RelevantPerception(left.feature_indices, small.scanner, small.features)
+    np.testing.assert_array_equal(left.seen[0], alone.perceive(world))
+
+
 def test_constant_model_casts_no_ray(small, world, monkeypatch):
     world.reset([])
 

@@ -29,6 +29,7 @@ __all__ = [
     "PUSH_SHIFT_M",
     "Controller",
     "Decision",
+    "DecisionSweep",
     "RelevantPerception",
     "WanderLog",
     "default_priorities",
@@ -119,6 +120,14 @@ class RelevantPerception:
             return np.zeros(0, dtype=np.float32)
         return self.features(self.scan(world, rng))
 
+    def perceive_in(self, sweep: DecisionSweep, world, rng=None) -> tuple[np.ndarray, int]:
+        """The same values, from the decision's ``sweep``: only the pixels no earlier
+        request of the decision cast are cast now. Returns (values, rays cast now)."""
+        if not self.n_grids:
+            return np.zeros(0, dtype=np.float32), 0
+        new = sweep.cast(world, self.pixels, rng)
+        return self.features(sweep.image), new * self.scanner_params.supersample**2
+
     def economy(self) -> dict:
         """Rays cast and grids computed per perception, against the full image's."""
         return {
@@ -130,6 +139,27 @@ class RelevantPerception:
             "grid_share": self.n_grids / self.full_grids,
             "ray_share": self.n_rays / self.full_rays,
         }
+
+
+class DecisionSweep:
+    """The pixels cast so far in one decision. The world stands still while the robot
+    decides, so a pixel that one request cast serves every later request of the same
+    decision (relevant sets of neighbouring headings overlap); with range noise, a
+    decision reads one noisy sweep, as the real scanner's one sweep per stop would."""
+
+    def __init__(self, scanner_params: ScannerParams):
+        self.scanner_params = scanner_params
+        rows, cols = scanner_params.rows, scanner_params.cols
+        self.image = np.full((rows, cols), scanner_params.max_range_m, np.float32)
+        self._done = np.zeros(rows * cols, dtype=bool)
+
+    def cast(self, world, pixels: np.ndarray, rng=None) -> int:
+        """Cast those of ``pixels`` not cast yet; returns how many were."""
+        new = pixels[~self._done[pixels]]
+        if new.size:
+            self.image.flat[new] = scanner.scan(world, self.scanner_params, pixels=new, rng=rng)
+            self._done[new] = True
+        return int(new.size)
 
 
 def default_priorities(actions: Sequence[Action]) -> list[str]:
@@ -153,7 +183,7 @@ class Decision:
     random_turn: bool
     """No requested action was afforded: ``executed`` is a random turn."""
     rays: int
-    """Rays cast for this decision (summed over the requests)."""
+    """Rays cast for this decision (each pixel once, whichever requests read it)."""
     grids: int
     """Grids whose features were computed (summed over the requests)."""
     time_s: float
@@ -162,6 +192,7 @@ class Decision:
     """CPU time of the same (this process only): what the decision costs on a machine
     shared with other jobs, where wall time also counts waiting for a core."""
     rays_per_request: list[int] = field(default_factory=list)
+    """Rays each request cast: its pixels that no earlier request of the decision had."""
     grids_per_request: list[int] = field(default_factory=list)
 
 
@@ -224,6 +255,7 @@ class Controller:
         self.rng = np.random.default_rng(rng)
         self.scan_rng = scan_rng
         """Draws the range noise, if the scanner has any; kept apart from the turns' rng."""
+        self.scanner_params = scanner_params
         self.perceptions = {
             name: RelevantPerception.for_model(models[name], scanner_params, feature_params)
             for name in self.priorities
@@ -233,16 +265,17 @@ class Controller:
         requested, values, afforded, rays, grids = [], [], [], [], []
         executed = None
         start, cpu_start = time.perf_counter(), time.process_time()
+        sweep = DecisionSweep(self.scanner_params)
         for name in self.priorities:
             if name in self.vetoed:
                 continue
             perception = self.perceptions[name]
-            x = perception.perceive(world, self.scan_rng)
+            x, n_rays = perception.perceive_in(sweep, world, self.scan_rng)
             value = float(self.models[name].decision(x))
             requested.append(name)
             values.append(value)
             afforded.append(value > 0)
-            rays.append(perception.n_rays)
+            rays.append(n_rays)
             grids.append(perception.n_grids)
             if value > 0:
                 executed = name
