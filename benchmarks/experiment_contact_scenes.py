@@ -26,12 +26,12 @@ import math
 from pathlib import Path
 
 import numpy as np
+from _thirds import generate_and_learn  # benchmarks/: the script's own folder
 
 import traversa.episodes as episodes_module
 import traversa.scene as scene_module
-from traversa import dataset, learn, models, wandering
+from traversa import models, wandering
 from traversa.config import load_params
-from traversa.episodes import generate
 
 
 def _rectangle(cx, cy, hx, hy, yaw):
@@ -102,11 +102,7 @@ def with_contact(sample_scene, share: float):
 
 
 def learn_and_wander(params, out: Path, rooms: int, actions: int, label: str) -> None:
-    generate(params, out_dir=out, workers=1, progress=False)
-    data = dataset.load_dataset(out, params)
-    n = data.features.shape[0]
-    protocol = dataclasses.replace(params.learning, n_test=n // 3, n_relief=n // 3)
-    result = learn.run_protocol(data.features, data.labels, data.actions, protocol, 2007)
+    data, result = generate_and_learn(params, out, workers=1)
     accuracy = result.summary()["test_accuracy"]
     main = load_params("params.yaml")
     model_set = result.model_set(data.meta["headings_deg"], models.params_fingerprint(main))

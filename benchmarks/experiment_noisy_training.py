@@ -20,17 +20,14 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-from traversa import dataset, learn, sim_to_real
+from _thirds import generate_and_learn  # benchmarks/: the script's own folder
+
+from traversa import sim_to_real
 from traversa.config import load_params
-from traversa.episodes import generate
 
 
 def learn_and_transfer(params, out: Path, label: str) -> None:
-    generate(params, out_dir=out, workers=params.episodes.workers, progress=False)
-    data = dataset.load_dataset(out, params)
-    n = data.features.shape[0]
-    protocol = dataclasses.replace(params.learning, n_test=n // 3, n_relief=n // 3)
-    result = learn.run_protocol(data.features, data.labels, data.actions, protocol, 2007)
+    data, result = generate_and_learn(params, out, workers=params.episodes.workers)
     accuracy = result.summary()["test_accuracy"]
     model_set = result.model_set(data.meta["headings_deg"])
     rows = sim_to_real.run_experiment(params, model_set, sim_to_real.fig6_placements(params))
