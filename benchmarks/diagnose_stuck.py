@@ -55,10 +55,10 @@ class _Only:
     def scanner_pose(self):
         return self._world.scanner_pose()
 
-    def cast_rays(self, starts, ends):
+    def cast_rays(self, starts, ends, near=None):
         from traversa import raycast
 
-        return raycast.cast(starts, ends, self._primitives, floor=True)
+        return raycast.cast(starts, ends, self._primitives, floor=True, near=near)
 
 
 def _robot_frame(pose, point):

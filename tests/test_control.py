@@ -181,9 +181,10 @@ def test_rays_and_grids_counted(params, small, world):
     assert d.grids_per_request == [0, 1] and d.grids == 1 and d.time_s > 0
 
 
-def test_a_decision_casts_each_pixel_once(params, small, world):
-    """The second request reuses the pixels the first one cast: it casts only those of
-    its other grid, and still sees what its own perception would."""
+def test_a_decision_casts_each_pixel_and_computes_each_grid_once(params, small, world):
+    """The second request reuses the pixels the first one cast and the grid it computed:
+    it casts and computes only its other grid, and still sees what its own perception
+    would."""
     rng = np.random.default_rng(5)
     world.reset(sample_scene(rng, small.scenes, small.robot))
     g = small.features.grid_px
@@ -196,6 +197,7 @@ def test_a_decision_casts_each_pixel_once(params, small, world):
     assert d.requested == ["forward", "left_20"]
     both = (g + 2) * (2 * g + 2)
     assert d.rays_per_request == [(g + 2) ** 2, both - (g + 2) ** 2] and d.rays == both
+    assert d.grids_per_request == [1, 1] and d.grids == 2
     alone = RelevantPerception(left.feature_indices, small.scanner, small.features)
     np.testing.assert_array_equal(left.seen[0], alone.perceive(world))
 

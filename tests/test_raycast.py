@@ -256,3 +256,28 @@ def test_unknown_shape_sends_every_ray_to_bullet(world, params):
     np.testing.assert_array_equal(
         world.cast_rays(starts[pick], ends[pick]), world.cast_rays_bullet(starts[pick], ends[pick])
     )
+
+
+def test_world_held_still_reads_the_scene_once_and_refuses_to_move(world, params, monkeypatch):
+    from traversa.robot import make_actions
+
+    world.reset([ObjectSpec("sphere", size=0.4, x=1.2, y=0.0)])
+    starts, ends = scan_rays(world, params)
+    free = world.cast_rays(starts, ends)
+    reads = []
+    read = world._read_analytic_scene
+    monkeypatch.setattr(world, "_read_analytic_scene", lambda: reads.append(1) or read())
+    forward = make_actions(params.actions)[0]
+    with world.still():
+        with world.still():  # nests
+            np.testing.assert_array_equal(world.cast_rays(starts, ends), free)
+        np.testing.assert_array_equal(world.cast_rays(starts[::3], ends[::3]), free[::3])
+        assert len(reads) == 1
+        with pytest.raises(RuntimeError, match="run_action inside World.still"):
+            world.run_action(forward)
+        with pytest.raises(RuntimeError, match="reset inside World.still"):
+            world.reset([])
+    assert world.run_action(forward).success  # free to move again, and the scene re-read
+    world.cast_rays(starts, ends)
+    assert len(reads) == 2
+    assert not np.array_equal(world.cast_rays(starts, ends), free)

@@ -2,6 +2,7 @@
 floor; a scan of some pixels equals the full scan there bit for bit."""
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -174,3 +175,76 @@ def test_features_of_a_partial_scan_equal_the_full_ones(world, params):
         features.compute_features(partial.reshape(full.shape), sp, fp, grids=grids),
         features.compute_features(full, sp, fp)[features.feature_indices_of_grids(grids, sp, fp)],
     )
+
+
+def cone_culled_scan(world, sp, monkeypatch, **kwargs):
+    """``scanner.scan`` with the caster's generic cone cull instead of the image's."""
+    with monkeypatch.context() as m:
+        m.setattr(scanner, "ImageCull", lambda *args, **kw: None)
+        return scanner.scan(world, sp, **kwargs)
+
+
+@pytest.mark.parametrize("supersample", [1, 2])
+def test_image_cull_changes_no_bit(world, params, monkeypatch, supersample):
+    """Culling by rows and columns gives the cone cull's scan exactly, in a walled room,
+    from poses all over it, with the scanner tilted, for subsets in any order."""
+    import pybullet
+
+    from traversa.reality import TiltedScanner, tilt_rotation
+    from traversa.room import room_walls, sample_room
+
+    sp = dataclasses.replace(params.scanner, supersample=supersample)
+    room = sample_room(11, params.room, params.robot)
+    world.reset(room.objects, room_walls(params.room))
+    rng = np.random.default_rng(4)
+    n = sp.rows * sp.cols
+    for trial in range(3):
+        x, y = rng.uniform(-2.0, 2.0, 2)
+        quat = pybullet.getQuaternionFromEuler([0.0, 0.0, rng.uniform(-math.pi, math.pi)])
+        world._bullet.resetBasePositionAndOrientation(world.robot_id, [x, y, 0.25], quat)
+        seen = TiltedScanner(world, tilt_rotation(*rng.normal(0.0, 8.0, 2))) if trial else world
+        for pixels in (
+            None,
+            np.sort(rng.choice(n, n // 8, replace=False)),
+            rng.choice(n, n // 20, replace=False),
+        ):
+            fast = scanner.scan(seen, sp, pixels=pixels)
+            np.testing.assert_array_equal(
+                fast, cone_culled_scan(seen, sp, monkeypatch, pixels=pixels)
+            )
+
+
+def test_image_cull_keeps_every_ray_that_passes_a_sphere(params):
+    """The rows-and-columns box of a sphere holds every ray whose direction comes within
+    it (near the fan's poles, behind the scanner, tilted), and is much smaller than the
+    image for small far spheres (else it would not cull)."""
+    import math as m
+
+    from traversa.reality import tilt_rotation
+
+    sp = dataclasses.replace(params.scanner, supersample=2)
+    dirs = scanner._subray_directions(sp).reshape(-1, 3)
+    rng = np.random.default_rng(8)
+    shares = []
+    for trial in range(40):
+        rotation = tilt_rotation(*rng.normal(0.0, 20.0, 2)) if trial % 2 else np.eye(3)
+        origin = rng.normal(size=3)
+        world_dirs = dirs @ rotation.T
+        centres, radii = [], []
+        for _ in range(25):
+            direction = rng.normal(size=3)
+            direction /= np.linalg.norm(direction)
+            distance = rng.uniform(0.3, 4.0)
+            centres.append(origin + distance * direction)
+            radii.append(distance * rng.uniform(0.01, 0.6))
+        cull = scanner.ImageCull(sp, origin, rotation)
+        found = cull(np.array(centres), np.array(radii))
+        for centre, radius, rays in zip(centres, radii, found, strict=True):
+            to = centre - origin
+            distance = np.linalg.norm(to)
+            cos_angle = world_dirs @ (to / distance)
+            passing = np.flatnonzero(cos_angle >= m.cos(m.asin(radius / distance)))
+            assert np.isin(passing, rays).all()
+            if radius / distance < 0.05:
+                shares.append(len(rays) / len(dirs))
+    assert shares and max(shares) < 0.1

@@ -6,6 +6,7 @@ perception of only each requested action's relevant features, and its learned mo
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from collections.abc import Sequence
@@ -120,13 +121,16 @@ class RelevantPerception:
             return np.zeros(0, dtype=np.float32)
         return self.features(self.scan(world, rng))
 
-    def perceive_in(self, sweep: DecisionSweep, world, rng=None) -> tuple[np.ndarray, int]:
+    def perceive_in(self, sweep: DecisionSweep, world, rng=None) -> tuple[np.ndarray, int, int]:
         """The same values, from the decision's ``sweep``: only the pixels no earlier
-        request of the decision cast are cast now. Returns (values, rays cast now)."""
+        request of the decision cast are cast now, and only the grids none computed are
+        computed. Returns (values, rays cast now, grids computed now)."""
         if not self.n_grids:
-            return np.zeros(0, dtype=np.float32), 0
-        new = sweep.cast(world, self.pixels, rng)
-        return self.features(sweep.image), new * self.scanner_params.supersample**2
+            return np.zeros(0, dtype=np.float32), 0, 0
+        new_pixels = sweep.cast(world, self.pixels, rng)
+        new_grids = sweep.compute(self.grids)
+        values = sweep.features[self.feature_indices]
+        return values, new_pixels * self.scanner_params.supersample**2, new_grids
 
     def economy(self) -> dict:
         """Rays cast and grids computed per perception, against the full image's."""
@@ -142,24 +146,50 @@ class RelevantPerception:
 
 
 class DecisionSweep:
-    """The pixels cast so far in one decision. The world stands still while the robot
-    decides, so a pixel that one request cast serves every later request of the same
-    decision (relevant sets of neighbouring headings overlap); with range noise, a
-    decision reads one noisy sweep, as the real scanner's one sweep per stop would."""
+    """The pixels cast and the grids computed so far in one decision. The world stands
+    still while the robot decides, so what one request cast or computed serves every
+    later request of the same decision (relevant sets of neighbouring headings overlap);
+    with range noise, a decision reads one noisy sweep, as the real scanner's one sweep
+    per stop would. A grid's features read only its window, so a grid computed for one
+    request has the values it would have for any other (``compute_features``)."""
 
-    def __init__(self, scanner_params: ScannerParams):
+    def __init__(self, scanner_params: ScannerParams, feature_params: FeatureParams):
         self.scanner_params = scanner_params
+        self.feature_params = feature_params
         rows, cols = scanner_params.rows, scanner_params.cols
         self.image = np.full((rows, cols), scanner_params.max_range_m, np.float32)
-        self._done = np.zeros(rows * cols, dtype=bool)
+        self._cast = np.zeros(rows * cols, dtype=bool)
+        layout = feature_layout(scanner_params, feature_params)
+        self._per_grid = layout.per_grid
+        self.features = np.zeros(layout.n_features, dtype=np.float32)
+        """The full feature vector, valid at the grids computed so far."""
+        self._computed = np.zeros(layout.n_grids, dtype=bool)
 
     def cast(self, world, pixels: np.ndarray, rng=None) -> int:
         """Cast those of ``pixels`` not cast yet; returns how many were."""
-        new = pixels[~self._done[pixels]]
+        new = pixels[~self._cast[pixels]]
         if new.size:
             self.image.flat[new] = scanner.scan(world, self.scanner_params, pixels=new, rng=rng)
-            self._done[new] = True
+            self._cast[new] = True
         return int(new.size)
+
+    def compute(self, grids: np.ndarray) -> int:
+        """Compute the features of those of ``grids`` not computed yet (their pixels must
+        have been cast); returns how many were."""
+        new = grids[~self._computed[grids]]
+        if new.size:
+            values = compute_features(self.image, self.scanner_params, self.feature_params, new)
+            at = (new[:, None] * self._per_grid + np.arange(self._per_grid)).ravel()
+            self.features[at] = values
+            self._computed[new] = True
+        return int(new.size)
+
+
+def held_still(world):
+    """``world.still()`` (shapes and poses read once for all of a decision's casts) for a
+    world that offers it, else nothing: stand-ins of a world need only cast rays."""
+    still = getattr(world, "still", None)
+    return still() if still is not None else contextlib.nullcontext()
 
 
 def default_priorities(actions: Sequence[Action]) -> list[str]:
@@ -185,7 +215,7 @@ class Decision:
     rays: int
     """Rays cast for this decision (each pixel once, whichever requests read it)."""
     grids: int
-    """Grids whose features were computed (summed over the requests)."""
+    """Grids whose features were computed (each grid once, whichever requests read it)."""
     time_s: float
     """Wall time of perception and prediction, all requests."""
     cpu_s: float = 0.0
@@ -194,6 +224,7 @@ class Decision:
     rays_per_request: list[int] = field(default_factory=list)
     """Rays each request cast: its pixels that no earlier request of the decision had."""
     grids_per_request: list[int] = field(default_factory=list)
+    """Grids each request computed: its grids that no earlier request of the decision had."""
 
 
 def or_random_turn(executed: str | None, turns: Sequence[str], rng) -> tuple[str, bool]:
@@ -256,6 +287,7 @@ class Controller:
         self.scan_rng = scan_rng
         """Draws the range noise, if the scanner has any; kept apart from the turns' rng."""
         self.scanner_params = scanner_params
+        self.feature_params = feature_params
         self.perceptions = {
             name: RelevantPerception.for_model(models[name], scanner_params, feature_params)
             for name in self.priorities
@@ -265,21 +297,21 @@ class Controller:
         requested, values, afforded, rays, grids = [], [], [], [], []
         executed = None
         start, cpu_start = time.perf_counter(), time.process_time()
-        sweep = DecisionSweep(self.scanner_params)
-        for name in self.priorities:
-            if name in self.vetoed:
-                continue
-            perception = self.perceptions[name]
-            x, n_rays = perception.perceive_in(sweep, world, self.scan_rng)
-            value = float(self.models[name].decision(x))
-            requested.append(name)
-            values.append(value)
-            afforded.append(value > 0)
-            rays.append(n_rays)
-            grids.append(perception.n_grids)
-            if value > 0:
-                executed = name
-                break
+        sweep = DecisionSweep(self.scanner_params, self.feature_params)
+        with held_still(world):
+            for name in self.priorities:
+                if name in self.vetoed:
+                    continue
+                x, n_rays, n_grids = self.perceptions[name].perceive_in(sweep, world, self.scan_rng)
+                value = float(self.models[name].decision(x))
+                requested.append(name)
+                values.append(value)
+                afforded.append(value > 0)
+                rays.append(n_rays)
+                grids.append(n_grids)
+                if value > 0:
+                    executed = name
+                    break
         elapsed = time.perf_counter() - start
         cpu = time.process_time() - cpu_start
         turns = [t for t in self.turns if t not in self.vetoed] or self.turns

@@ -203,19 +203,24 @@ def compute_features(
     else:
         index = check_grid_indices(grids, layout.n_grids)
         image = check_range_image_shape(range_image, scanner_params).ravel()
-        gather = _window_gather(index.tobytes(), scanner_params, g)
-        check_range_values(image.take(gather.pixels), scanner_params)  # the pixels read
-        windows = image.take(gather.flat).astype(np.float64)
-        windows[gather.frame] = scanner_params.max_range_m
-        phi_bin, theta_bin = _normal_bins(windows, gather.dirs, scanner_params, bins)
+        every = _all_windows(scanner_params, g)
+        flat = every.flat[index]
+        read = image.take(flat)
+        try:  # only the pixels read (a frame entry clips to one of them)
+            check_range_values(read, scanner_params)
+        except ValueError:  # windows overlap: count each bad pixel once
+            check_range_values(image.take(np.unique(flat)), scanner_params)
+        windows = read.astype(np.float64)
+        windows[every.frame[index]] = scanner_params.max_range_m
+        phi_bin, theta_bin = _normal_bins(windows, every.dirs[:, index], scanner_params, bins)
         inner = windows[:, 1:-1, 1:-1]
         per_grid = [a.reshape(len(index), g * g) for a in (inner, phi_bin, theta_bin)]
     ranges, phi_bin, theta_bin = per_grid
     return _grid_features(np.ascontiguousarray(ranges), phi_bin, theta_bin, bins).ravel()
 
 
-class _WindowGather(NamedTuple):
-    """Where a set of grids' windows (each grid and its one-pixel frame) lie in the image."""
+class _Windows(NamedTuple):
+    """Where every grid's window (the grid and its one-pixel frame) lies in the image."""
 
     flat: np.ndarray
     """(grids, g + 2, g + 2) flat pixel index of each window entry (clipped at the edges)."""
@@ -223,27 +228,24 @@ class _WindowGather(NamedTuple):
     """Entries outside the image: read as max_range_m, as the full computation's padding."""
     dirs: np.ndarray
     """(3, grids, g + 2, g + 2) beam directions of the entries (zero outside the image)."""
-    pixels: np.ndarray
-    """The distinct pixels read."""
 
 
-@functools.lru_cache(maxsize=32)
-def _window_gather(grid_key: bytes, params: ScannerParams, g: int) -> _WindowGather:
-    """The windows of the grids in ``grid_key`` (their intp indices' bytes), cached: a
-    controller asks the same few grid sets at every decision, and building the index
-    arrays and beam directions costs as much as the features of a hundred grids."""
-    index = np.frombuffer(grid_key, dtype=np.intp)
-    grid_cols = params.cols // g
+@functools.lru_cache(maxsize=8)
+def _all_windows(params: ScannerParams, g: int) -> _Windows:
+    """Every grid's window, built once: a subset of grids is then a row selection, cheap
+    whatever the subset (a decision computes the grids its requests have not yet)."""
+    grid_rows, grid_cols = params.rows // g, params.cols // g
+    index = np.arange(grid_rows * grid_cols)
     span = np.arange(-1, g + 1)
     rows = ((index // grid_cols) * g)[:, None, None] + span[:, None]
     cols = ((index % grid_cols) * g)[:, None, None] + span[None, :]
     frame = (rows < 0) | (rows >= params.rows) | (cols < 0) | (cols >= params.cols)
     flat = np.clip(rows, 0, params.rows - 1) * params.cols + np.clip(cols, 0, params.cols - 1)
     dirs = _padded_directions(params)[:, rows + 1, cols + 1]
-    gather = _WindowGather(flat, frame, dirs, np.unique(flat[~frame]))
-    for array in gather:
+    windows = _Windows(flat, frame, dirs)
+    for array in windows:
         array.setflags(write=False)
-    return gather
+    return windows
 
 
 def pixels_for_grids(grids, scanner_params: ScannerParams, feature_params: FeatureParams):

@@ -6,7 +6,10 @@ contract: the hit fraction along start -> end per ray, 1.0 when nothing is hit.
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -27,6 +30,11 @@ class Primitive:
     centre: np.ndarray
     rotation: np.ndarray
     dims: tuple[float, ...]
+
+    @functools.cached_property
+    def _bounding_radius(self) -> float:
+        """``bounding_radius``, computed once (a scene held still is cast many times)."""
+        return self.bounding_radius()
 
     def bounding_radius(self) -> float:
         if self.kind == "box":
@@ -51,7 +59,11 @@ def quaternion_matrix(q) -> np.ndarray:
 
 
 def cast(
-    starts: np.ndarray, ends: np.ndarray, primitives: list[Primitive], floor: bool = True
+    starts: np.ndarray,
+    ends: np.ndarray,
+    primitives: list[Primitive],
+    floor: bool = True,
+    near: NearRays | None = None,
 ) -> np.ndarray:
     """Hit fraction (N,) of each ray start -> end: the nearest hit among the floor plane
     z = 0 (crossed downwards) and the primitives; 1.0 for no hit. A ray starting inside a
@@ -60,7 +72,10 @@ def cast(
     Each ray's result is elementwise arithmetic on that ray alone, so it is bitwise the
     same whatever else is in the batch: the culls (a float32 cone test per primitive for
     a shared origin, else a float64 segment-to-sphere distance) have a wide slack and only
-    skip rays the exact test would call a miss anyway.
+    skip rays the exact test would call a miss anyway. ``near``, for rays from a shared
+    origin, replaces the cone test with the caller's knowledge of how its rays are laid
+    out (a scanner's image, ``scanner.scan``): it must return a superset of the rays that
+    come within a bounding sphere, and then changes no result, only the time.
     """
     ends = np.asarray(ends, dtype=np.float64)
     starts = np.asarray(starts, dtype=np.float64)
@@ -81,11 +96,12 @@ def cast(
     if not primitives:
         return out
     shared = starts.strides[0] == 0 or bool((starts == starts[0]).all())
-    candidates = (
-        _cone_candidates(starts[0], d, primitives)
-        if shared
-        else _segment_candidates(starts, d, primitives)
-    )
+    if shared and near is not None:
+        candidates = _near_candidates(starts[0], d, primitives, near)
+    elif shared:
+        candidates = _cone_candidates(starts[0], d, primitives)
+    else:
+        candidates = _segment_candidates(starts, d, primitives)
     origin = [ox, oy, oz]
     for prim, idx in zip(primitives, candidates, strict=True):
         if idx is None or len(idx) == 0:
@@ -97,6 +113,43 @@ def cast(
     return out
 
 
+class NearRays(Protocol):
+    """For rays from a shared origin, and bounding spheres (``centres`` (P, 3) in world
+    coordinates, ``radii`` (P,)) that do not hold the origin: per sphere, indices of the
+    rays whose direction may pass within it. At least every ray that does; more only
+    costs time."""
+
+    def __call__(self, centres: np.ndarray, radii: np.ndarray) -> list[np.ndarray]: ...
+
+
+def _bounding_spheres(origin: np.ndarray, d: list[np.ndarray], primitives: list[Primitive]):
+    """Per primitive: its bounding sphere's centre and inflated radius, and whether no ray
+    can reach the sphere (``far``) or the shared origin is (about) inside it (``inside``)."""
+    length_sq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+    reach = math.sqrt(float(length_sq.max())) * (1.0 + 1e-5) if len(length_sq) else 0.0
+    centres = np.array([prim.centre for prim in primitives], dtype=np.float64).reshape(-1, 3)
+    radii = np.array([prim._bounding_radius for prim in primitives]) * (1.0 + _RADIUS_SLACK)
+    radii += 1e-9
+    offset = centres - origin
+    distance = np.sqrt((offset * offset).sum(axis=1))
+    far = distance - radii > reach
+    inside = ~far & (distance <= radii * 1.01)
+    return centres, radii, far, inside
+
+
+def _near_candidates(origin, d, primitives: list[Primitive], near: NearRays):
+    """Per primitive, the rays ``near`` says may reach it (or None: none can)."""
+    centres, radii, far, inside = _bounding_spheres(origin, d, primitives)
+    result: list[np.ndarray | None] = [None] * len(primitives)
+    for i in np.flatnonzero(inside):
+        result[i] = np.arange(len(d[0]))
+    some = np.flatnonzero(~far & ~inside)
+    if some.size:
+        for i, rays in zip(some, near(centres[some], radii[some]), strict=True):
+            result[i] = rays
+    return result
+
+
 def _cone_candidates(origin: np.ndarray, d: list[np.ndarray], primitives: list[Primitive]):
     """Per primitive, indices of the rays from the shared ``origin`` whose direction lies
     in the cone around its bounding sphere (or None: no ray can reach it)."""
@@ -106,19 +159,15 @@ def _cone_candidates(origin: np.ndarray, d: list[np.ndarray], primitives: list[P
     length = np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
     with np.errstate(invalid="ignore", divide="ignore"):
         u *= 1.0 / length
-    reach = float(length.max()) * (1.0 + 1e-5) if len(length) else 0.0
     result: list[np.ndarray | None] = [None] * len(primitives)
+    centres, radii, far, inside = _bounding_spheres(origin, d, primitives)
+    for i in np.flatnonzero(inside):
+        result[i] = np.arange(len(d[0]))
     cones, axes = [], []
-    for i, prim in enumerate(primitives):
-        to_centre = prim.centre - origin
+    for i in np.flatnonzero(~far & ~inside):
+        to_centre = centres[i] - origin
         distance = float(np.linalg.norm(to_centre))
-        radius = prim.bounding_radius() * (1.0 + _RADIUS_SLACK) + 1e-9
-        if distance - radius > reach:
-            continue
-        if distance <= radius * 1.01:
-            result[i] = np.arange(len(d[0]))
-            continue
-        cones.append((i, np.sqrt(1.0 - (radius / distance) ** 2) - _CONE_SLACK))
+        cones.append((i, np.sqrt(1.0 - (radii[i] / distance) ** 2) - _CONE_SLACK))
         axes.append(to_centre / distance)
     if axes:
         dots = np.asarray(axes, dtype=np.float32) @ u

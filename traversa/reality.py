@@ -75,8 +75,8 @@ class TiltedScanner:
         origin, rotation = self.world.scanner_pose()
         return origin, rotation @ self.tilt
 
-    def cast_rays(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
-        return self.world.cast_rays(starts, ends)
+    def cast_rays(self, starts: np.ndarray, ends: np.ndarray, near=None) -> np.ndarray:
+        return self.world.cast_rays(starts, ends, near=near)
 
 
 def scan(

@@ -15,6 +15,7 @@ lie on the pitch axis, and the image looks fish-eye, as in the paper's Fig. 1.
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 
@@ -118,7 +119,8 @@ def scan(world, params: ScannerParams, pixels=None, rng: np.random.Generator | N
         axis=1,
     )
     starts = np.broadcast_to(origin, ends.shape)
-    fractions = world.cast_rays(starts, ends).reshape(len(subrays), -1)
+    near = ImageCull(params, origin, rotation, index)
+    fractions = world.cast_rays(starts, ends, near=near).reshape(len(subrays), -1)
     fraction = fractions[:, 0].copy()
     for k in range(1, fractions.shape[1]):
         fraction += fractions[:, k]
@@ -132,6 +134,89 @@ def scan(world, params: ScannerParams, pixels=None, rng: np.random.Generator | N
         ranges[hit] = np.clip(ranges[hit] + noise[hit], 0.0, params.max_range_m)
     ranges = ranges.astype(np.float32)
     return ranges.reshape(params.rows, params.cols) if index is None else ranges
+
+
+#: Pixels added on each side of an object's angular box: covers a sub-ray's offset from
+#: its pixel's centre (half a pixel) and every rounding, many times over.
+_CULL_MARGIN_PX = 1
+
+
+class ImageCull:
+    """Which rays of a scan may reach each of some bounding spheres, read off the image's
+    layout (``raycast.NearRays``). Beams of row i share the pitch p_i and those of column
+    j the fan angle a_j, and a ray within angle alpha of a sphere's centre direction
+    differs from it by at most alpha in a (a latitude about the scanner's y axis) and by
+    at most asin(sin alpha / cos a_c) in p (a longitude): a box of rows and columns,
+    whose rays are found by binary search row by row, instead of a cone test of every
+    ray against every sphere.
+    """
+
+    def __init__(self, params: ScannerParams, origin, rotation, index=None):
+        self.params = params
+        self.origin = np.asarray(origin, dtype=np.float64)
+        self.rotation = np.asarray(rotation, dtype=np.float64)
+        if index is None:
+            self.pixels, self.order = np.arange(params.rows * params.cols), None
+        else:
+            index = np.asarray(index, dtype=np.intp)
+            ascending = bool(np.all(index[1:] > index[:-1]))
+            self.order = None if ascending else np.argsort(index, kind="stable")
+            self.pixels = index if ascending else index[self.order]
+        self.subrays = params.supersample**2
+
+    @staticmethod
+    def _spans(low, high, half_deg: float, n: int):
+        """Inclusive pixel ranges (first, last) whose centres, at half_deg (1 - (2k + 1) / n)
+        falling with k, cover the angles [low, high] (radians), widened by the margin and
+        clipped; first > last where a range misses the image."""
+        half = math.radians(half_deg)
+        first = np.floor((n * (1.0 - high / half) - 1.0) / 2.0) - _CULL_MARGIN_PX
+        last = np.ceil((n * (1.0 - low / half) - 1.0) / 2.0) + _CULL_MARGIN_PX
+        first, last = np.maximum(first, 0), np.minimum(last, n - 1)
+        return first.astype(np.intp), last.astype(np.intp)
+
+    def _boxes(self, centres, radii):
+        """Per sphere, its box of rows and columns: (row_first, row_last, col_first,
+        col_last), empty (first > last) where it misses the image."""
+        p = self.params
+        c = (np.asarray(centres, dtype=np.float64).reshape(-1, 3) - self.origin) @ self.rotation
+        distance = np.sqrt((c * c).sum(axis=1))
+        alpha = np.arcsin(np.minimum(1.0, np.asarray(radii) / distance)) + 1e-6
+        latitude = np.arcsin(np.clip(c[:, 1] / distance, -1.0, 1.0))
+        col_first, col_last = self._spans(latitude - alpha, latitude + alpha, p.fan_deg / 2, p.cols)
+        # Where the cap holds a pole of the fan (|a| reaches 90 deg), every pitch.
+        capped = np.abs(latitude) + alpha < math.pi / 2 - 1e-6
+        with np.errstate(invalid="ignore", divide="ignore"):
+            beta = np.arcsin(np.minimum(1.0, np.sin(alpha) / np.cos(latitude))) + 1e-6
+        beta = np.where(capped, beta, np.inf)
+        longitude = np.arctan2(c[:, 2], c[:, 0])
+        row_first, row_last = self._spans(longitude - beta, longitude + beta, p.pitch_deg, p.rows)
+        return row_first, row_last, col_first, col_last
+
+    def __call__(self, centres, radii) -> list[np.ndarray]:
+        cols = self.params.cols
+        row_first, row_last, col_first, col_last = self._boxes(centres, radii)
+        n_rows = np.where(col_first <= col_last, np.maximum(row_last - row_first + 1, 0), 0)
+        # Every (sphere, row) of the boxes, then the run of our pixels in that row's columns.
+        sphere = np.repeat(np.arange(len(n_rows)), n_rows)
+        row = row_first[sphere] + _ranks_in_runs(n_rows)
+        lo = np.searchsorted(self.pixels, row * cols + col_first[sphere])
+        hi = np.searchsorted(self.pixels, row * cols + col_last[sphere] + 1)
+        rays = np.repeat(lo, hi - lo) + _ranks_in_runs(hi - lo)
+        if self.order is not None:
+            rays = self.order[rays]
+        if self.subrays > 1:
+            rays = (rays[:, None] * self.subrays + np.arange(self.subrays)).ravel()
+        per_sphere = np.bincount(sphere, weights=hi - lo, minlength=len(n_rows))
+        per_sphere = per_sphere.astype(np.intp) * self.subrays
+        return np.split(rays, np.cumsum(per_sphere)[:-1])
+
+
+def _ranks_in_runs(lengths: np.ndarray) -> np.ndarray:
+    """0, 1, .., lengths[0] - 1, 0, 1, .., lengths[1] - 1, ...: each entry's place in its run."""
+    total = int(lengths.sum())
+    starts = np.cumsum(lengths) - lengths
+    return np.arange(total) - np.repeat(starts, lengths)
 
 
 def miss_mask(ranges: np.ndarray, params: ScannerParams) -> np.ndarray:

@@ -100,6 +100,10 @@ def _wrap(angle: float) -> float:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
+#: ``World._held_scene`` before the scene is read inside ``World.still``.
+_NOT_READ = object()
+
+
 class World:
     """A floor, the robot at the origin facing +x, and the scene's objects."""
 
@@ -112,6 +116,8 @@ class World:
         self.wall_ids: list[int] = []
         self.robot_id = -1
         self.time_s = 0.0
+        self._held = 0
+        self._held_scene = _NOT_READ
 
     # -- building -----------------------------------------------------------------
 
@@ -121,6 +127,7 @@ class World:
         ``walls`` (opt-in, default none) are static boxes built after the objects, so the
         objects' body ids, and so every episode, are the same with or without them.
         """
+        self._check_not_held("reset")
         b = self._bullet
         b.resetSimulation()
         b.setGravity(0, 0, -self.params.gravity_mps2)
@@ -291,6 +298,7 @@ class World:
 
     def restore_state(self, state_id: int, time_s: float) -> None:
         """Back to ``save_state``'s snapshot; ``time_s`` is the clock to restore with it."""
+        self._check_not_held("restore_state")
         self._bullet.restoreState(stateId=state_id)
         self.time_s = time_s
 
@@ -319,7 +327,9 @@ class World:
         rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         return origin, rotation
 
-    def cast_rays(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    def cast_rays(
+        self, starts: np.ndarray, ends: np.ndarray, near: raycast.NearRays | None = None
+    ) -> np.ndarray:
         """Hit fraction along each ray (1.0: nothing hit); the robot itself is invisible.
 
         Cast analytically by ``traversa.raycast`` against the shapes Bullet really holds
@@ -330,17 +340,42 @@ class World:
         about 98.4% of pixels agree to 1 mm, 99.9% lie on the same surface, the rest on
         silhouettes (tests/test_raycast.py). If any body is not a primitive the caster
         knows (a mesh, a compound, a body with links), every ray goes to Bullet, so one
-        scan never mixes the two sources.
+        scan never mixes the two sources. ``near``: see ``raycast.cast`` (a speed hint
+        only; Bullet needs none).
         """
         scene = self._analytic_scene()
         if scene is None:
             return self.cast_rays_bullet(starts, ends)
         floor, primitives = scene
-        return raycast.cast(starts, ends, primitives, floor=floor)
+        return raycast.cast(starts, ends, primitives, floor=floor, near=near)
+
+    @contextlib.contextmanager
+    def still(self):
+        """Inside, nothing moves: the bodies' shapes and poses are read once for every
+        ``cast_rays`` (a decision's requests cast several times at one state; the read
+        costs as much as a small cast), and acting or resetting raises. Nests."""
+        self._held += 1
+        try:
+            yield self
+        finally:
+            self._held -= 1
+            if not self._held:
+                self._held_scene = _NOT_READ
+
+    def _check_not_held(self, what: str) -> None:
+        if self._held:
+            raise RuntimeError(f"World.{what} inside World.still(): the world must not move there")
 
     def _analytic_scene(self) -> tuple[bool, list[raycast.Primitive]] | None:
         """(has floor, primitives) of every body but the robot, or None if some body's
-        shape is unknown to ``traversa.raycast``."""
+        shape is unknown to ``traversa.raycast``; read once while held ``still``."""
+        if not self._held:
+            return self._read_analytic_scene()
+        if self._held_scene is _NOT_READ:
+            self._held_scene = self._read_analytic_scene()
+        return self._held_scene
+
+    def _read_analytic_scene(self) -> tuple[bool, list[raycast.Primitive]] | None:
         b = self._bullet
         floor, primitives = False, []
         for i in range(b.getNumBodies()):
@@ -436,6 +471,7 @@ class World:
         progress reaches ``success_fraction`` of the expected chord (success), or once it
         cannot reach it any more even at top speed (failure).
         """
+        self._check_not_held("run_action")
         r, dt = self.robot_params, self.params.time_step_s
         # pybullet's functions called directly: the client wrapper's attribute lookup
         # would cost a fifth of the step time.
