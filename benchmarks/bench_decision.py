@@ -1,74 +1,160 @@
-"""Benchmark of one decision of the deployed affordance controller, side by side: each
-pixel cast once per decision (``DecisionSweep``, what the controller does) against every
-request casting its own pixels (as before session 3). The states are those the controller
-meets in the first rooms of notebook 04; both ways are timed alternately at each state,
-so machine load hits both alike. Prints a table; asserts nothing.
+"""Benchmark of one decision of the deployed affordance controller (perception of the
+requested actions' relevant features and their predictions, up to the first afforded
+one), this working tree against other git revisions, side by side.
 
-    .venv/bin/python benchmarks/bench_decision.py [--rooms 2] [--actions 40] [--repeats 3]
+Every version runs in its own process (its own ``traversa``, from a temporary git
+worktree; the data and params of this tree), and all walk the same rooms: at each state
+the driver has each version time ``--repeats`` decisions in turn (the order alternating
+from state to state, so that the machine's changing speed hits all alike), then all take
+the same action. The versions must decide alike: a state where they do not stops the run.
+(Each repeat draws a random turn anew, so the walk is not notebook 04's, only alike.)
+Prints wall-time figures per version (per state the median of the repeats, and their
+minimum: the cost when nothing slows this shared machine down) and the ratios of means;
+asserts nothing.
+
+    .venv/bin/python benchmarks/bench_decision.py [--against REV ...] [--rooms 3]
+        [--actions 30] [--repeats 5]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
-from traversa import experience, models, wandering
-from traversa.config import load_params
-from traversa.robot import make_actions
-from traversa.sim import World
+ROOT = Path(__file__).resolve().parent.parent
 
 
-def decide_per_request(controller, world) -> None:
-    """The decision as before: each requested action perceives on its own."""
-    for name in controller.priorities:
-        if name in controller.vetoed:
-            continue
-        x = controller.perceptions[name].perceive(world, controller.scan_rng)
-        if controller.models[name].decision(x) > 0:
-            return
+def worker(params_path: str, n_rooms: int, n_actions: int, repeats: int) -> None:
+    """One version: for each state, on a line from the driver, time ``repeats``
+    decisions and answer with their median and the decision; on the next, act."""
+    from traversa import experience, models, wandering
+    from traversa.config import load_params
+    from traversa.robot import make_actions
+    from traversa.sim import World
 
-
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--params", default="params.yaml")
-    ap.add_argument("--rooms", type=int, default=2)
-    ap.add_argument("--actions", type=int, default=40)
-    ap.add_argument("--repeats", type=int, default=3)
-    args = ap.parse_args()
-    params = load_params(args.params)
+    params = load_params(params_path)
     learned = {
         "experienced": experience.load_experienced_models(params),
         "scenes_only": models.load_models(params.learning.models_path, params),
     }
     actions = {a.name: a for a in make_actions(params.actions)}
-    shared, alone = [], []
     with wandering.one_blas_thread(), World(params.world, params.robot) as world:
-        for room, run_seed in wandering.rooms(params)[: args.rooms]:
+        for room, run_seed in wandering.rooms(params)[:n_rooms]:
             world.reset(room.objects, room.walls)
             controller = wandering.make_controller("affordance", params, learned, run_seed)
-            for _ in range(args.actions):
-                a, b = [], []
-                for _ in range(args.repeats):
-                    t = time.perf_counter()
+            for _ in range(n_actions):
+                sys.stdin.readline()
+                controller.decide(world)  # warm: caches, and a clock woken from waiting
+                times = []
+                for _ in range(repeats):
+                    start = time.perf_counter()
                     decision = controller.decide(world)
-                    a.append(time.perf_counter() - t)
-                    t = time.perf_counter()
-                    decide_per_request(controller, world)
-                    b.append(time.perf_counter() - t)
-                shared.append(np.median(a) * 1e3)
-                alone.append(np.median(b) * 1e3)
+                    times.append(time.perf_counter() - start)
+                answer = {
+                    "ms": float(np.median(times)) * 1e3,
+                    "min_ms": float(np.min(times)) * 1e3,
+                    "requested": decision.requested,
+                    "executed": decision.executed,
+                }
+                print(json.dumps(answer), flush=True)
+                sys.stdin.readline()
                 controller.step(world, actions[decision.executed], params.actions.success_fraction)
-    shared, alone = np.array(shared), np.array(alone)
-    print(f"{len(shared)} decisions, median of {args.repeats} repeats each (ms)")
-    print(f"{'':<28}{'median':>8}{'mean':>8}{'p95':>8}{'max':>8}{'> 30 ms':>9}")
-    for label, t in (("each pixel once (sweep)", shared), ("each request its own", alone)):
-        print(
-            f"{label:<28}{np.median(t):>8.2f}{t.mean():>8.2f}{np.percentile(t, 95):>8.2f}"
-            f"{t.max():>8.2f}{(t > 30).mean():>9.1%}"
-        )
-    print(f"ratio of means (sweep / own): {shared.mean() / alone.mean():.2f}")
+
+
+def start_worker(source: Path, args) -> subprocess.Popen:
+    env = dict(os.environ, PYTHONPATH=str(source))
+    command = [sys.executable, str(Path(__file__).resolve()), "--worker", "--params", args.params]
+    command += ["--rooms", str(args.rooms), "--actions", str(args.actions)]
+    command += ["--repeats", str(args.repeats)]
+    return subprocess.Popen(
+        command, cwd=ROOT, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+    )
+
+
+def ask(process: subprocess.Popen, line: str = "go") -> str:
+    process.stdin.write(line + "\n")
+    process.stdin.flush()
+    return process.stdout.readline()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--params", default="params.yaml")
+    ap.add_argument("--against", nargs="*", default=[], help="git revisions to compare")
+    ap.add_argument("--rooms", type=int, default=3)
+    ap.add_argument("--actions", type=int, default=30)
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.worker:
+        worker(args.params, args.rooms, args.actions, args.repeats)
+        return
+    with tempfile.TemporaryDirectory(prefix="bench_decision_") as tmp:
+        sources = {"this tree": ROOT}
+        for rev in args.against:
+            path = Path(tmp) / rev
+            subprocess.run(
+                ["git", "worktree", "add", "--detach", "-q", str(path), rev], cwd=ROOT, check=True
+            )
+            sources[rev] = path
+        try:
+            times = run(sources, args)
+        finally:
+            for rev in args.against:
+                subprocess.run(
+                    ["git", "worktree", "remove", "--force", str(sources[rev])], cwd=ROOT
+                )
+    report(times, args)
+
+
+def run(sources: dict[str, Path], args) -> dict[str, np.ndarray]:
+    workers = {label: start_worker(path, args) for label, path in sources.items()}
+    times = {label: [] for label in workers}
+    fastest = {label: [] for label in workers}
+    labels = list(workers)
+    for state in range(args.rooms * args.actions):
+        order = labels if state % 2 == 0 else labels[::-1]
+        answers = {label: json.loads(ask(workers[label])) for label in order}
+        decided = {(tuple(a["requested"]), a["executed"]) for a in answers.values()}
+        if len(decided) != 1:
+            raise SystemExit(f"state {state}: the versions decide differently: {answers}")
+        for label, answer in answers.items():
+            times[label].append(answer["ms"])
+            fastest[label].append(answer["min_ms"])
+        for label in labels:
+            workers[label].stdin.write("act\n")
+            workers[label].stdin.flush()
+    for process in workers.values():
+        process.stdin.close()
+        process.wait()
+    as_arrays = {label: np.array(t) for label, t in times.items()}
+    return as_arrays, {label: np.array(t) for label, t in fastest.items()}
+
+
+def report(times: tuple[dict[str, np.ndarray], dict[str, np.ndarray]], args) -> None:
+    """Per state the median of the repeats (what a decision costs as the machine runs)
+    and their minimum (what it costs when nothing slows the machine down)."""
+    for title, per_state in zip(("median", "fastest"), times, strict=True):
+        n = len(next(iter(per_state.values())))
+        print(f"{n} decisions (the same in every version), {title} of {args.repeats} repeats (ms)")
+        print(f"{'':<14}{'median':>8}{'mean':>8}{'p95':>8}{'p99':>8}{'max':>8}{'> 30 ms':>9}")
+        for label, t in per_state.items():
+            print(
+                f"{label:<14}{np.median(t):>8.2f}{t.mean():>8.2f}{np.percentile(t, 95):>8.2f}"
+                f"{np.percentile(t, 99):>8.2f}{t.max():>8.2f}{(t > 30).mean():>9.1%}"
+            )
+        mine = per_state["this tree"]
+        for label, t in per_state.items():
+            if label != "this tree":
+                print(f"ratio of means (this tree / {label}): {mine.mean() / t.mean():.2f}")
 
 
 if __name__ == "__main__":

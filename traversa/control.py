@@ -100,7 +100,7 @@ class RelevantPerception:
     def scan(self, world, rng=None) -> np.ndarray:
         """A range image with only the needed pixels cast (the others never read)."""
         if self.n_pixels:
-            self._image.flat[self.pixels] = scanner.scan(
+            self._image.reshape(-1)[self.pixels] = scanner.scan(  # a view, as in DecisionSweep
                 world, self.scanner_params, pixels=self.pixels, rng=rng
             )
         return self._image
@@ -158,6 +158,7 @@ class DecisionSweep:
         self.feature_params = feature_params
         rows, cols = scanner_params.rows, scanner_params.cols
         self.image = np.full((rows, cols), scanner_params.max_range_m, np.float32)
+        self._flat = self.image.reshape(-1)
         self._cast = np.zeros(rows * cols, dtype=bool)
         layout = feature_layout(scanner_params, feature_params)
         self._per_grid = layout.per_grid
@@ -169,7 +170,8 @@ class DecisionSweep:
         """Cast those of ``pixels`` not cast yet; returns how many were."""
         new = pixels[~self._cast[pixels]]
         if new.size:
-            self.image.flat[new] = scanner.scan(world, self.scanner_params, pixels=new, rng=rng)
+            # Through a flat view: ndarray.flat's fancy assignment is many times slower.
+            self._flat[new] = scanner.scan(world, self.scanner_params, pixels=new, rng=rng)
             self._cast[new] = True
         return int(new.size)
 

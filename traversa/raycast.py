@@ -18,6 +18,10 @@ import numpy as np
 _CONE_SLACK = 1e-4
 #: Relative inflation of bounding radii for the float64 segment cull.
 _RADIUS_SLACK = 1e-6
+#: Up to this many (ray, primitive) pairs of a kind, their exact tests run as one batch
+#: (``_Pairs``): fewer numpy calls. Beyond, one primitive at a time: no gathering of its
+#: parameters per pair. The same numbers either way, only the time differs.
+_BATCH_PAIRS = 8192
 
 
 @dataclass(frozen=True)
@@ -35,6 +39,11 @@ class Primitive:
     def _bounding_radius(self) -> float:
         """``bounding_radius``, computed once (a scene held still is cast many times)."""
         return self.bounding_radius()
+
+    @property
+    def radius_sq(self) -> float:
+        """dims[0] squared (a sphere's radius), as Python squares a float."""
+        return self.dims[0] ** 2
 
     def bounding_radius(self) -> float:
         if self.kind == "box":
@@ -103,13 +112,24 @@ def cast(
     else:
         candidates = _segment_candidates(starts, d, primitives)
     origin = [ox, oy, oz]
-    for prim, idx in zip(primitives, candidates, strict=True):
-        if idx is None or len(idx) == 0:
-            continue
-        o = [c[:1] if shared else c[idx] for c in origin]
-        dk = [c[idx] for c in d]
-        t = _EXACT[prim.kind](prim, o, dk)
-        out[idx] = np.minimum(out[idx], t)
+    for kind, exact in _EXACT.items():
+        chosen = [
+            (prim, idx)
+            for prim, idx in zip(primitives, candidates, strict=True)
+            if prim.kind == kind and idx is not None and len(idx)
+        ]
+        if sum(len(idx) for _, idx in chosen) <= _BATCH_PAIRS:
+            batches = [(_Pairs.of(chosen), None)] if chosen else []
+        else:
+            batches = [(prim, idx) for prim, idx in chosen]
+        for prim, idx in batches:
+            rays = prim.rays if idx is None else idx
+            o = [c[:1] if shared else c[rays] for c in origin]
+            t = exact(prim, o, [c[rays] for c in d])
+            if idx is None:  # pairs: a ray may come once per primitive
+                np.minimum.at(out, rays, t)
+            else:
+                out[rays] = np.minimum(out[rays], t)
     return out
 
 
@@ -192,7 +212,44 @@ def _segment_candidates(starts: np.ndarray, d: list[np.ndarray], primitives: lis
     return result
 
 
-def _to_local(prim: Primitive, o, d):
+class _PerPair:
+    """A per-primitive table read out per (ray, primitive) pair: ``[k]`` (or ``[r, k]``)
+    is entry k (or r, k) of each pair's primitive. The exact tests below read a batch of
+    pairs as they read one primitive, and compute each pair's hit with the same
+    operations on the same numbers."""
+
+    def __init__(self, table: np.ndarray, which: np.ndarray):
+        self.table, self.which = table, which
+
+    def __getitem__(self, key):
+        key = key if isinstance(key, tuple) else (key,)
+        return self.table[(slice(None), *key)][self.which]
+
+
+@dataclass(frozen=True)
+class _Pairs:
+    """(ray, primitive) pairs of primitives of one kind, read like one ``Primitive``."""
+
+    rays: np.ndarray
+    centre: _PerPair
+    rotation: _PerPair
+    dims: _PerPair
+    radius_sq: np.ndarray
+
+    @classmethod
+    def of(cls, chosen: list[tuple[Primitive, np.ndarray]]) -> _Pairs:
+        which = np.repeat(np.arange(len(chosen)), [len(idx) for _, idx in chosen])
+        prims = [prim for prim, _ in chosen]
+        return cls(
+            rays=np.concatenate([idx for _, idx in chosen]),
+            centre=_PerPair(np.array([p.centre for p in prims], dtype=np.float64), which),
+            rotation=_PerPair(np.array([p.rotation for p in prims], dtype=np.float64), which),
+            dims=_PerPair(np.array([p.dims for p in prims], dtype=np.float64), which),
+            radius_sq=np.array([p.radius_sq for p in prims])[which],
+        )
+
+
+def _to_local(prim: Primitive | _Pairs, o, d):
     """Ray origins and directions in the primitive's frame, component by component."""
     r = prim.rotation
     rel = [o[k] - prim.centre[k] for k in range(3)]
@@ -233,7 +290,7 @@ def _slab(o, d, half):
     return np.fmin(a, b), np.fmax(a, b)
 
 
-def _box(prim: Primitive, o, d) -> np.ndarray:
+def _box(prim: Primitive | _Pairs, o, d) -> np.ndarray:
     lo, ld = _to_local(prim, o, d)
     t_in, t_out = _slab(lo[0], ld[0], prim.dims[0])
     for k in (1, 2):
@@ -242,17 +299,17 @@ def _box(prim: Primitive, o, d) -> np.ndarray:
     return _first_hit(t_in, t_out)
 
 
-def _sphere(prim: Primitive, o, d) -> np.ndarray:
+def _sphere(prim: Primitive | _Pairs, o, d) -> np.ndarray:
     rel = [o[k] - prim.centre[k] for k in range(3)]
     a = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
     b = rel[0] * d[0] + rel[1] * d[1] + rel[2] * d[2]
-    c = rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2] - prim.dims[0] ** 2
+    c = rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2] - prim.radius_sq
     return _first_hit(*_quadratic_span(a, b, c))
 
 
-def _cylinder(prim: Primitive, o, d) -> np.ndarray:
+def _cylinder(prim: Primitive | _Pairs, o, d) -> np.ndarray:
     lo, ld = _to_local(prim, o, d)
-    radius, half_height = prim.dims
+    radius, half_height = prim.dims[0], prim.dims[1]
     a = ld[0] * ld[0] + ld[1] * ld[1]
     b = lo[0] * ld[0] + lo[1] * ld[1]
     c = lo[0] * lo[0] + lo[1] * lo[1] - radius * radius

@@ -208,8 +208,8 @@ class ImageCull:
         if self.subrays > 1:
             rays = (rays[:, None] * self.subrays + np.arange(self.subrays)).ravel()
         per_sphere = np.bincount(sphere, weights=hi - lo, minlength=len(n_rows))
-        per_sphere = per_sphere.astype(np.intp) * self.subrays
-        return np.split(rays, np.cumsum(per_sphere)[:-1])
+        ends = np.cumsum(per_sphere.astype(np.intp) * self.subrays).tolist()
+        return [rays[a:b] for a, b in zip([0, *ends[:-1]], ends, strict=True)]
 
 
 def _ranks_in_runs(lengths: np.ndarray) -> np.ndarray:

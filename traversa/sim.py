@@ -118,6 +118,7 @@ class World:
         self.time_s = 0.0
         self._held = 0
         self._held_scene = _NOT_READ
+        self._shapes: tuple[int, tuple | None] | None = None
 
     # -- building -----------------------------------------------------------------
 
@@ -128,6 +129,7 @@ class World:
         objects' body ids, and so every episode, are the same with or without them.
         """
         self._check_not_held("reset")
+        self._shapes = None
         b = self._bullet
         b.resetSimulation()
         b.setGravity(0, 0, -self.params.gravity_mps2)
@@ -376,20 +378,44 @@ class World:
         return self._held_scene
 
     def _read_analytic_scene(self) -> tuple[bool, list[raycast.Primitive]] | None:
-        b = self._bullet
-        floor, primitives = False, []
-        for i in range(b.getNumBodies()):
-            body = b.getBodyUniqueId(i)
+        # pybullet's functions called directly, as in run_action: the client wrapper's
+        # lookup per call would cost as much as the reads.
+        cid = self._bullet._client
+        n_bodies = pybullet.getNumBodies(physicsClientId=cid)
+        if self._shapes is None or self._shapes[0] != n_bodies:
+            self._shapes = (n_bodies, self._read_shapes(cid, n_bodies))
+        shapes = self._shapes[1]
+        if shapes is None:
+            return None
+        floor, bodies = shapes
+        get_pose, matrix = pybullet.getBasePositionAndOrientation, raycast.quaternion_matrix
+        primitives = []
+        for body, kind, size in bodies:
+            position, orientation = get_pose(body, physicsClientId=cid)
+            primitives.append(
+                raycast.Primitive(kind, np.array(position), matrix(orientation), size)
+            )
+        return floor, primitives
+
+    def _read_shapes(self, cid: int, n_bodies: int):
+        """(has floor, [(body, kind, dims)]) of every body but the robot, or None if some
+        shape is unknown to ``traversa.raycast``. Shapes never change once built, so they
+        are read once per set of bodies (``reset`` forgets them); poses at every read."""
+        floor, bodies = False, []
+        for i in range(n_bodies):
+            body = pybullet.getBodyUniqueId(i, physicsClientId=cid)
             if body == self.robot_id:
                 continue
-            shapes = b.getCollisionShapeData(body, -1)
-            if b.getNumJoints(body) != 0 or len(shapes) != 1:
+            shapes = pybullet.getCollisionShapeData(body, -1, physicsClientId=cid)
+            if pybullet.getNumJoints(body, physicsClientId=cid) != 0 or len(shapes) != 1:
                 return None
             _, _, geometry, dims, _, local_pos, local_orn = shapes[0]
             if tuple(local_pos) != (0.0, 0.0, 0.0) or tuple(local_orn) != (0.0, 0.0, 0.0, 1.0):
                 return None
-            position, orientation = b.getBasePositionAndOrientation(body)
             if geometry == pybullet.GEOM_PLANE:
+                position, orientation = pybullet.getBasePositionAndOrientation(
+                    body, physicsClientId=cid
+                )
                 if tuple(dims) != (0.0, 0.0, 1.0) or position != (0.0, 0.0, 0.0):
                     return None
                 if orientation != (0.0, 0.0, 0.0, 1.0):
@@ -404,12 +430,8 @@ class World:
                 kind, size = "cylinder", (dims[1], dims[0] / 2)  # dims: height, radius
             else:
                 return None
-            primitives.append(
-                raycast.Primitive(
-                    kind, np.array(position), raycast.quaternion_matrix(orientation), size
-                )
-            )
-        return floor, primitives
+            bodies.append((body, kind, size))
+        return floor, bodies
 
     def cast_rays_bullet(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
         """``cast_rays`` through Bullet's rayTestBatch: the reference, and the fallback
