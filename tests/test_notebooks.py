@@ -136,6 +136,13 @@ def test_04_wandering(workspace):
     assert 0.0 < economy["scan_time_saving"] < 1.0 and economy["rays"]["full"] == 3600
     assert economy["decision_time"]["decisions"] == 6
     assert economy["as_paper"]["decision_time"]["decisions"] == 6
+    for per_decision in (economy["per_decision"], economy["as_paper"]["per_decision"]):
+        assert per_decision["decisions"] == 6 and per_decision["requests_per_decision"] >= 1.0
+    # The tiny episodes' models are constant (no features, no rays); the experienced are not.
+    assert 0.0 < economy["per_decision"]["ray_saving"] < 1.0
+    assert economy["as_paper"]["per_decision"]["ray_saving"] == 1.0
+    decisions = (reports / "tables" / "decision_economy.csv").read_text().splitlines()
+    assert len(decisions) == 1 + 12 and "full_scan_ms" in decisions[0]
     experience = json.loads((reports / "metrics" / "experience.json").read_text())
     assert experience["walks"]["states"] == 12
     assert set(experience["accuracy"]) == {

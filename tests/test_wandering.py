@@ -6,6 +6,7 @@ import dataclasses
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from tests.test_control import ORDER, StubModel, StubModels, stubs
@@ -126,7 +127,10 @@ def test_random_controller_draws_all_actions(params, world):
 
 
 def log_columns(log):
-    return log.steps.drop(columns=["decide_s", "decide_cpu_s"])
+    """The log without its timings."""
+    return log.steps.drop(
+        columns=["decide_s", "decide_cpu_s", "decide_scan_s", "decide_features_s"]
+    )
 
 
 @pytest.mark.parametrize("name", ["affordance", "oracle", "obstacle_avoidance", "random"])
@@ -175,6 +179,27 @@ def test_each_learned_controller_runs_its_own_models_and_veto(small):
     assert default == [*wandering.CONTROLLERS, "affordance_memoryless"]
     with pytest.raises(ValueError, match="unknown 'greedy'"):
         wandering.make_controller("greedy", small, yes, 0)
+
+
+def test_decision_economy_times_the_same_run_beside_the_full_perception(small):
+    """The replay with the timer is the run without it, one row per decision, with the
+    decision's own rays and grids (each once) and both perceptions' times."""
+    models = stubs({"forward": -1.0, "left_20": -1.0, "right_20": 1.0}, [5, 300])
+    room_list = wandering.rooms(small)
+    table, logs = wandering.decision_economy(small, models, room_list)
+    for (room, seed), log in zip(room_list, logs, strict=True):
+        plain, _ = wandering.run_room(small, models, room, seed, "affordance")
+        assert log_columns(log).equals(log_columns(plain))
+    assert len(table) == 2 * small.wandering.n_actions
+    steps = pd.concat([log.steps for log in logs], ignore_index=True)
+    np.testing.assert_array_equal(table["rays"], steps["rays"])
+    np.testing.assert_array_equal(table["requests"], steps["requested"].map(len))
+    assert (table["full_scan_ms"] > 0).all() and (table["full_features_ms"] > 0).all()
+    assert (table["scan_ms"] + table["features_ms"] <= table["decision_ms"] + 1e-9).all()
+    summary = wandering.decision_economy_summary(table, 60 * 60, 25)
+    assert summary["decisions"] == len(table)
+    assert summary["ray_saving"] == round(1.0 - table["rays"].mean() / 3600, 4)
+    assert 0.0 < summary["scan_time_saving"] < 1.0
 
 
 def test_metrics_have_mean_and_std_per_controller(small):

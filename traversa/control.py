@@ -165,25 +165,33 @@ class DecisionSweep:
         self.features = np.zeros(layout.n_features, dtype=np.float32)
         """The full feature vector, valid at the grids computed so far."""
         self._computed = np.zeros(layout.n_grids, dtype=bool)
+        self.scan_s = 0.0
+        """Wall time spent casting, so far."""
+        self.features_s = 0.0
+        """Wall time spent computing features, so far."""
 
     def cast(self, world, pixels: np.ndarray, rng=None) -> int:
         """Cast those of ``pixels`` not cast yet; returns how many were."""
+        start = time.perf_counter()
         new = pixels[~self._cast[pixels]]
         if new.size:
             # Through a flat view: ndarray.flat's fancy assignment is many times slower.
             self._flat[new] = scanner.scan(world, self.scanner_params, pixels=new, rng=rng)
             self._cast[new] = True
+        self.scan_s += time.perf_counter() - start
         return int(new.size)
 
     def compute(self, grids: np.ndarray) -> int:
         """Compute the features of those of ``grids`` not computed yet (their pixels must
         have been cast); returns how many were."""
+        start = time.perf_counter()
         new = grids[~self._computed[grids]]
         if new.size:
             values = compute_features(self.image, self.scanner_params, self.feature_params, new)
             at = (new[:, None] * self._per_grid + np.arange(self._per_grid)).ravel()
             self.features[at] = values
             self._computed[new] = True
+        self.features_s += time.perf_counter() - start
         return int(new.size)
 
 
@@ -227,6 +235,10 @@ class Decision:
     """Rays each request cast: its pixels that no earlier request of the decision had."""
     grids_per_request: list[int] = field(default_factory=list)
     """Grids each request computed: its grids that no earlier request of the decision had."""
+    scan_s: float = 0.0
+    """The part of ``time_s`` spent casting."""
+    features_s: float = 0.0
+    """The part of ``time_s`` spent computing features."""
 
 
 def or_random_turn(executed: str | None, turns: Sequence[str], rng) -> tuple[str, bool]:
@@ -330,6 +342,8 @@ class Controller:
             time_s=elapsed,
             rays_per_request=rays,
             grids_per_request=grids,
+            scan_s=sweep.scan_s,
+            features_s=sweep.features_s,
         )
 
     def step(self, world, action: Action, success_fraction: float, record_every: int = 0):
@@ -473,6 +487,8 @@ def wander(
                 "grids": decision.grids,
                 "decide_s": decision.time_s,
                 "decide_cpu_s": decision.cpu_s,
+                "decide_scan_s": decision.scan_s,
+                "decide_features_s": decision.features_s,
             }
         )
         decisions.append(decision)

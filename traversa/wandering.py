@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
@@ -17,10 +18,11 @@ import numpy as np
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
-from traversa import record
+from traversa import record, scanner
 from traversa.baselines import ObstacleAvoidanceController, OracleController, RandomController
 from traversa.config import Params
 from traversa.control import Controller, WanderLog, economy_table, wander
+from traversa.features import compute_features
 from traversa.robot import make_actions
 from traversa.room import Room, objects_at, room_seeds, sample_room
 from traversa.sim import World
@@ -55,11 +57,12 @@ METRICS = (
 
 
 def one_blas_thread():
-    """BLAS on one thread while wandering and timing. The ray caster's cone test is a
+    """BLAS on one thread while wandering and timing. The ray caster's cone test (for
+    rays not from a scan: scans cull by the image, ``scanner.ImageCull``) is a
     (primitives x 3) @ (3 x rays) float32 product; OpenBLAS splits it over both cores
     and, on this shared 2-core machine, waits for the other one: 7.8 ms instead of
-    0.12 ms for the 7300 rays of one decision, 36 instead of 22 ms for a full scan
-    (measured under load). The product's values are the same either way."""
+    0.12 ms for 7300 rays (measured under load, session 2). The values are the same
+    either way."""
     return threadpool_limits(limits=1, user_api="blas")
 
 
@@ -238,24 +241,14 @@ def economy(
     return pd.concat(tables, ignore_index=True)
 
 
-def economy_summary(table: pd.DataFrame, runs: Iterable[Run], name: str = "affordance") -> dict:
-    """The savings per request (mean over actions of each action's median times) and per
-    decision (actions weighted by how often the runs of ``name`` asked them), with the ray
-    and grid counts behind them."""
+def economy_summary(table: pd.DataFrame) -> dict:
+    """The savings per request (mean over actions of each action's median times), with the
+    ray and grid counts behind them (per decision: ``decision_economy``)."""
     per_action = table.groupby("action", sort=False).median(numeric_only=True)
     full_scan, full_features = (
         per_action["full_scan_ms"].mean(),
         per_action["full_features_ms"].mean(),
     )
-    asked = pd.Series(
-        [n for r in runs if r.controller == name for req in r.log.steps["requested"] for n in req]
-    ).value_counts()
-    weights = asked.reindex(per_action.index).fillna(0.0)
-    n_decisions = sum(len(r.log.steps) for r in runs if r.controller == name)
-
-    def per_decision(column: str, full: float) -> float:
-        return float(1.0 - (weights * per_action[column]).sum() / (n_decisions * full))
-
     first = table.iloc[0]
     return {
         "scan_time_saving": round(float(1.0 - per_action["scan_ms"].mean() / full_scan), 4),
@@ -263,13 +256,6 @@ def economy_summary(table: pd.DataFrame, runs: Iterable[Run], name: str = "affor
             float(1.0 - per_action["features_ms"].mean() / full_features), 4
         ),
         "paper": {"scan_time_saving": 0.766, "feature_time_saving": 0.81},
-        "per_decision": {
-            "scan_time_saving": round(per_decision("scan_ms", full_scan), 4),
-            "feature_time_saving": round(per_decision("features_ms", full_features), 4),
-            "requests_per_decision": round(float(weights.sum() / n_decisions), 4)
-            if n_decisions
-            else None,
-        },
         "rays": {
             "full": int(first["full_rays"]),
             "per_action": {a: int(v) for a, v in per_action["rays"].items()},
@@ -294,6 +280,87 @@ def economy_summary(table: pd.DataFrame, runs: Iterable[Run], name: str = "affor
             },
         },
         "timing": "median of repeats per room and action, then the median over rooms",
+    }
+
+
+class FullPerceptionTimer:
+    """A ``wander`` observer that, at every decision, times the full perception (every
+    pixel cast, all features) of the state the decision was made in, right after it:
+    each decision's relevant-only cost beside the full one, side by side."""
+
+    def __init__(self, params: Params):
+        self.scanner_params, self.feature_params = params.scanner, params.features
+        self._rng = np.random.default_rng(0)  # range noise for the full scans, if any
+        self.rows: list[dict] = []
+
+    def before_action(self, world, step: int, decision) -> None:
+        start = time.perf_counter()
+        image = scanner.scan(world, self.scanner_params, rng=self._rng)
+        scanned = time.perf_counter()
+        compute_features(image, self.scanner_params, self.feature_params)
+        done = time.perf_counter()
+        self.rows.append(
+            {
+                "step": step,
+                "requests": len(decision.requested),
+                "rays": decision.rays,
+                "grids": decision.grids,
+                "decision_ms": decision.time_s * 1e3,
+                "scan_ms": decision.scan_s * 1e3,
+                "features_ms": decision.features_s * 1e3,
+                "full_scan_ms": (scanned - start) * 1e3,
+                "full_features_ms": (done - scanned) * 1e3,
+            }
+        )
+
+    def after_action(self, world, step: int, decision, outcome) -> None:
+        pass
+
+
+def decision_economy(
+    params: Params, models, room_list: Sequence[tuple[Room, object]], name: str = "affordance"
+) -> tuple[pd.DataFrame, list[WanderLog]]:
+    """The learned controller ``name`` run again in each (room, run seed), every decision
+    timed beside the full perception of its state (``FullPerceptionTimer``): one row per
+    decision, and the runs' logs (the same as without the timer: it only casts rays)."""
+    tables, logs = [], []
+    with one_blas_thread(), World(params.world, params.robot) as world:
+        for i, (room, run_seed) in enumerate(room_list):
+            timer = FullPerceptionTimer(params)
+            log, _ = run_room(params, models, room, run_seed, name, world, observer=timer)
+            tables.append(pd.DataFrame(timer.rows).assign(room=i))
+            logs.append(log)
+    return pd.concat(tables, ignore_index=True), logs
+
+
+def decision_economy_summary(table: pd.DataFrame, full_rays: int, full_grids: int) -> dict:
+    """Per decision, measured: the rays and grids a decision used (each once, whatever its
+    requests) and its scan and feature time, against the full perception's, in the same
+    states; and the decisions' times against the 30 ms target."""
+    full_scan, full_features = table["full_scan_ms"].sum(), table["full_features_ms"].sum()
+    ms = table["decision_ms"].to_numpy()
+    return {
+        "decisions": int(len(table)),
+        "requests_per_decision": round(float(table["requests"].mean()), 4),
+        "scan_time_saving": round(float(1.0 - table["scan_ms"].sum() / full_scan), 4),
+        "feature_time_saving": round(float(1.0 - table["features_ms"].sum() / full_features), 4),
+        "total_time_saving": round(float(1.0 - ms.sum() / (full_scan + full_features)), 4),
+        "ray_saving": round(float(1.0 - table["rays"].mean() / full_rays), 4),
+        "grid_saving": round(float(1.0 - table["grids"].mean() / full_grids), 4),
+        "mean_rays": round(float(table["rays"].mean()), 1),
+        "mean_grids": round(float(table["grids"].mean()), 2),
+        "decision_ms": {
+            "median": round(float(np.median(ms)), 3),
+            "p95": round(float(np.percentile(ms, 95)), 3),
+            "p99": round(float(np.percentile(ms, 99)), 3),
+            "max": round(float(ms.max()), 3),
+            "share_over_30": round(float((ms > 30.0).mean()), 4),
+        },
+        "full_perception_ms": {
+            "median": round(float(np.median(table["full_scan_ms"] + table["full_features_ms"])), 3)
+        },
+        "timing": "each decision's own wall time, and the full perception's of its state just "
+        "after it; savings from the sums over all decisions",
     }
 
 
