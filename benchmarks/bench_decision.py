@@ -35,7 +35,7 @@ ROOT = Path(__file__).resolve().parent.parent
 def worker(params_path: str, n_rooms: int, n_actions: int, repeats: int) -> None:
     """One version: for each state, on a line from the driver, time ``repeats``
     decisions and answer with their median and the decision; on the next, act."""
-    from traversa import experience, models, wandering
+    from traversa import blas, experience, models, wandering
     from traversa.config import load_params
     from traversa.robot import make_actions
     from traversa.sim import World
@@ -46,7 +46,7 @@ def worker(params_path: str, n_rooms: int, n_actions: int, repeats: int) -> None
         "scenes_only": models.load_models(params.learning.models_path, params),
     }
     actions = {a.name: a for a in make_actions(params.actions)}
-    with wandering.one_blas_thread(), World(params.world, params.robot) as world:
+    with blas.one_thread(), World(params.world, params.robot) as world:
         for room, run_seed in wandering.rooms(params)[:n_rooms]:
             world.reset(room.objects, room.walls)
             controller = wandering.make_controller("affordance", params, learned, run_seed)

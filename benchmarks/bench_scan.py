@@ -17,7 +17,7 @@ import unittest.mock
 
 import numpy as np
 
-from traversa import episodes, experience, scanner, wandering
+from traversa import blas, episodes, experience, scanner, wandering
 from traversa.config import load_params
 from traversa.control import RelevantPerception
 from traversa.sim import World
@@ -50,7 +50,7 @@ def main() -> None:
     room, _ = wandering.rooms(params)[0]
     scene = episodes.sample_scene(np.random.default_rng(0), params.scenes, params.robot)
     print(f"{'scene':<10}{'pixels':<22}{'rays':>8}{'image cull':>12}{'cone':>9}{'ratio':>7}")
-    with wandering.one_blas_thread(), World(params.world, params.robot) as world:
+    with blas.one_thread(), World(params.world, params.robot) as world:
         for label, objects, walls in (("room", room.objects, room.walls), ("episode", scene, ())):
             world.reset(objects, walls)
             with world.still():

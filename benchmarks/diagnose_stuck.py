@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 import pybullet
 
-from traversa import scanner, wandering
+from traversa import blas, scanner, wandering
 from traversa.config import load_params
 from traversa.control import wander
 from traversa.experience import load_experienced_models
@@ -201,7 +201,7 @@ def diagnose(
     fan = scanner.pixel_angles_deg(p.scanner)[1]
     rows = []
     with (
-        wandering.one_blas_thread(),
+        blas.one_thread(),
         World(p.world, p.robot) as world,
         World(p.world, p.robot) as fresh,
     ):

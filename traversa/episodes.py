@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from traversa import blas, scanner
 from traversa import features as feature_module
-from traversa import scanner
 from traversa.config import Params, RobotParams, SceneParams
 from traversa.robot import make_actions
 from traversa.scene import ObjectSpec, place_apart, scene_to_dict
@@ -177,16 +177,6 @@ def make_runner(params: Params, sampler=None):
 _worker_runner = None
 
 
-def _one_blas_thread():
-    """BLAS on one thread: episodes run in parallel processes already, and OpenBLAS's own
-    threads only oversubscribe the cores (the ray caster's small cone-test products wait
-    for the other core). 150 episodes with 2 workers: 10 s instead of 15-17 s, the same
-    bytes (OpenBLAS splits the products' outputs, not their sums)."""
-    from threadpoolctl import threadpool_limits
-
-    return threadpool_limits(limits=1, user_api="blas")
-
-
 def _init_worker(params: Params, sampler=None) -> None:
     global _worker_runner
     _worker_runner = make_runner(params, sampler)
@@ -194,7 +184,7 @@ def _init_worker(params: Params, sampler=None) -> None:
 
 def _init_pool_worker(params: Params, sampler=None) -> None:
     """A pool process: one BLAS thread for its whole life, then a runner."""
-    _one_blas_thread()
+    blas.one_thread()
     _init_worker(params, sampler)
 
 
@@ -269,7 +259,7 @@ def generate(
     bar = tqdm(total=ep.n_episodes, initial=done, unit="episode", desc=desc, disable=not progress)
     if workers == 1 or len(tasks) <= 1:
         _init_worker(params, sampler)
-        with _one_blas_thread():  # restored afterwards: the caller's process keeps its BLAS
+        with blas.one_thread():  # restored afterwards: the caller's process keeps its BLAS
             for task in tasks:
                 bar.update(_run_chunk(task)[1])
     else:

@@ -17,7 +17,8 @@ from sklearn.feature_selection import SelectorMixin
 from sklearn.utils import check_random_state
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_array, check_is_fitted, validate_data
-from threadpoolctl import threadpool_limits
+
+from traversa import blas
 
 __all__ = [
     "ReliefF",
@@ -194,7 +195,7 @@ def _accumulate(
             total += coef_t[:, p0:p1] @ a[:size]
         weights[:, start:stop] = total
 
-    with threadpool_limits(limits=1, user_api="blas"):
+    with blas.one_thread():  # the pool's threads are the parallelism
         with ThreadPoolExecutor(_n_threads(n_jobs)) as pool:
             list(pool.map(block_weights, range(0, n_features, _WEIGHT_BLOCK_FEATURES)))
     return weights

@@ -16,9 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from threadpoolctl import threadpool_limits
 
-from traversa import record, scanner
+from traversa import blas, record, scanner
 from traversa.baselines import ObstacleAvoidanceController, OracleController, RandomController
 from traversa.config import Params
 from traversa.control import Controller, WanderLog, economy_table, wander
@@ -54,16 +53,6 @@ METRICS = (
     "repeat_stops",
     "longest_stop_streak",
 )
-
-
-def one_blas_thread():
-    """BLAS on one thread while wandering and timing. The ray caster's cone test (for
-    rays not from a scan: scans cull by the image, ``scanner.ImageCull``) is a
-    (primitives x 3) @ (3 x rays) float32 product; OpenBLAS splits it over both cores
-    and, on this shared 2-core machine, waits for the other one: 7.8 ms instead of
-    0.12 ms for 7300 rays (measured under load, session 2). The values are the same
-    either way."""
-    return threadpool_limits(limits=1, user_api="blas")
 
 
 @dataclass
@@ -167,7 +156,7 @@ def run_rooms(
         ]
         controllers = [*CONTROLLERS, *(variants if params.wandering.variants_run else [])]
     runs = []
-    with one_blas_thread(), World(params.world, params.robot) as world:
+    with blas.one_thread(), World(params.world, params.robot) as world:
         for i, (room, run_seed) in enumerate(rooms(params)):
             for name in controllers:
                 if progress is not None:
@@ -231,7 +220,7 @@ def economy(
     times of the relevant-only scan, features and prediction against the full ones, for
     the models of the learned controller ``name``."""
     tables = []
-    with one_blas_thread(), World(params.world, params.robot) as world:
+    with blas.one_thread(), World(params.world, params.robot) as world:
         for i, room in enumerate(room_list):
             world.reset(room.objects, room.walls)
             controller = make_controller(name, params, models, 0)
@@ -324,7 +313,7 @@ def decision_economy(
     timed beside the full perception of its state (``FullPerceptionTimer``): one row per
     decision, and the runs' logs (the same as without the timer: it only casts rays)."""
     tables, logs = [], []
-    with one_blas_thread(), World(params.world, params.robot) as world:
+    with blas.one_thread(), World(params.world, params.robot) as world:
         for i, (room, run_seed) in enumerate(room_list):
             timer = FullPerceptionTimer(params)
             log, _ = run_room(params, models, room, run_seed, name, world, observer=timer)
@@ -419,7 +408,7 @@ def stuck_summary(runs: Iterable[Run], controller: str = "affordance") -> dict:
 def record_run(path, params: Params, models, room: Room, run_seed, name: str = "affordance"):
     """Run one controller again with a ``WanderRecorder`` and write its rerun recording;
     the log is the same as without recording (the recorder only casts rays)."""
-    with one_blas_thread(), record.open_recording(path, recording_id=f"wander_{name}") as rec:
+    with blas.one_thread(), record.open_recording(path, recording_id=f"wander_{name}") as rec:
         observer = record.WanderRecorder(
             rec, room.objects, room.walls, params.robot, params.scanner
         )
