@@ -281,3 +281,17 @@ def test_world_held_still_reads_the_scene_once_and_refuses_to_move(world, params
     world.cast_rays(starts, ends)
     assert len(reads) == 2
     assert not np.array_equal(world.cast_rays(starts, ends), free)
+
+
+def test_static_bodies_are_read_once_moving_ones_every_time(world, params):
+    """Walls (mass 0) keep their primitive from the first read; an object's pose is read
+    again at every read, so a pushed object is seen where it went."""
+    from traversa.robot import make_actions
+    from traversa.room import room_walls
+
+    world.reset([ObjectSpec("sphere", size=0.4, x=0.7, y=0.0)], room_walls(params.room))
+    _, first = world._analytic_scene()
+    world.run_action(make_actions(params.actions)[0], params.actions.success_fraction)
+    _, second = world._analytic_scene()
+    assert all(a is b for a, b in zip(first[1:], second[1:], strict=True))  # the walls
+    assert second[0] is not first[0] and second[0].centre[0] > first[0].centre[0] + 0.05

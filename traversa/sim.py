@@ -390,7 +390,10 @@ class World:
         floor, bodies = shapes
         get_pose, matrix = pybullet.getBasePositionAndOrientation, raycast.quaternion_matrix
         primitives = []
-        for body, kind, size in bodies:
+        for body, kind, size, fixed in bodies:
+            if fixed is not None:
+                primitives.append(fixed)
+                continue
             position, orientation = get_pose(body, physicsClientId=cid)
             primitives.append(
                 raycast.Primitive(kind, np.array(position), matrix(orientation), size)
@@ -398,9 +401,11 @@ class World:
         return floor, primitives
 
     def _read_shapes(self, cid: int, n_bodies: int):
-        """(has floor, [(body, kind, dims)]) of every body but the robot, or None if some
-        shape is unknown to ``traversa.raycast``. Shapes never change once built, so they
-        are read once per set of bodies (``reset`` forgets them); poses at every read."""
+        """(has floor, [(body, kind, dims, fixed)]) of every body but the robot, or None if
+        some shape is unknown to ``traversa.raycast``. Shapes never change once built, so
+        they are read once per set of bodies (``reset`` forgets them), and so are the
+        static bodies' (mass 0: the walls) whole primitives, ``fixed``: Bullet never moves
+        them and no World method does. Other bodies' poses are read at every read."""
         floor, bodies = False, []
         for i in range(n_bodies):
             body = pybullet.getBodyUniqueId(i, physicsClientId=cid)
@@ -430,7 +435,14 @@ class World:
                 kind, size = "cylinder", (dims[1], dims[0] / 2)  # dims: height, radius
             else:
                 return None
-            bodies.append((body, kind, size))
+            fixed = None
+            if pybullet.getDynamicsInfo(body, -1, physicsClientId=cid)[0] == 0.0:
+                position, orientation = pybullet.getBasePositionAndOrientation(
+                    body, physicsClientId=cid
+                )
+                rotation = raycast.quaternion_matrix(orientation)
+                fixed = raycast.Primitive(kind, np.array(position), rotation, size)
+            bodies.append((body, kind, size, fixed))
         return floor, bodies
 
     def cast_rays_bullet(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
