@@ -37,6 +37,11 @@ stages:
       - data/episodes
       - traversa/report.py
       - traversa/record.py
+      - traversa/features.py
+      - traversa/scanner.py
+      - traversa/episodes.py
+      - traversa/sim.py
+      - traversa/raycast.py
     params:
       - world
       - robot
@@ -163,6 +168,9 @@ stages:
       - data/episodes
       - data/models
       - traversa/report.py
+      - traversa/features.py
+      - traversa/learn.py
+      - traversa/models.py
     params:
       - learning
       - features
@@ -357,6 +365,46 @@ stages:
       - reports/metrics/generalization.json:
           cache: false
 
+  perception_study:
+    cmd: traversa study --params params.yaml --quiet
+    deps:
+      - data/episodes
+      - traversa/perception_study.py
+      - traversa/features.py
+      - traversa/scanner.py
+      - traversa/sim.py
+      - traversa/raycast.py
+      - traversa/scene.py
+      - traversa/robot.py
+      - traversa/relieff.py
+      - traversa/learn.py
+      - traversa/models.py
+      - traversa/reality.py
+      - traversa/sim_to_real.py
+      - traversa/dataset.py
+    params:
+      - world
+      - robot
+      - actions
+      - scanner
+      - features
+      - scenes
+      - episodes.seed
+      - episodes.chunk_size
+      - learning
+      - reality
+      - sim_to_real
+      - perception_study.n_episodes
+      - perception_study.noise_std_m
+      - perception_study.supports_m
+      - perception_study.split_seed
+      - perception_study.seed
+      - perception_study.floor_draws
+      - perception_study.harsh_range_noise_std_m
+      - perception_study.out_dir
+    outs:
+      - data/perception_study
+
   06_sim_to_real:
     cmd: >-
       papermill -k python3 --no-progress-bar
@@ -365,6 +413,8 @@ stages:
     deps:
       - notebooks/06_sim_to_real.ipynb
       - data/models
+      - data/perception_study
+      - traversa/perception_study.py
       - traversa/reality.py
       - traversa/sim_to_real.py
       - traversa/sim.py
@@ -388,6 +438,7 @@ stages:
       - learning
       - reality
       - sim_to_real
+      - perception_study
     outs:
       - reports/06_sim_to_real.ipynb:
           cache: false
@@ -406,6 +457,8 @@ stages:
       - reports/tables/sim_to_real_noise_shift.csv:
           cache: false
       - reports/tables/sim_to_real_noise_features.csv:
+          cache: false
+      - reports/tables/perception_study.csv:
           cache: false
       - reports/recordings/06_sim_to_real.rrd:
           cache: false

@@ -44,6 +44,11 @@ scanner:
 features:
   grid_px: 12
   bins: 18
+  normals: plane              # least-squares plane over ~normal_support_m; central: 1-pixel differences (README)
+  normal_support_m: 0.04      # window half-width at the pixel's range, seen face-on
+  normal_max_px: 6            # the widest window: 13 x 13 pixels; a grid subset reads 7 px around
+  depth_jump: 0.15            # neighbours on two surfaces: range step > 15% of the nearer range ...
+  depth_jump_min_m: 0.06      # ... and > 6 cm (1 cm noise makes 1.4 cm steps)
 
 scenes:
   n_objects: 10
@@ -152,3 +157,14 @@ experience:                   # the robot's own bumps (a deviation, README): wal
   test_share: 0.3             # whole walks held out for the test
   max_features: 400           # the paper's 100-400; uncapped, 600-800 won by at most 1.1 points (README)
   models_path: data/models_experienced/affordances.json
+
+perception_study:             # normal estimator x training noise, measured side by side (06, README)
+  n_episodes: 1500            # the first 1500 episodes, rescanned: a third each for ReliefF, threshold, test
+  noise_std_m: [0.0, 0.005, 0.01]
+  supports_m: [0.02, 0.04, 0.06]   # the plane variants; central is always one
+  split_seed: 1
+  seed: 2007
+  floor_draws: 5
+  harsh_range_noise_std_m: 0.02   # a second reality profile: 2 cm per reading, 1 cm per averaged pixel
+  workers: 2
+  out_dir: data/perception_study

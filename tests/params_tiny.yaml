@@ -68,3 +68,11 @@ experience:
   workers: 1
   out_dir: data/experience
   models_path: data/models_experienced/affordances.json
+
+perception_study:
+  n_episodes: 12
+  noise_std_m: [0.0, 0.01]
+  supports_m: [0.04]
+  floor_draws: 1
+  workers: 1
+  out_dir: data/perception_study

@@ -41,6 +41,15 @@ def test_missing_keys_take_defaults(tmp_path):
         ("scenes:\n  shapes: [box, cube]\n", "scenes.shapes: unknown shape 'cube'"),
         ("episodes:\n  n_episodes: many\n", "episodes.n_episodes: expected an integer"),
         ("world: [1, 2]\n", "world: expected a mapping"),
+        ("features:\n  normals: pca\n", "features.normals: must be 'plane' or 'central'"),
+        (
+            "features:\n  normal_max_px: 11\n",
+            "features.normal_max_px: 11: a grid's plane windows must reach less than a grid",
+        ),
+        (
+            "features:\n  normal_max_px: 10\nscanner:\n  max_range_m: 12\n",
+            "features.normal_max_px: 10 is too wide for scanner.max_range_m 12.0",
+        ),
         ("scanner: {rows: 360\n", "not valid YAML"),
     ],
 )

@@ -16,7 +16,12 @@ from traversa.control import (
     wander,
 )
 from traversa.episodes import sample_scene
-from traversa.features import feature_indices_of_grids, feature_layout
+from traversa.features import (
+    feature_indices_of_grids,
+    feature_layout,
+    normal_halo_px,
+    pixels_for_grids,
+)
 from traversa.models import ConstantModel
 from traversa.robot import make_actions
 from traversa.scene import ObjectSpec
@@ -162,14 +167,15 @@ def test_rays_and_grids_counted(params, small, world):
     layout = feature_layout(params.scanner, params.features)
     interior = 5 * layout.grid_cols + 7
     one = RelevantPerception(interior * 39 + np.array([0, 4, 30]), params.scanner, params.features)
-    assert (one.n_grids, one.n_rays, one.n_features) == (1, (g + 2) ** 2, 3)
+    h = normal_halo_px(params.features)  # each grid is cast with the ring its normals read
+    assert (one.n_grids, one.n_rays, one.n_features) == (1, (g + 2 * h) ** 2, 3)
     assert (one.full_rays, one.full_grids) == (360 * 360, 900)
     corner = RelevantPerception([0, 1], params.scanner, params.features)
-    assert (corner.n_grids, corner.n_rays) == (1, (g + 1) ** 2)
+    assert (corner.n_grids, corner.n_rays) == (1, (g + h) ** 2)
     adjacent = RelevantPerception(
         [interior * 39, (interior + 1) * 39], params.scanner, params.features
     )
-    assert (adjacent.n_grids, adjacent.n_rays) == (2, (g + 2) * (2 * g + 2))
+    assert (adjacent.n_grids, adjacent.n_rays) == (2, (g + 2 * h) * (2 * g + 2 * h))
     # A decision sums its requests' counts; a constant model costs nothing.
     models = StubModels(
         [ConstantModel("forward", 0.0, False), StubModel("left_20", [7 * 39], 1.0)]
@@ -177,7 +183,7 @@ def test_rays_and_grids_counted(params, small, world):
     )
     d = controller(models, small).decide(world)
     assert d.requested == ["forward", "left_20"] and d.executed == "left_20"
-    assert d.rays_per_request == [0, (g + 2) ** 2] and d.rays == (g + 2) ** 2
+    assert d.rays_per_request == [0, (g + 2 * h) ** 2] and d.rays == (g + 2 * h) ** 2
     assert d.grids_per_request == [0, 1] and d.grids == 1 and d.time_s > 0
 
 
@@ -195,8 +201,10 @@ def test_a_decision_casts_each_pixel_and_computes_each_grid_once(params, small, 
     models = StubModels([forward, left] + [StubModel(n) for n in ORDER[2:]])
     d = controller(models, small).decide(world)
     assert d.requested == ["forward", "left_20"]
-    both = (g + 2) * (2 * g + 2)
-    assert d.rays_per_request == [(g + 2) ** 2, both - (g + 2) ** 2] and d.rays == both
+    both = len(pixels_for_grids([a, b], small.scanner, small.features))
+    first = len(pixels_for_grids([a], small.scanner, small.features))
+    assert first >= g * g and both > first
+    assert d.rays_per_request == [first, both - first] and d.rays == both
     assert d.grids_per_request == [1, 1] and d.grids == 2
     alone = RelevantPerception(left.feature_indices, small.scanner, small.features)
     np.testing.assert_array_equal(left.seen[0], alone.perceive(world))

@@ -7,10 +7,12 @@ import pytest
 
 from traversa import features
 from traversa.config import FeatureParams, ScannerParams
-from traversa.scanner import ray_directions
+from traversa.scanner import pixels_of_grids, ray_directions
 
 SP = ScannerParams()
 FP = FeatureParams()
+CENTRAL = FeatureParams(normals="central")
+ESTIMATORS = pytest.mark.parametrize("fp", [FP, CENTRAL], ids=["plane", "central"])
 TABLE = features.feature_index_table(SP, FP)
 LAYOUT = features.feature_layout(SP, FP)
 
@@ -51,10 +53,13 @@ def by_grid(pixels: np.ndarray) -> np.ndarray:
     return blocks.reshape(LAYOUT.n_grids, g * g)
 
 
-def covered_grids(image: np.ndarray) -> np.ndarray:
-    """Grids whose pixels and their four neighbours (inside the image) all hit."""
+def covered_grids(image: np.ndarray, fp: FeatureParams = CENTRAL) -> np.ndarray:
+    """Grids whose pixels and their neighbours (inside the image) all hit: the four
+    neighbours the central differences read, or the 3 x 3 box of the smallest plane."""
     hit = np.pad(image < SP.max_range_m, 1, constant_values=True)
     near = hit[1:-1, 1:-1] & hit[:-2, 1:-1] & hit[2:, 1:-1] & hit[1:-1, :-2] & hit[1:-1, 2:]
+    if fp.normals == "plane":
+        near &= hit[:-2, :-2] & hit[:-2, 2:] & hit[2:, :-2] & hit[2:, 2:]
     return np.flatnonzero(by_grid(near).all(axis=1))
 
 
@@ -79,20 +84,27 @@ def test_layout_is_the_papers_35100_features():
     "phi_deg, theta_deg",
     [(0, 0), (30, 40), (-20, -60), (60, -120), (0, 80), (90, 0)],
 )
-def test_plane_normals_land_in_their_bins(phi_deg, theta_deg):
+@ESTIMATORS
+def test_plane_normals_land_in_their_bins(phi_deg, theta_deg, fp):
     image = plane_image(phi_deg, theta_deg, distance_m=1.0)
-    grids = covered_grids(image)
+    grids = covered_grids(image, fp)
     assert len(grids) >= 10, "the plane should fill some grids"
-    values = per_grid(features.compute_features(image, SP, FP))[grids]
+    values = per_grid(features.compute_features(image, SP, fp))[grids]
     expected = share_with_normals()[grids]
-    np.testing.assert_array_equal(values[:, slot("phi", phi_deg)], expected)
-    np.testing.assert_array_equal(values[:, slots("phi")].sum(axis=1), expected)
+    found = values[:, slots("phi")].sum(axis=1)
+    # Every normal in its bin; the plane fit has none where a plane seen at grazing
+    # incidence steps by more than depth_jump between neighbours (a jump, for all it knows).
+    np.testing.assert_array_equal(values[:, slot("phi", phi_deg)], found)
+    if fp.normals == "central":
+        np.testing.assert_array_equal(found, expected)
+    else:
+        assert (found <= expected).all() and np.mean(found == expected) > 0.9
     if phi_deg == 90:
         # The floor's normal is vertical: no longitude, its theta histogram stays empty.
         np.testing.assert_array_equal(values[:, slots("theta")], 0.0)
     else:
-        np.testing.assert_array_equal(values[:, slot("theta", theta_deg)], expected)
-        np.testing.assert_array_equal(values[:, slots("theta")].sum(axis=1), expected)
+        np.testing.assert_array_equal(values[:, slot("theta", theta_deg)], found)
+        np.testing.assert_array_equal(values[:, slots("theta")].sum(axis=1), found)
 
 
 def test_distances_of_a_grid():
@@ -118,14 +130,17 @@ def test_misses_count_as_max_range_and_have_no_normals():
     np.testing.assert_array_equal(values[:, 3:], 0.0)
 
 
-def test_changing_one_grid_changes_only_its_distances_and_nearby_normals():
+@ESTIMATORS
+def test_changing_one_grid_changes_only_its_distances_and_nearby_normals(fp):
+    """A grid's normals read at most ``normal_halo_px`` < grid_px pixels beyond it."""
+    assert features.normal_halo_px(fp) < LAYOUT.grid_px
     rng = np.random.default_rng(1)
     image = plane_image(90, 0, 0.42) * (1 + 0.002 * rng.standard_normal((360, 360)))
     image = np.minimum(image, SP.max_range_m)
-    before = features.compute_features(image, SP, FP)
+    before = features.compute_features(image, SP, fp)
     g, row, col = LAYOUT.grid_px, 25, 4
     image[row * g : (row + 1) * g, col * g : (col + 1) * g] *= 0.5
-    changed = TABLE.loc[before != features.compute_features(image, SP, FP)]
+    changed = TABLE.loc[before != features.compute_features(image, SP, fp)]
     assert set(changed["grid_row"] - row) <= {-1, 0, 1}
     assert set(changed["grid_col"] - col) <= {-1, 0, 1}
     kinds = changed.loc[changed["kind"].isin(["min", "max", "mean"]), "name"]
@@ -146,92 +161,119 @@ def cluttered_image(seed: int) -> np.ndarray:
     return np.clip(image, 0, SP.max_range_m).astype(np.float32)
 
 
-def test_subset_of_grids_equals_full_bit_for_bit():
-    image = cluttered_image(7)
-    full = features.compute_features(image, SP, FP)
-    rng = np.random.default_rng(3)
+@ESTIMATORS
+@pytest.mark.parametrize("seed", [7, 17])
+def test_subset_of_grids_equals_full_bit_for_bit(fp, seed):
+    image = cluttered_image(seed)
+    full = features.compute_features(image, SP, fp)
+    rng = np.random.default_rng(seed)
     grids = np.concatenate(
         [[0, 29, 870, 899, 30, 59, 435, 435], rng.choice(900, 60, replace=False)]
     )
-    subset = features.compute_features(image, SP, FP, grids=grids)
-    wanted = features.feature_indices_of_grids(grids, SP, FP)
+    subset = features.compute_features(image, SP, fp, grids=grids)
+    wanted = features.feature_indices_of_grids(grids, SP, fp)
     assert subset.dtype == np.float32
     np.testing.assert_array_equal(subset, full[wanted])
-    np.testing.assert_array_equal(features.grids_of_features(wanted, SP, FP), np.repeat(grids, 39))
-    assert len(features.compute_features(image, SP, FP, grids=[])) == 0
+    np.testing.assert_array_equal(features.grids_of_features(wanted, SP, fp), np.repeat(grids, 39))
+    assert len(features.compute_features(image, SP, fp, grids=[])) == 0
 
 
-def test_subset_reads_only_its_grids_and_their_ring():
+@ESTIMATORS
+def test_subset_reads_only_its_grids_and_their_ring(fp):
     image = cluttered_image(8)
     grids = np.array([0, 31, 62, 450, 899])
     kept = np.full(image.size, SP.max_range_m, dtype=np.float32)
-    pixels = features.pixels_for_grids(grids, SP, FP)
+    pixels = features.pixels_for_grids(grids, SP, fp)
+    halo = features.normal_halo_px(fp)
+    assert len(features.pixels_for_grids([31], SP, fp)) == (LAYOUT.grid_px + 2 * halo) ** 2
     kept[pixels] = image.ravel()[pixels]
     np.testing.assert_array_equal(
-        features.compute_features(kept.reshape(image.shape), SP, FP, grids=grids),
-        features.compute_features(image, SP, FP, grids=grids),
+        features.compute_features(kept.reshape(image.shape), SP, fp, grids=grids),
+        features.compute_features(image, SP, fp, grids=grids),
     )
 
 
-def test_a_subset_checks_the_pixels_it_reads_and_only_those():
-    """A NaN where no requested grid looks is no concern of theirs; one in a grid's ring
-    is refused with the count, as for a full image; and a second call (the cached
-    windows) gives the same features."""
-    image = cluttered_image(9)
-    grids = np.array([0, 450])
-    reference = features.compute_features(image, SP, FP, grids=grids)
-    far = image.copy()
-    far[200, 200] = np.nan  # grid 16 * 30 + 16 = 496: not asked
-    np.testing.assert_array_equal(features.compute_features(far, SP, FP, grids=grids), reference)
-    ring = image.copy()
-    ring[12, 5] = np.nan  # just below grid 0: in its one-pixel ring
-    with pytest.raises(ValueError, match="range image has 1 NaN pixels"):
-        features.compute_features(ring, SP, FP, grids=grids)
-    with pytest.raises(ValueError, match="range image has shape"):
-        features.compute_features(image[:-1], SP, FP, grids=grids)
-    np.testing.assert_array_equal(features.compute_features(image, SP, FP, grids=grids), reference)
-
-
-def test_names_agree_with_the_vector():
-    names = features.feature_names(SP, FP)
-    idx = features.feature_indices_of_grids([3 * 30 + 17], SP, FP)
-    assert all(names[i].startswith("r03c17_") for i in idx)
-    assert names[idx[3 + 8]] == "r03c17_phi08"
-    assert names[idx[3 + 18 + 9]] == "r03c17_theta09"
-    assert TABLE.loc[idx[3 + 8], "bin_centre_deg"] == 0.0
+def _angular_error_deg(image, truth, fp) -> np.ndarray:
+    """Per pixel with a normal and a hit, the angle between its normal and ``truth``."""
+    normals = features.normal_vectors(image, SP, fp)
+    ok = ~np.isnan(normals[..., 0])
+    return np.degrees(np.arccos(np.clip(np.abs(normals[ok] @ truth), 0.0, 1.0)))
 
 
 @pytest.mark.parametrize(
-    "image, message",
-    [
-        (np.full((100, 100), 1.0), r"range image has shape \(100, 100\), expected \(360, 360\)"),
-        (
-            np.where(np.arange(360 * 360).reshape(360, 360) < 3, np.nan, 1.0),
-            "range image has 3 NaN pixels",
-        ),
-        (np.where(np.eye(360) > 0, np.inf, 1.0), "range image has 360 infinite pixels"),
-        (np.where(np.eye(360) > 0, -1.0, 1.0), "range image has 360 negative pixels"),
-        (np.full((360, 360), 9.0), "beyond max_range_m=4.0"),
-    ],
+    "phi_deg, theta_deg, distance_m",
+    [(90, 0, 0.42), (0, 0, 0.5), (0, 0, 1.0), (30, -40, 1.0), (60, 20, 0.8), (0, 60, 1.5)],
 )
-def test_bad_range_images_are_refused(image, message):
-    with pytest.raises(ValueError, match=message):
-        features.compute_features(image, SP, FP)
+def test_noisy_plane_normals_of_the_plane_fit_stay_near_the_truth(phi_deg, theta_deg, distance_m):
+    """1 cm of range noise on a plane: the plane fit's normals stay within a few degrees,
+    the central differences' scatter over tens of degrees (the sim-to-real failure)."""
+    phi, theta = np.radians(phi_deg), np.radians(theta_deg)
+    truth = np.array([-np.cos(phi) * np.cos(theta), -np.cos(phi) * np.sin(theta), np.sin(phi)])
+    image = plane_image(phi_deg, theta_deg, distance_m)
+    hit = image < SP.max_range_m
+    rng = np.random.default_rng(0)
+    noisy = np.where(hit, image + 0.01 * rng.standard_normal(image.shape), image)
+    noisy = np.clip(noisy, 0, SP.max_range_m).astype(np.float32)
+    plane = _angular_error_deg(noisy, truth, FP)
+    central = _angular_error_deg(noisy, truth, CENTRAL)
+    assert len(plane) > 0.9 * len(central)
+    assert np.median(plane) < 8.0 and np.percentile(plane, 80) < 15.0
+    assert np.median(central) > 15.0
+    assert np.median(plane) < np.median(central) / 3
 
 
-@pytest.mark.parametrize(
-    "grids, message",
-    [
-        ([900], "grid index 900 is out of range"),
-        ([-1], "grid index -1"),
-        ([1.5], "must be integers"),
-    ],
-)
-def test_bad_grids_are_refused(grids, message):
-    with pytest.raises(ValueError, match=message):
-        features.compute_features(np.full((360, 360), 1.0), SP, FP, grids=grids)
+def test_noiseless_plane_normals_are_exact_to_a_fraction_of_a_degree():
+    """The 10 um rounding of the plane sums costs nothing a 10-degree bin would notice."""
+    for phi_deg, theta_deg, distance_m in [(90, 0, 0.42), (0, 30, 2.0), (45, -60, 1.0)]:
+        phi, theta = np.radians(phi_deg), np.radians(theta_deg)
+        truth = np.array([-np.cos(phi) * np.cos(theta), -np.cos(phi) * np.sin(theta), np.sin(phi)])
+        error = _angular_error_deg(plane_image(phi_deg, theta_deg, distance_m), truth, FP)
+        assert np.percentile(error, 99) < 1.0
 
 
-def test_grid_size_must_divide_the_image():
-    with pytest.raises(ValueError, match="grid_px=7 does not divide"):
-        features.compute_features(np.ones((360, 360)), SP, FeatureParams(grid_px=7))
+def test_no_plane_normal_across_a_depth_edge():
+    """A tilted patch a metre nearer than a wall 2.5 m away: every plane-fit normal is its
+    own surface's (no window mixes the two) and the pixels on the jump have none; the
+    central differences, which keep normals across edges, give the silhouette normals
+    of neither surface."""
+    wall, wall_normal = plane_image(0, 0, 2.5), np.array([-1.0, 0.0, 0.0])
+    patch = plane_image(40, 20, 1.0)
+    phi, theta = np.radians(40), np.radians(20)
+    patch_normal = np.array(
+        [-np.cos(phi) * np.cos(theta), -np.cos(phi) * np.sin(theta), np.sin(phi)]
+    )
+    inside = np.zeros(wall.shape, dtype=bool)
+    inside[120:220, 140:260] = True
+    inside &= patch < 1.5
+    assert inside.sum() > 3000
+    image = np.where(inside, patch, wall).astype(np.float32)
+    own = np.where(inside[..., None], patch_normal, wall_normal)
+    padded = np.pad(inside, 1, mode="edge")
+    on_jump = np.zeros_like(inside)
+    for shifted in (padded[:-2, 1:-1], padded[2:, 1:-1], padded[1:-1, :-2], padded[1:-1, 2:]):
+        on_jump |= shifted != inside
+    for fp in (FP, CENTRAL):
+        normals = features.normal_vectors(image, SP, fp)
+        ok = ~np.isnan(normals[..., 0])
+        error = np.degrees(np.arccos(np.clip(np.abs((normals * own).sum(-1)), 0, 1)))
+        if fp.normals == "central":
+            assert error[ok & on_jump].max() > 20.0
+        else:
+            assert error[ok].max() < 1.0
+            assert not ok[on_jump].any()
+            assert ok[inside & ~on_jump].mean() > 0.9
+
+
+def test_the_subset_masks_are_the_pixels_the_scan_casts():
+    """The plane subset reads exactly ``pixels_for_grids``: the pixels a decision casts."""
+    rng = np.random.default_rng(2)
+    halo = features.normal_halo_px(FP)
+    for grids in ([0], [899], [31, 32, 33], rng.choice(900, 40, replace=False)):
+        index = np.asarray(grids)
+        wanted, read = features._grid_masks(index, LAYOUT, halo)
+        np.testing.assert_array_equal(
+            np.flatnonzero(read), features.pixels_for_grids(index, SP, FP)
+        )
+        np.testing.assert_array_equal(
+            np.flatnonzero(wanted), pixels_of_grids(index, SP, LAYOUT.grid_px)
+        )

@@ -29,6 +29,7 @@ def workspace(tmp_path_factory, tiny_params):
         experience = ["--params", "params.yaml", "--section", "experience"]
         assert main(["generate", *experience, "--quiet"]) == 0
         assert main(["learn", *experience]) == 0
+        assert main(["study", "--params", "params.yaml", "--quiet"]) == 0
     return root
 
 
@@ -117,6 +118,16 @@ def test_06_sim_to_real(workspace):
     assert set(metrics["office_afforded_share_in_physics"]) >= {"training/trash_bin"}
     recording = reports / "recordings" / "06_sim_to_real.rrd"
     assert {"/world/predictions", "/world/cloud"} <= set(read_entity_paths(recording))
+    # The perception study's table, with the pipeline's own perception marked once.
+    study = metrics["perception_study"]
+    assert study["default"]["variant"] == "plane 4 cm"
+    assert {(r["variant"], r["train_noise_m"]) for r in study["variants"]} == {
+        (v, n) for v in ("central", "plane 4 cm") for n in (0.0, 0.01)
+    }
+    assert study["default"] in study["variants"]
+    written = (reports / "tables" / "perception_study.csv").read_text().splitlines()
+    assert written[0].startswith("default,variant,train_noise_m,test_accuracy")
+    assert len(written) == 1 + 4
 
 
 def test_04_wandering(workspace):

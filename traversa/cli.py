@@ -166,6 +166,35 @@ def _cmd_sweep(args) -> int:
     return 0
 
 
+def _cmd_study(args) -> int:
+    """The perception study: normal estimator x training noise, side by side."""
+    import dataclasses
+
+    params = _params(args.params)
+    if args.workers is not None:
+        study = dataclasses.replace(params.perception_study, workers=args.workers)
+        params = dataclasses.replace(params, perception_study=study)
+    from traversa import dataset, perception_study
+
+    data = dataset.load_dataset(params.episodes.out_dir, params)
+    results = perception_study.run_study(params, data, progress=not args.quiet)
+    shares = perception_study.read_variants(params)
+    table = perception_study.summary(results, shares)
+    print(
+        f"{'variant':<14} {'noise':>6} {'test':>6} {'worst':>6} {'bal.':>6}"
+        f" {'fig6 real':>9} {'office':>7} {'floor':>6} {'ms':>5}"
+    )
+    for row in table.itertuples():
+        print(
+            f"{row.variant:<14} {row.train_noise_m * 1000:>4.0f}mm {row.test_accuracy:>6.1%}"
+            f" {row.worst_test_accuracy:>6.1%} {row.balanced_accuracy:>6.1%}"
+            f" {row.fig6_reality_accuracy:>9.1%} {row.office_reality_accuracy:>7.1%}"
+            f" {row.floor_bin_share_1cm:>6.1%} {row.feature_ms:>5.1f}"
+        )
+    print(f"results written to {params.perception_study.out_dir}/")
+    return 0
+
+
 def _cmd_predict(args) -> int:
     from traversa import features
     from traversa.inputs import range_image_of
@@ -251,6 +280,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     sweep.set_defaults(func=_cmd_sweep)
+
+    study = sub.add_parser(
+        "study",
+        help="the perception study: each normal estimator x training noise, learned on the"
+        " same rescanned episodes and met in the reality profile",
+    )
+    study.add_argument("--params", default=None, help=PARAMS_HELP)
+    study.add_argument(
+        "--workers", type=int, default=None, help="processes (default: perception_study.workers)"
+    )
+    study.add_argument("--quiet", action="store_true", help="no progress bar")
+    study.set_defaults(func=_cmd_study)
 
     predict = sub.add_parser(
         "predict", help="predict each action's affordance from a scene, range image or point cloud"

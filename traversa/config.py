@@ -181,10 +181,31 @@ class FeatureParams:
 
     grid_px: int = 12
     bins: int = 18
+    normals: str = "plane"
+    """Normal estimator (see ``traversa.features``): "plane", a least-squares plane over a
+    window of about normal_support_m that stops at depth jumps, or "central", the cross
+    product of 1-pixel central differences."""
+    normal_support_m: float = 0.04
+    """"plane": half-width of a pixel's window at its range, seen face-on."""
+    normal_max_px: int = 6
+    """"plane": the window's largest half-width in pixels (the halo of a grid subset - 1)."""
+    depth_jump: float = 0.15
+    """"plane": neighbours whose ranges differ by more than this share of the nearer
+    range (and by more than depth_jump_min_m) lie on two surfaces."""
+    depth_jump_min_m: float = 0.06
 
     def validate(self, where: str) -> None:
         _check(self.grid_px >= 2, f"{where}.grid_px", "must be >= 2")
         _check(self.bins >= 1, f"{where}.bins", "must be >= 1")
+        _check(
+            self.normals in ("plane", "central"),
+            f"{where}.normals",
+            f"must be 'plane' or 'central', got {self.normals!r}",
+        )
+        _check(self.normal_support_m > 0, f"{where}.normal_support_m", "must be > 0")
+        _check(1 <= self.normal_max_px <= 20, f"{where}.normal_max_px", "must be in [1, 20]")
+        _check(self.depth_jump > 0, f"{where}.depth_jump", "must be > 0")
+        _check(self.depth_jump_min_m >= 0, f"{where}.depth_jump_min_m", "must be >= 0")
 
 
 @dataclass(frozen=True)
@@ -566,6 +587,44 @@ class ExperienceParams:
 
 
 @dataclass(frozen=True)
+class PerceptionStudyParams:
+    """The normal estimator and the training scanner's noise, measured side by side: the
+    episodes' scenes rescanned (their labels are the physics', whatever the scanner),
+    each variant learned and tested on the same splits, then met in the reality profile."""
+
+    n_episodes: int = 1500
+    """The first n episodes of the dataset: a third each for ReliefF, threshold and test."""
+    noise_std_m: tuple[float, ...] = (0.0, 0.005, 0.01)
+    """Training scanner noise levels (scanner.noise_std_m) tried."""
+    supports_m: tuple[float, ...] = (0.02, 0.04, 0.06)
+    """normal_support_m of the "plane" variants; "central" is always one variant."""
+    split_seed: int = 1
+    seed: int = 2007
+    """Root of the rescans' noise draws and of the reality placements' draws."""
+    floor_draws: int = 5
+    """Noisy scans of the empty floor per variant for the floor-bin share."""
+    harsh_range_noise_std_m: float = 0.02
+    """Range noise per reading of the harsh reality profile (2 cm: 1 cm per averaged pixel,
+    a scanner read at the image's resolution with 1 cm of noise, as a real scan is)."""
+    workers: int = 2
+    out_dir: str = "data/perception_study"
+
+    def validate(self, where: str) -> None:
+        _check(self.n_episodes >= 6, f"{where}.n_episodes", "must be >= 6")
+        _check(len(self.noise_std_m) >= 1, f"{where}.noise_std_m", "needs at least one value")
+        _check(min(self.noise_std_m) >= 0, f"{where}.noise_std_m", "must be >= 0")
+        _check(min(self.supports_m, default=1) > 0, f"{where}.supports_m", "must be > 0")
+        _check(self.split_seed >= 0, f"{where}.split_seed", "must be >= 0")
+        _check(self.seed >= 0, f"{where}.seed", "must be >= 0")
+        _check(self.floor_draws >= 1, f"{where}.floor_draws", "must be >= 1")
+        _check(
+            self.harsh_range_noise_std_m >= 0, f"{where}.harsh_range_noise_std_m", "must be >= 0"
+        )
+        _check(self.workers >= 1, f"{where}.workers", "must be >= 1")
+        _check(bool(self.out_dir), f"{where}.out_dir", "must not be empty")
+
+
+@dataclass(frozen=True)
 class Params:
     """All of ``params.yaml``."""
 
@@ -584,6 +643,7 @@ class Params:
     room: RoomParams = field(default_factory=RoomParams)
     wandering: WanderingParams = field(default_factory=WanderingParams)
     experience: ExperienceParams = field(default_factory=ExperienceParams)
+    perception_study: PerceptionStudyParams = field(default_factory=PerceptionStudyParams)
 
     def validate(self) -> None:
         for f in dataclasses.fields(self):
@@ -594,6 +654,19 @@ class Params:
             img.rows % g == 0 and img.cols % g == 0,
             "features.grid_px",
             f"{g} does not divide the {img.rows} x {img.cols} range image",
+        )
+        k = self.features.normal_max_px
+        _check(
+            self.features.normals == "central" or k + 1 < g,
+            "features.normal_max_px",
+            f"{k}: a grid's plane windows must reach less than a grid beyond it"
+            f" (normal_max_px + 1 < grid_px = {g})",
+        )
+        _check(  # the plane fit's int32 moment sums (traversa.features) must not overflow
+            (2 * k + 1) * k * (k + 1) * img.max_range_m < 2**31 * 1e-5,
+            "features.normal_max_px",
+            f"{k} is too wide for scanner.max_range_m {img.max_range_m}: the int32 plane sums"
+            " would overflow",
         )
         _check(
             min(self.scene_sweep.distance_max_m) > self.scenes.distance_min_m,

@@ -8,11 +8,29 @@ Conventions, in the scanner frame (x forward, y left, z up; see ``traversa.scann
 
 - Distances are over all of a grid's pixels; a miss counts as max_range_m, its value in
   the image, so an empty grid reads max_range_m three times.
-- A pixel's normal is the cross product of the central differences of its 3-D points
-  along the row and along the column, turned toward the scanner. It is undefined, and
-  counted in no bin, where the pixel or one of its four neighbours is a miss, on the
-  image's border (a neighbour is missing), or where the cross product vanishes.
-  Normals across depth edges are kept: they are what the silhouette looks like.
+- A pixel's normal comes from one of two estimators (``features.normals``):
+
+  ``plane`` (the default): the least-squares plane of the pixel's window, fitted as the
+  3-D point an affine function of the pixel offsets (u, v) within the window; the normal
+  is the cross product of the two fitted tangents, sum(u p) x sum(v p). The window is a
+  square of half-width h pixels, h = floor(normal_support_m / (range * pixel angle))
+  clipped to [1, normal_max_px]: about normal_support_m at the pixel's range, seen
+  face-on, so near surfaces, whose pixels are small and noise large in angle, are fitted
+  over as many centimetres as far ones. The window shrinks until it holds no miss and no
+  pixel on a depth jump (two 4-neighbouring hits whose ranges differ by more than
+  max(depth_jump * nearer range, depth_jump_min_m)); a pixel on a jump, or with a miss
+  within one pixel, has no normal, so no normal straddles a silhouette. Sums run on
+  points rounded to 10 um in int32 (exact modulo 2**32, and each window's sums stay
+  below 2**31), so they are exact integers, the same whatever part of the image is
+  read: the halo of a subset is normal_max_px + 1.
+
+  ``central``: the cross product of the central differences of the pixel's 3-D points
+  along the row and along the column (1-pixel support). It is undefined where the pixel
+  or one of its four neighbours is a miss or on the image's border; normals across depth
+  edges are kept. A centimetre of range noise turns these normals (9 mm pixels at 1 m).
+
+  Either way the normal is turned toward the scanner, and it is undefined, counted in no
+  bin, where the cross product vanishes.
 - phi = latitude = elevation of the normal above the horizontal plane, in [-90, 90] deg:
   floor +90, a vertical wall 0. The bins are 180 / bins wide and centred on 90, 90 - w,
   ... (18 bins: on -80, -70, ..., 0, ..., 90), so the floor and walls sit mid-bin, robust
@@ -27,12 +45,14 @@ Conventions, in the scanner frame (x forward, y left, z up; see ``traversa.scann
 
 Bins are found by comparing sin(phi) and a pseudo-angle of theta with precomputed edges:
 only exactly rounded arithmetic, so every pixel's bins, hence the features of a subset of
-grids (computed on a window padded by one pixel), equal the full computation's bit for bit.
+grids (computed on windows padded by the estimator's halo), equal the full computation's
+bit for bit.
 """
 
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -50,9 +70,19 @@ from traversa.scanner import (
     ray_directions,
 )
 
-#: Pixels beyond a grid that its normals read: the central differences' neighbours.
-NORMAL_HALO_PX = 1
 DISTANCE_KINDS = ("min", "max", "mean")
+NORMAL_ESTIMATORS = ("plane", "central")
+#: Points are rounded to this step (m) before the plane sums, which are then exact integers
+#: (10 um: far below range noise, and the sums of a 21 x 21 window of 4 m points fit int32).
+_POINT_STEP_M = 1e-5
+
+
+def normal_halo_px(feature_params: FeatureParams) -> int:
+    """Pixels beyond a grid that its normals read: the central differences' neighbours,
+    or the widest plane window and the neighbours that tell its edge pixels."""
+    if feature_params.normals == "central":
+        return 1
+    return feature_params.normal_max_px + 1
 
 
 @dataclass(frozen=True)
@@ -112,10 +142,10 @@ def _bin_edges(bins: int) -> tuple[np.ndarray, np.ndarray, float]:
 
 
 @functools.lru_cache(maxsize=8)
-def _padded_directions(params: ScannerParams) -> np.ndarray:
-    """(3, rows + 2, cols + 2) beam directions, zero in the one-pixel frame around."""
-    padded = np.zeros((3, params.rows + 2, params.cols + 2))
-    padded[:, 1:-1, 1:-1] = np.moveaxis(ray_directions(params), -1, 0)
+def _padded_directions(params: ScannerParams, halo: int = 1) -> np.ndarray:
+    """(3, rows + 2 halo, cols + 2 halo) beam directions, zero in the frame around."""
+    padded = np.zeros((3, params.rows + 2 * halo, params.cols + 2 * halo))
+    padded[:, halo:-halo, halo:-halo] = np.moveaxis(ray_directions(params), -1, 0)
     padded.setflags(write=False)
     return padded
 
@@ -126,13 +156,9 @@ def _neighbour(a: np.ndarray, d_row: int, d_col: int) -> np.ndarray:
     return a[..., 1 + d_row : rows - 1 + d_row, 1 + d_col : cols - 1 + d_col]
 
 
-def _normal_bins(ranges: np.ndarray, dirs: np.ndarray, params: ScannerParams, bins: int):
-    """Latitude and longitude bin (``bins`` = none) of each pixel inside a padded window.
-
-    ``ranges`` is (..., h + 2, w + 2) with misses in the frame, ``dirs`` (3, ...) alike;
-    returns two (..., h, w) int arrays. Elementwise only, so any window gives a pixel
-    the same bins.
-    """
+def _central_normals(ranges: np.ndarray, dirs: np.ndarray, params: ScannerParams):
+    """(normals (3, m), valid) inside a window padded by one pixel: central differences;
+    ``valid`` marks the m pixels, in row-major order, that have a normal."""
     hit = ~miss_mask(ranges, params)
     points = ranges * dirs
     valid = _neighbour(hit, 0, 0).copy()
@@ -147,14 +173,159 @@ def _normal_bins(ranges: np.ndarray, dirs: np.ndarray, params: ScannerParams, bi
     away = nx * px + ny * py + nz * pz > 0
     for n in (nx, ny, nz):
         np.negative(n, out=n, where=away)
+    return np.stack([nx[valid], ny[valid], nz[valid]]), valid
+
+
+def _depth_edges(ranges: np.ndarray, hit: np.ndarray, fp: FeatureParams) -> np.ndarray:
+    """(n, R, C) pixels that are a miss, or a hit on a depth jump to a 4-neighbouring hit."""
+    edge = ~hit
+    for axis in (1, 2):
+        first = [slice(None)] * 3
+        second = [slice(None)] * 3
+        first[axis], second[axis] = slice(None, -1), slice(1, None)
+        first, second = tuple(first), tuple(second)
+        a, b = ranges[first], ranges[second]
+        limit = np.minimum(a, b)
+        limit *= fp.depth_jump
+        np.maximum(limit, fp.depth_jump_min_m, out=limit)
+        jump = np.abs(a - b) > limit
+        jump &= hit[first]
+        jump &= hit[second]
+        edge[first] |= jump
+        edge[second] |= jump
+    return edge
+
+
+def _box_sums(table: np.ndarray, base, i, j, h, stride: int) -> np.ndarray:
+    """Sums over the boxes [i - h, i + h] x [j - h, j + h] from a flattened inclusive
+    integral image (``stride`` = its row length, ``base`` = each window's offset in it);
+    every box lies at least one pixel inside the image."""
+    top = base + (i - h - 1) * stride
+    bottom = base + (i + h) * stride
+    lo, hi = j - h - 1, j + h
+    take = functools.partial(np.take, table, axis=0)
+    return take(bottom + hi) - take(top + hi) - take(bottom + lo) + take(top + lo)
+
+
+def _integral(channels: np.ndarray) -> np.ndarray:
+    """The inclusive integral image of (n, R, C, ...) int32 channels, in place: exact
+    modulo 2**32, so every box sum that fits int32 comes out exact."""
+    np.cumsum(channels, axis=1, dtype=np.int32, out=channels)
+    np.cumsum(channels, axis=2, dtype=np.int32, out=channels)
+    return channels
+
+
+def _plane_normals(
+    ranges: np.ndarray,
+    dirs: np.ndarray,
+    params: ScannerParams,
+    fp: FeatureParams,
+    wanted: np.ndarray | None = None,
+):
+    """(normals (3, m), valid) inside a window padded by ``normal_halo_px``: the
+    least-squares tangents of each pixel's edge-free window (module docstring).
+
+    ``ranges`` is (..., R, C), ``dirs`` (3, ..., R, C); ``wanted`` (..., R - 2 halo,
+    C - 2 halo), if given, limits the pixels that get a normal. Sums come from integral
+    images of exact integers, so a pixel's normal depends only on the pixels within its
+    window: the rest of the image may hold anything.
+    """
+    halo = normal_halo_px(fp)
+    lead, (rows, cols) = ranges.shape[:-2], ranges.shape[-2:]
+    valid = np.zeros((ranges.size // (rows * cols), rows, cols), dtype=bool)
+    inside = (slice(None), slice(halo, rows - halo), slice(halo, cols - halo))
+    hit = ~miss_mask(ranges.reshape(valid.shape), params)
+    # Work on the rows and columns that hold inner (wanted) hits, and the halo around them.
+    near = hit[inside] if wanted is None else hit[inside] & wanted.reshape(hit[inside].shape)
+    hit_rows = np.flatnonzero(near.any(axis=(0, 2)))
+    hit_cols = np.flatnonzero(near.any(axis=(0, 1)))
+    if len(hit_rows) == 0:
+        return np.zeros((3, 0)), valid[inside].reshape(*lead, rows - 2 * halo, cols - 2 * halo)
+    crop = (
+        slice(None),
+        slice(hit_rows[0], hit_rows[-1] + 2 * halo + 1),
+        slice(hit_cols[0], hit_cols[-1] + 2 * halo + 1),
+    )
+    r = ranges.reshape(valid.shape)[crop]
+    n_win, height, width = r.shape
+    edge = _depth_edges(r, hit[crop], fp)
+    inner = np.zeros(r.shape, dtype=bool)
+    inner[:, halo : height - halo, halo : width - halo] = near[
+        :, hit_rows[0] : hit_rows[-1] + 1, hit_cols[0] : hit_cols[-1] + 1
+    ]
+    todo = np.flatnonzero(inner & ~edge)  # flat over the cropped (n_win, height, width)
+    pixel_rad = math.radians(params.fan_deg / params.cols)
+    support_px = np.floor(fp.normal_support_m / (r.ravel()[todo] * pixel_rad))
+    half = np.clip(support_px, 1, fp.normal_max_px).astype(np.intp)
+    win, rc = np.divmod(todo, height * width)
+    i, j = np.divmod(rc, width)
+    base = win * (height * width)
+
+    # Shrink each window until it holds no edge pixel (then it lies on one surface).
+    edges = _integral(edge.astype(np.int32)).ravel()
+    left = np.arange(len(todo))
+    while len(left):
+        count = _box_sums(edges, base[left], i[left], j[left], half[left], width)
+        left = left[count > 0]
+        half[left] -= 1
+        left = left[half[left] >= 1]
+    found = half >= 1
+    todo, half, base, i, j = todo[found], half[found], base[found], i[found], j[found]
+
+    # Channels: the points rounded to integers q, q times the column, q times the row.
+    d = np.moveaxis(dirs.reshape(3, *valid.shape), 0, -1)[crop]
+    points = r[..., None] * d
+    q = np.rint(points * (1.0 / _POINT_STEP_M)).astype(np.int32)
+    col = np.arange(width, dtype=np.int32)[:, None]
+    row = np.arange(height, dtype=np.int32)[:, None, None]
+    moments = _integral(np.concatenate([q, q * col, q * row], axis=-1)).reshape(-1, 9)
+    box = _box_sums(moments, base, i, j, half, width)
+    # In int32, as the sums: the moments wrap modulo 2**32, their differences come out exact.
+    j32, i32 = j.astype(np.int32)[:, None], i.astype(np.int32)[:, None]
+    along_col = (box[:, 3:6] - j32 * box[:, 0:3]).astype(np.float64)
+    along_row = (box[:, 6:9] - i32 * box[:, 0:3]).astype(np.float64)
+    cx, cy, cz = along_col.T
+    rx, ry, rz = along_row.T
+    n = np.stack([cy * rz - cz * ry, cz * rx - cx * rz, cx * ry - cy * rx])
+    away = (n * points.reshape(-1, 3)[todo].T).sum(axis=0) > 0
+    np.negative(n, out=n, where=away)
+    found = np.zeros(r.shape, dtype=bool)
+    found.ravel()[todo] = True
+    valid[crop] = found
+    return n, valid[inside].reshape(*lead, rows - 2 * halo, cols - 2 * halo)
+
+
+def _normal_bins(
+    ranges: np.ndarray,
+    dirs: np.ndarray,
+    params: ScannerParams,
+    fp: FeatureParams,
+    wanted: np.ndarray | None = None,
+):
+    """Latitude and longitude bin (``bins`` = none) of each pixel inside a padded window.
+
+    ``ranges`` is (..., h + 2 halo, w + 2 halo) with misses in the frame (``normal_halo_px``),
+    ``dirs`` (3, ...) alike; returns two (..., h, w) int arrays. A pixel's bins depend only
+    on the pixels within the halo of it, so any window gives a pixel the same bins.
+    ``wanted`` ("plane" only) limits the pixels binned; the others get none.
+    """
+    bins = fp.bins
+    if fp.normals == "central":
+        (nx, ny, nz), valid = _central_normals(ranges, dirs, params)
+    else:
+        (nx, ny, nz), valid = _plane_normals(ranges, dirs, params, fp, wanted)
     norm = np.sqrt(nx * nx + ny * ny + nz * nz)
-    valid &= norm > 0
+    some = norm > 0
     sin_phi_edges, theta_edges, pole = _bin_edges(bins)
-    sin_phi = nz / np.where(valid, norm, 1.0)
-    phi_bin = np.searchsorted(sin_phi_edges, sin_phi, side="right")
-    theta_bin = np.searchsorted(theta_edges, _pseudo_angle(-nx, -ny), side="right") % bins
-    phi_bin[~valid] = bins
-    theta_bin[~valid | (np.abs(sin_phi) >= pole)] = bins
+    sin_phi = nz / np.where(some, norm, 1.0)
+    phi = np.searchsorted(sin_phi_edges, sin_phi, side="right")
+    theta = np.searchsorted(theta_edges, _pseudo_angle(-nx, -ny), side="right") % bins
+    phi[~some] = bins
+    theta[~some | (np.abs(sin_phi) >= pole)] = bins
+    phi_bin = np.full(valid.shape, bins, dtype=np.intp)
+    theta_bin = np.full(valid.shape, bins, dtype=np.intp)
+    phi_bin[valid] = phi
+    theta_bin[valid] = theta
     return phi_bin, theta_bin
 
 
@@ -189,21 +360,35 @@ def compute_features(
     """The float32 feature vector of a range image, or of just ``grids`` (grid indices,
     their features concatenated in that order, equal to the full vector's there).
 
-    A subset reads only the grids' pixels and the one-pixel ring around them
+    A subset reads only the grids' pixels and the ring of ``normal_halo_px`` around them
     (``pixels_for_grids``), so the rest of the image may be left at max_range_m.
     """
     layout = feature_layout(scanner_params, feature_params)
     g, bins = layout.grid_px, layout.bins
+    halo = normal_halo_px(feature_params)
     if grids is None:
         image = check_range_image(range_image, scanner_params)
-        padded = np.pad(image, 1, constant_values=scanner_params.max_range_m)
-        dirs = _padded_directions(scanner_params)
-        phi_bin, theta_bin = _normal_bins(padded, dirs, scanner_params, bins)
+        padded = np.pad(image, halo, constant_values=scanner_params.max_range_m)
+        dirs = _padded_directions(scanner_params, halo)
+        phi_bin, theta_bin = _normal_bins(padded, dirs, scanner_params, feature_params)
         per_grid = [_blocks(a, layout) for a in (image, phi_bin, theta_bin)]
+    elif feature_params.normals == "plane":
+        index = check_grid_indices(grids, layout.n_grids)
+        image = check_range_image_shape(range_image, scanner_params).ravel()
+        # One image holding only the pixels read (the rest misses): the plane sums of a
+        # wanted pixel's window read no other pixel, and overlapping windows share work.
+        wanted, read = _grid_masks(index, layout, halo)
+        image = image.reshape(wanted.shape)
+        check_range_values(image[read], scanner_params)
+        canvas = np.where(read, image, scanner_params.max_range_m).astype(np.float64)
+        padded = np.pad(canvas, halo, constant_values=scanner_params.max_range_m)
+        dirs = _padded_directions(scanner_params, halo)
+        phi_bin, theta_bin = _normal_bins(padded, dirs, scanner_params, feature_params, wanted)
+        per_grid = [_blocks(a, layout)[index] for a in (canvas, phi_bin, theta_bin)]
     else:
         index = check_grid_indices(grids, layout.n_grids)
         image = check_range_image_shape(range_image, scanner_params).ravel()
-        every = _all_windows(scanner_params, g)
+        every = _all_windows(scanner_params, g, halo)
         flat = every.flat[index]
         read = image.take(flat)
         try:  # only the pixels read (a frame entry clips to one of them)
@@ -212,36 +397,56 @@ def compute_features(
             check_range_values(image.take(np.unique(flat)), scanner_params)
         windows = read.astype(np.float64)
         windows[every.frame[index]] = scanner_params.max_range_m
-        phi_bin, theta_bin = _normal_bins(windows, every.dirs[:, index], scanner_params, bins)
-        inner = windows[:, 1:-1, 1:-1]
+        phi_bin, theta_bin = _normal_bins(
+            windows, every.dirs[:, index], scanner_params, feature_params
+        )
+        inner = windows[:, halo:-halo, halo:-halo]
         per_grid = [a.reshape(len(index), g * g) for a in (inner, phi_bin, theta_bin)]
     ranges, phi_bin, theta_bin = per_grid
     return _grid_features(np.ascontiguousarray(ranges), phi_bin, theta_bin, bins).ravel()
 
 
+def _grid_masks(index: np.ndarray, layout: FeatureLayout, halo: int):
+    """(rows, cols) masks of the grids' pixels and of those within ``halo`` of them
+    (the pixels ``pixels_for_grids`` lists); ``halo`` < grid_px."""
+    g = layout.grid_px
+    chosen = np.zeros(layout.n_grids, dtype=bool)
+    chosen[index] = True
+    chosen = chosen.reshape(layout.grid_rows, layout.grid_cols)
+    rows, cols = np.arange(layout.grid_rows * g), np.arange(layout.grid_cols * g)
+    own_r, own_c = rows // g, cols // g
+    wanted = chosen[own_r][:, own_c]
+    # A pixel's box of +-halo meets, on each axis, its own grid and those of its two ends.
+    low_r, high_r = np.maximum(rows - halo, 0) // g, np.minimum(rows + halo, rows[-1]) // g
+    low_c, high_c = np.maximum(cols - halo, 0) // g, np.minimum(cols + halo, cols[-1]) // g
+    by_row = chosen[low_r] | chosen[own_r] | chosen[high_r]
+    return wanted, by_row[:, low_c] | by_row[:, own_c] | by_row[:, high_c]
+
+
 class _Windows(NamedTuple):
-    """Where every grid's window (the grid and its one-pixel frame) lies in the image."""
+    """Where every grid's window (the grid and its frame of ``normal_halo_px``) lies in the
+    image."""
 
     flat: np.ndarray
-    """(grids, g + 2, g + 2) flat pixel index of each window entry (clipped at the edges)."""
+    """(grids, g + 2 halo, g + 2 halo) flat pixel index of each window entry (clipped at the edges)."""
     frame: np.ndarray
     """Entries outside the image: read as max_range_m, as the full computation's padding."""
     dirs: np.ndarray
-    """(3, grids, g + 2, g + 2) beam directions of the entries (zero outside the image)."""
+    """(3, grids, g + 2 halo, g + 2 halo) beam directions of the entries (zero outside the image)."""
 
 
 @functools.lru_cache(maxsize=8)
-def _all_windows(params: ScannerParams, g: int) -> _Windows:
+def _all_windows(params: ScannerParams, g: int, halo: int) -> _Windows:
     """Every grid's window, built once: a subset of grids is then a row selection, cheap
     whatever the subset (a decision computes the grids its requests have not yet)."""
     grid_rows, grid_cols = params.rows // g, params.cols // g
     index = np.arange(grid_rows * grid_cols)
-    span = np.arange(-1, g + 1)
+    span = np.arange(-halo, g + halo)
     rows = ((index // grid_cols) * g)[:, None, None] + span[:, None]
     cols = ((index % grid_cols) * g)[:, None, None] + span[None, :]
     frame = (rows < 0) | (rows >= params.rows) | (cols < 0) | (cols >= params.cols)
     flat = np.clip(rows, 0, params.rows - 1) * params.cols + np.clip(cols, 0, params.cols - 1)
-    dirs = _padded_directions(params)[:, rows + 1, cols + 1]
+    dirs = _padded_directions(params, halo)[:, rows + halo, cols + halo]
     windows = _Windows(flat, frame, dirs)
     for array in windows:
         array.setflags(write=False)
@@ -250,7 +455,8 @@ def _all_windows(params: ScannerParams, g: int) -> _Windows:
 
 def pixels_for_grids(grids, scanner_params: ScannerParams, feature_params: FeatureParams):
     """Flat pixel indices that ``compute_features(..., grids=grids)`` reads: the ones to scan."""
-    return pixels_of_grids(grids, scanner_params, feature_params.grid_px, halo_px=NORMAL_HALO_PX)
+    halo = normal_halo_px(feature_params)
+    return pixels_of_grids(grids, scanner_params, feature_params.grid_px, halo_px=halo)
 
 
 def feature_indices_of_grids(grids, scanner_params: ScannerParams, feature_params: FeatureParams):
@@ -316,11 +522,29 @@ def feature_names(scanner_params: ScannerParams, feature_params: FeatureParams) 
     return feature_index_table(scanner_params, feature_params)["name"].tolist()
 
 
+def normal_vectors(range_image, scanner_params: ScannerParams, feature_params: FeatureParams):
+    """(rows, cols, 3) unit normals in the scanner frame, turned toward the scanner, from
+    the estimator of ``feature_params``; NaN where a pixel has none."""
+    image = check_range_image(range_image, scanner_params)
+    halo = normal_halo_px(feature_params)
+    padded = np.pad(image, halo, constant_values=scanner_params.max_range_m)
+    dirs = _padded_directions(scanner_params, halo)
+    if feature_params.normals == "central":
+        normals, valid = _central_normals(padded, dirs, scanner_params)
+    else:
+        normals, valid = _plane_normals(padded, dirs, scanner_params, feature_params)
+    out = np.full((*valid.shape, 3), np.nan)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out[valid] = (normals / np.sqrt((normals * normals).sum(axis=0))).T
+    return out
+
+
 def normal_bin_maps(range_image, scanner_params: ScannerParams, feature_params: FeatureParams):
     """Per-pixel latitude and longitude bins, (rows, cols) each, ``bins`` where a pixel has
     none: the "normals" phase of the paper's Fig. 2, from the same code the features use."""
     image = check_range_image(range_image, scanner_params)
-    padded = np.pad(image, 1, constant_values=scanner_params.max_range_m)
+    halo = normal_halo_px(feature_params)
+    padded = np.pad(image, halo, constant_values=scanner_params.max_range_m)
     return _normal_bins(
-        padded, _padded_directions(scanner_params), scanner_params, feature_params.bins
+        padded, _padded_directions(scanner_params, halo), scanner_params, feature_params
     )

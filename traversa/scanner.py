@@ -255,7 +255,6 @@ def check_range_values(image: np.ndarray, params: ScannerParams) -> None:
     ):
         if count:
             raise ValueError(f"range image has {count} {what}")
-    return image
 
 
 def scan_points(range_image, params: ScannerParams) -> np.ndarray:

@@ -145,18 +145,30 @@ def placement_rng(seed: int, world: str, placement_index: int, repeat: int):
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
 
 
-def run_placement(
+@dataclass
+class Observation:
+    """One placement as the robot met it: the scan, and what each action really did."""
+
+    image: np.ndarray
+    outcomes: list[ActionOutcome]
+    scan_objects: list[ObjectSpec]
+    tilt_deg: tuple[float, float]
+    run_objects: list[list[ObjectSpec]]
+
+    @property
+    def truth(self) -> np.ndarray:
+        return np.array([o.success for o in self.outcomes])
+
+
+def observe_placement(
     world: World,
     params: Params,
-    model_set: ModelSet,
     placement: Placement,
     profile: RealityParams,
     rng: np.random.Generator,
-    world_name: str = "reality",
-    repeat: int = 0,
     record_every: int = 0,
-) -> PlacementResult:
-    """Scan once and predict every action, then run every action from a fresh start.
+) -> Observation:
+    """Scan once, then run every action from a fresh start.
 
     The object's mass and friction are drawn once (the same physical object throughout);
     the robot's pose error is drawn for the scan and again for each action's run, as a
@@ -168,24 +180,39 @@ def run_placement(
     world.reset(scan_objects)
     tilt = reality.draw_tilt(profile, rng)
     image = reality.scan(world, params.scanner, profile, rng, tilt_deg=tilt)
-    vector = compute_features(image, params.scanner, params.features)
-    decisions = model_set.decisions(vector[None, :])[0]
     outcomes, run_objects = [], []
     for action in actions:
         run = reality.displace(objects, reality.draw_pose_error(profile, rng))
         world.reset(run)
         outcomes.append(world.run_action(action, params.actions.success_fraction, record_every))
         run_objects.append(run)
+    return Observation(image, outcomes, scan_objects, tilt, run_objects)
+
+
+def run_placement(
+    world: World,
+    params: Params,
+    model_set: ModelSet,
+    placement: Placement,
+    profile: RealityParams,
+    rng: np.random.Generator,
+    world_name: str = "reality",
+    repeat: int = 0,
+    record_every: int = 0,
+) -> PlacementResult:
+    """Observe the placement (``observe_placement``) and predict every action from its scan."""
+    seen = observe_placement(world, params, placement, profile, rng, record_every)
+    vector = compute_features(seen.image, params.scanner, params.features)
     return PlacementResult(
         placement=placement,
         world=world_name,
         repeat=repeat,
-        image=image,
-        decisions=decisions,
-        outcomes=outcomes,
-        scan_objects=scan_objects,
-        tilt_deg=tilt,
-        run_objects=run_objects,
+        image=seen.image,
+        decisions=model_set.decisions(vector[None, :])[0],
+        outcomes=seen.outcomes,
+        scan_objects=seen.scan_objects,
+        tilt_deg=seen.tilt_deg,
+        run_objects=seen.run_objects,
     )
 
 
