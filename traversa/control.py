@@ -161,7 +161,6 @@ class DecisionSweep:
         self._flat = self.image.reshape(-1)
         self._cast = np.zeros(rows * cols, dtype=bool)
         layout = feature_layout(scanner_params, feature_params)
-        self._per_grid = layout.per_grid
         self.features = np.zeros(layout.n_features, dtype=np.float32)
         """The full feature vector, valid at the grids computed so far."""
         self._computed = np.zeros(layout.n_grids, dtype=bool)
@@ -188,7 +187,7 @@ class DecisionSweep:
         new = grids[~self._computed[grids]]
         if new.size:
             values = compute_features(self.image, self.scanner_params, self.feature_params, new)
-            at = (new[:, None] * self._per_grid + np.arange(self._per_grid)).ravel()
+            at = feature_indices_of_grids(new, self.scanner_params, self.feature_params)
             self.features[at] = values
             self._computed[new] = True
         self.features_s += time.perf_counter() - start
