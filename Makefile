@@ -27,6 +27,7 @@ reproduce: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_episodes.py
+	$(BIN)/python benchmarks/bench_features.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check traversa tests benchmarks
