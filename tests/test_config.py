@@ -46,10 +46,6 @@ def test_missing_keys_take_defaults(tmp_path):
             "features:\n  normal_max_px: 11\n",
             "features.normal_max_px: 11: a grid's plane windows must reach less than a grid",
         ),
-        (
-            "features:\n  normal_max_px: 10\nscanner:\n  max_range_m: 12\n",
-            "features.normal_max_px: 10 is too wide for scanner.max_range_m 12.0",
-        ),
         ("scanner: {rows: 360\n", "not valid YAML"),
     ],
 )

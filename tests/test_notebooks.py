@@ -33,6 +33,22 @@ def workspace(tmp_path_factory, tiny_params):
     return root
 
 
+def result_beside_the_paper(executed) -> str:
+    """The markdown output of an executed notebook's last cell: its verdicts table."""
+    cell = json.loads(Path(executed).read_text())["cells"][-1]
+    texts = [
+        "".join(o["data"]["text/markdown"])
+        for o in cell.get("outputs", [])
+        if "text/markdown" in o.get("data", {})
+    ]
+    assert texts, "the last cell shows no markdown"
+    text = texts[0]
+    assert text.startswith("| claim (paper) | paper | here | verdict |")
+    verdicts = [line.split(" | ")[-1] for line in text.splitlines()[2:]]
+    assert verdicts and all(v.startswith(("holds", "fails", "distances")) for v in verdicts)
+    return text
+
+
 def execute(name, root, **parameters):
     out = root / "reports" / name
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -59,10 +75,14 @@ def test_01_perception(workspace):
 
 
 def test_02_learning(workspace):
-    execute("02_learning.ipynb", workspace)
+    executed = execute("02_learning.ipynb", workspace)
+    verdict = result_beside_the_paper(executed)
+    assert verdict.count("\n") >= 3
     reports = workspace / "reports"
     metrics = json.loads((reports / "metrics" / "learning.json").read_text())
     assert [a["action"] for a in metrics["actions"]][:3] == ["forward", "left_20", "right_20"]
+    best = max(a["test_accuracy"] for a in metrics["actions"])
+    assert f"{100 * best:.1f}%" in verdict  # written from the metrics, not typed
     for action in metrics["actions"]:
         assert 0.0 <= action["test_accuracy"] <= 1.0
         assert set(action["spread"]["test_accuracy"]) == {"mean", "std"}
@@ -77,7 +97,9 @@ def test_02_learning(workspace):
 
 
 def test_03_relevant_grids(workspace):
-    execute("03_relevant_grids.ipynb", workspace)
+    executed = execute("03_relevant_grids.ipynb", workspace)
+    verdict = result_beside_the_paper(executed)
+    assert verdict.count("\n") >= 3
     reports = workspace / "reports"
     metrics = json.loads((reports / "metrics" / "relevant_grids.json").read_text())
     assert len(metrics["actions"]) == 7
@@ -88,7 +110,9 @@ def test_05_generalization(workspace, tiny_params):
     from traversa.single_object import generate_all
 
     generate_all(tiny_params, root=workspace, progress=False)
-    execute("05_generalization.ipynb", workspace)
+    executed = execute("05_generalization.ipynb", workspace)
+    verdict = result_beside_the_paper(executed)
+    assert verdict.count("\n") >= 3
     reports = workspace / "reports"
     table = (reports / "table1.csv").read_text().splitlines()
     assert table[0] == "case,trained_on,box,sphere,cylinder_upright,cylinder_lying"
@@ -101,9 +125,13 @@ def test_05_generalization(workspace, tiny_params):
 
 
 def test_06_sim_to_real(workspace):
-    execute("06_sim_to_real.ipynb", workspace)
+    executed = execute("06_sim_to_real.ipynb", workspace)
+    verdict = result_beside_the_paper(executed)
+    assert verdict.count("\n") >= 3
     reports = workspace / "reports"
     metrics = json.loads((reports / "metrics" / "sim_to_real.json").read_text())
+    assert f"{100 * metrics['fig6']['reality']['accuracy']:.1f}%" in verdict
+    assert 0.0 <= metrics["fig6"]["reality"]["majority"] <= 1.0
     assert metrics["recording_replays_experiment"] is True
     for group in ("fig6", "office"):
         for world in ("training", "reality"):
@@ -131,7 +159,9 @@ def test_06_sim_to_real(workspace):
 
 
 def test_04_wandering(workspace):
-    execute("04_wandering.ipynb", workspace)
+    executed = execute("04_wandering.ipynb", workspace)
+    verdict = result_beside_the_paper(executed)
+    assert verdict.count("\n") >= 3
     reports = workspace / "reports"
     metrics = json.loads((reports / "metrics" / "wandering.json").read_text())
     assert list(metrics["controllers"]) == ["affordance", "oracle", "obstacle_avoidance", "random"]

@@ -662,12 +662,6 @@ class Params:
             f"{k}: a grid's plane windows must reach less than a grid beyond it"
             f" (normal_max_px + 1 < grid_px = {g})",
         )
-        _check(  # the plane fit's int32 moment sums (traversa.features) must not overflow
-            (2 * k + 1) * k * (k + 1) * img.max_range_m < 2**31 * 1e-5,
-            "features.normal_max_px",
-            f"{k} is too wide for scanner.max_range_m {img.max_range_m}: the int32 plane sums"
-            " would overflow",
-        )
         _check(
             min(self.scene_sweep.distance_max_m) > self.scenes.distance_min_m,
             "scene_sweep.distance_max_m",

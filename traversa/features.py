@@ -19,10 +19,11 @@ Conventions, in the scanner frame (x forward, y left, z up; see ``traversa.scann
   over as many centimetres as far ones. The window shrinks until it holds no miss and no
   pixel on a depth jump (two 4-neighbouring hits whose ranges differ by more than
   max(depth_jump * nearer range, depth_jump_min_m)); a pixel on a jump, or with a miss
-  within one pixel, has no normal, so no normal straddles a silhouette. Sums run on
-  points rounded to 10 um in int32 (exact modulo 2**32, and each window's sums stay
-  below 2**31), so they are exact integers, the same whatever part of the image is
-  read: the halo of a subset is normal_max_px + 1.
+  within one pixel, has no normal, so no normal straddles a silhouette. The sums come
+  from integral images of the points rounded to 10 um: exact integers, the same whatever
+  part of the image is read, so a subset's halo is normal_max_px + 1. The pass over the
+  pixels is compiled (``traversa.plane_fit``, numba): a window's shrinking and sums are
+  a loop per pixel, which numpy can only do as many passes over the whole image.
 
   ``central``: the cross product of the central differences of the pixel's 3-D points
   along the row and along the column (1-pixel support). It is undefined where the pixel
@@ -59,6 +60,7 @@ from typing import NamedTuple
 import numpy as np
 import pandas as pd
 
+from traversa import plane_fit
 from traversa.config import FeatureParams, ScannerParams
 from traversa.scanner import (
     check_grid_indices,
@@ -176,144 +178,74 @@ def _central_normals(ranges: np.ndarray, dirs: np.ndarray, params: ScannerParams
     return np.stack([nx[valid], ny[valid], nz[valid]]), valid
 
 
-def _depth_edges(ranges: np.ndarray, hit: np.ndarray, fp: FeatureParams) -> np.ndarray:
-    """(n, R, C) pixels that are a miss, or a hit on a depth jump to a 4-neighbouring hit."""
-    edge = ~hit
-    for axis in (1, 2):
-        first = [slice(None)] * 3
-        second = [slice(None)] * 3
-        first[axis], second[axis] = slice(None, -1), slice(1, None)
-        first, second = tuple(first), tuple(second)
-        a, b = ranges[first], ranges[second]
-        limit = np.minimum(a, b)
-        limit *= fp.depth_jump
-        np.maximum(limit, fp.depth_jump_min_m, out=limit)
-        jump = np.abs(a - b) > limit
-        jump &= hit[first]
-        jump &= hit[second]
-        edge[first] |= jump
-        edge[second] |= jump
-    return edge
+@functools.lru_cache(maxsize=8)
+def _padded_directions_last(params: ScannerParams, halo: int) -> np.ndarray:
+    """``_padded_directions`` as (rows + 2 halo, cols + 2 halo, 3), for the compiled fit."""
+    last = np.ascontiguousarray(np.moveaxis(_padded_directions(params, halo), 0, -1))
+    last.setflags(write=False)
+    return last
 
 
-def _box_sums(table: np.ndarray, base, i, j, h, stride: int) -> np.ndarray:
-    """Sums over the boxes [i - h, i + h] x [j - h, j + h] from a flattened inclusive
-    integral image (``stride`` = its row length, ``base`` = each window's offset in it);
-    every box lies at least one pixel inside the image."""
-    top = base + (i - h - 1) * stride
-    bottom = base + (i + h) * stride
-    lo, hi = j - h - 1, j + h
-    take = functools.partial(np.take, table, axis=0)
-    return take(bottom + hi) - take(top + hi) - take(bottom + lo) + take(top + lo)
-
-
-def _integral(channels: np.ndarray) -> np.ndarray:
-    """The inclusive integral image of (n, R, C, ...) int32 channels, in place: exact
-    modulo 2**32, so every box sum that fits int32 comes out exact."""
-    np.cumsum(channels, axis=1, dtype=np.int32, out=channels)
-    np.cumsum(channels, axis=2, dtype=np.int32, out=channels)
-    return channels
-
-
-def _plane_normals(
-    ranges: np.ndarray,
-    dirs: np.ndarray,
-    params: ScannerParams,
-    fp: FeatureParams,
-    wanted: np.ndarray | None = None,
+def _plane_bins(
+    ranges: np.ndarray, params: ScannerParams, fp: FeatureParams, wanted: np.ndarray | None = None
 ):
-    """(normals (3, m), valid) inside a window padded by ``normal_halo_px``: the
-    least-squares tangents of each pixel's edge-free window (module docstring).
-
-    ``ranges`` is (..., R, C), ``dirs`` (3, ..., R, C); ``wanted`` (..., R - 2 halo,
-    C - 2 halo), if given, limits the pixels that get a normal. Sums come from integral
-    images of exact integers, so a pixel's normal depends only on the pixels within its
-    window: the rest of the image may hold anything.
-    """
+    """(phi_bin, theta_bin, unit normals) inside the whole image padded by
+    ``normal_halo_px``: the least-squares tangents of each pixel's edge-free window (module
+    docstring), compiled in ``traversa.plane_fit``, on the rows and columns around the
+    (``wanted``) hits. A pixel's bins depend only on the pixels within its window."""
     halo = normal_halo_px(fp)
-    lead, (rows, cols) = ranges.shape[:-2], ranges.shape[-2:]
-    valid = np.zeros((ranges.size // (rows * cols), rows, cols), dtype=bool)
-    inside = (slice(None), slice(halo, rows - halo), slice(halo, cols - halo))
-    hit = ~miss_mask(ranges.reshape(valid.shape), params)
-    # Work on the rows and columns that hold inner (wanted) hits, and the halo around them.
-    near = hit[inside] if wanted is None else hit[inside] & wanted.reshape(hit[inside].shape)
-    hit_rows = np.flatnonzero(near.any(axis=(0, 2)))
-    hit_cols = np.flatnonzero(near.any(axis=(0, 1)))
+    rows, cols = ranges.shape
+    inner = (rows - 2 * halo, cols - 2 * halo)
+    phi_bin = np.full(inner, fp.bins, dtype=np.intp)
+    theta_bin = np.full(inner, fp.bins, dtype=np.intp)
+    normals = np.full((*inner, 3), np.nan)
+    hit = ~miss_mask(ranges, params)
+    near = hit[halo:-halo, halo:-halo]
+    if wanted is not None:
+        near = near & wanted
+    hit_rows = np.flatnonzero(near.any(axis=1))
+    hit_cols = np.flatnonzero(near.any(axis=0))
     if len(hit_rows) == 0:
-        return np.zeros((3, 0)), valid[inside].reshape(*lead, rows - 2 * halo, cols - 2 * halo)
-    crop = (
-        slice(None),
-        slice(hit_rows[0], hit_rows[-1] + 2 * halo + 1),
-        slice(hit_cols[0], hit_cols[-1] + 2 * halo + 1),
+        return phi_bin, theta_bin, normals
+    (r0, r1), (c0, c1) = (hit_rows[[0, -1]] + [0, 1]), (hit_cols[[0, -1]] + [0, 1])
+    crop = (slice(r0, r1 + 2 * halo), slice(c0, c1 + 2 * halo))
+    todo = np.zeros((r1 - r0 + 2 * halo, c1 - c0 + 2 * halo), dtype=bool)
+    todo[halo:-halo, halo:-halo] = near[r0:r1, c0:c1]
+    sin_phi_edges, theta_edges, pole = _bin_edges(fp.bins)
+    phi, theta, unit = plane_fit.window_bins(
+        np.ascontiguousarray(ranges[crop], dtype=np.float64),
+        np.ascontiguousarray(hit[crop]),
+        todo,
+        np.ascontiguousarray(_padded_directions_last(params, halo)[crop]),
+        halo,
+        fp.normal_support_m,
+        math.radians(params.fan_deg / params.cols),
+        fp.normal_max_px,
+        fp.depth_jump,
+        fp.depth_jump_min_m,
+        1.0 / _POINT_STEP_M,
+        sin_phi_edges,
+        theta_edges,
+        pole,
+        fp.bins,
     )
-    r = ranges.reshape(valid.shape)[crop]
-    n_win, height, width = r.shape
-    edge = _depth_edges(r, hit[crop], fp)
-    inner = np.zeros(r.shape, dtype=bool)
-    inner[:, halo : height - halo, halo : width - halo] = near[
-        :, hit_rows[0] : hit_rows[-1] + 1, hit_cols[0] : hit_cols[-1] + 1
-    ]
-    todo = np.flatnonzero(inner & ~edge)  # flat over the cropped (n_win, height, width)
-    pixel_rad = math.radians(params.fan_deg / params.cols)
-    support_px = np.floor(fp.normal_support_m / (r.ravel()[todo] * pixel_rad))
-    half = np.clip(support_px, 1, fp.normal_max_px).astype(np.intp)
-    win, rc = np.divmod(todo, height * width)
-    i, j = np.divmod(rc, width)
-    base = win * (height * width)
-
-    # Shrink each window until it holds no edge pixel (then it lies on one surface).
-    edges = _integral(edge.astype(np.int32)).ravel()
-    left = np.arange(len(todo))
-    while len(left):
-        count = _box_sums(edges, base[left], i[left], j[left], half[left], width)
-        left = left[count > 0]
-        half[left] -= 1
-        left = left[half[left] >= 1]
-    found = half >= 1
-    todo, half, base, i, j = todo[found], half[found], base[found], i[found], j[found]
-
-    # Channels: the points rounded to integers q, q times the column, q times the row.
-    d = np.moveaxis(dirs.reshape(3, *valid.shape), 0, -1)[crop]
-    points = r[..., None] * d
-    q = np.rint(points * (1.0 / _POINT_STEP_M)).astype(np.int32)
-    col = np.arange(width, dtype=np.int32)[:, None]
-    row = np.arange(height, dtype=np.int32)[:, None, None]
-    moments = _integral(np.concatenate([q, q * col, q * row], axis=-1)).reshape(-1, 9)
-    box = _box_sums(moments, base, i, j, half, width)
-    # In int32, as the sums: the moments wrap modulo 2**32, their differences come out exact.
-    j32, i32 = j.astype(np.int32)[:, None], i.astype(np.int32)[:, None]
-    along_col = (box[:, 3:6] - j32 * box[:, 0:3]).astype(np.float64)
-    along_row = (box[:, 6:9] - i32 * box[:, 0:3]).astype(np.float64)
-    cx, cy, cz = along_col.T
-    rx, ry, rz = along_row.T
-    n = np.stack([cy * rz - cz * ry, cz * rx - cx * rz, cx * ry - cy * rx])
-    away = (n * points.reshape(-1, 3)[todo].T).sum(axis=0) > 0
-    np.negative(n, out=n, where=away)
-    found = np.zeros(r.shape, dtype=bool)
-    found.ravel()[todo] = True
-    valid[crop] = found
-    return n, valid[inside].reshape(*lead, rows - 2 * halo, cols - 2 * halo)
+    inside = (slice(halo, -halo), slice(halo, -halo))
+    phi_bin[r0:r1, c0:c1] = phi[inside]
+    theta_bin[r0:r1, c0:c1] = theta[inside]
+    normals[r0:r1, c0:c1] = unit[inside]
+    return phi_bin, theta_bin, normals
 
 
-def _normal_bins(
-    ranges: np.ndarray,
-    dirs: np.ndarray,
-    params: ScannerParams,
-    fp: FeatureParams,
-    wanted: np.ndarray | None = None,
-):
-    """Latitude and longitude bin (``bins`` = none) of each pixel inside a padded window.
+def _normal_bins(ranges: np.ndarray, dirs: np.ndarray, params: ScannerParams, fp: FeatureParams):
+    """Latitude and longitude bin (``bins`` = none) of each pixel inside a padded window,
+    for the central differences (the plane fit: ``_plane_bins``).
 
-    ``ranges`` is (..., h + 2 halo, w + 2 halo) with misses in the frame (``normal_halo_px``),
-    ``dirs`` (3, ...) alike; returns two (..., h, w) int arrays. A pixel's bins depend only
-    on the pixels within the halo of it, so any window gives a pixel the same bins.
-    ``wanted`` ("plane" only) limits the pixels binned; the others get none.
+    ``ranges`` is (..., h + 2, w + 2) with misses in the frame, ``dirs`` (3, ...) alike;
+    returns two (..., h, w) int arrays. Elementwise only, so any window gives a pixel the
+    same bins.
     """
     bins = fp.bins
-    if fp.normals == "central":
-        (nx, ny, nz), valid = _central_normals(ranges, dirs, params)
-    else:
-        (nx, ny, nz), valid = _plane_normals(ranges, dirs, params, fp, wanted)
+    (nx, ny, nz), valid = _central_normals(ranges, dirs, params)
     norm = np.sqrt(nx * nx + ny * ny + nz * nz)
     some = norm > 0
     sin_phi_edges, theta_edges, pole = _bin_edges(bins)
@@ -327,6 +259,15 @@ def _normal_bins(
     phi_bin[valid] = phi
     theta_bin[valid] = theta
     return phi_bin, theta_bin
+
+
+def _image_bins(image: np.ndarray, params: ScannerParams, fp: FeatureParams, wanted=None):
+    """The normal bins of a whole (rows, cols) image, misses framing it."""
+    halo = normal_halo_px(fp)
+    padded = np.pad(image, halo, constant_values=params.max_range_m)
+    if fp.normals == "plane":
+        return _plane_bins(padded, params, fp, wanted)[:2]
+    return _normal_bins(padded, _padded_directions(params, halo), params, fp)
 
 
 def _blocks(pixels: np.ndarray, layout: FeatureLayout) -> np.ndarray:
@@ -368,9 +309,7 @@ def compute_features(
     halo = normal_halo_px(feature_params)
     if grids is None:
         image = check_range_image(range_image, scanner_params)
-        padded = np.pad(image, halo, constant_values=scanner_params.max_range_m)
-        dirs = _padded_directions(scanner_params, halo)
-        phi_bin, theta_bin = _normal_bins(padded, dirs, scanner_params, feature_params)
+        phi_bin, theta_bin = _image_bins(image, scanner_params, feature_params)
         per_grid = [_blocks(a, layout) for a in (image, phi_bin, theta_bin)]
     elif feature_params.normals == "plane":
         index = check_grid_indices(grids, layout.n_grids)
@@ -381,9 +320,7 @@ def compute_features(
         image = image.reshape(wanted.shape)
         check_range_values(image[read], scanner_params)
         canvas = np.where(read, image, scanner_params.max_range_m).astype(np.float64)
-        padded = np.pad(canvas, halo, constant_values=scanner_params.max_range_m)
-        dirs = _padded_directions(scanner_params, halo)
-        phi_bin, theta_bin = _normal_bins(padded, dirs, scanner_params, feature_params, wanted)
+        phi_bin, theta_bin = _image_bins(canvas, scanner_params, feature_params, wanted)
         per_grid = [_blocks(a, layout)[index] for a in (canvas, phi_bin, theta_bin)]
     else:
         index = check_grid_indices(grids, layout.n_grids)
@@ -528,11 +465,11 @@ def normal_vectors(range_image, scanner_params: ScannerParams, feature_params: F
     image = check_range_image(range_image, scanner_params)
     halo = normal_halo_px(feature_params)
     padded = np.pad(image, halo, constant_values=scanner_params.max_range_m)
-    dirs = _padded_directions(scanner_params, halo)
-    if feature_params.normals == "central":
-        normals, valid = _central_normals(padded, dirs, scanner_params)
-    else:
-        normals, valid = _plane_normals(padded, dirs, scanner_params, feature_params)
+    if feature_params.normals == "plane":
+        return _plane_bins(padded, scanner_params, feature_params)[2]
+    normals, valid = _central_normals(
+        padded, _padded_directions(scanner_params, halo), scanner_params
+    )
     out = np.full((*valid.shape, 3), np.nan)
     with np.errstate(invalid="ignore", divide="ignore"):
         out[valid] = (normals / np.sqrt((normals * normals).sum(axis=0))).T
@@ -543,8 +480,4 @@ def normal_bin_maps(range_image, scanner_params: ScannerParams, feature_params: 
     """Per-pixel latitude and longitude bins, (rows, cols) each, ``bins`` where a pixel has
     none: the "normals" phase of the paper's Fig. 2, from the same code the features use."""
     image = check_range_image(range_image, scanner_params)
-    halo = normal_halo_px(feature_params)
-    padded = np.pad(image, halo, constant_values=scanner_params.max_range_m)
-    return _normal_bins(
-        padded, _padded_directions(scanner_params, halo), scanner_params, feature_params
-    )
+    return _image_bins(image, scanner_params, feature_params)
