@@ -11,10 +11,11 @@ import pytest
 
 from traversa import episodes, features, scanner
 from traversa.cli import main
+from traversa.cloud_formats import read_point_cloud, write_pcd, write_ply
 from traversa.config import Params, ScannerParams
 from traversa.inputs import InputError, range_image_of
 from traversa.models import AffordanceModel, ModelSet, params_fingerprint, save_models
-from traversa.pointcloud import project_points, read_point_cloud, write_pcd, write_ply
+from traversa.pointcloud import project_points
 from traversa.scene import ObjectSpec
 
 
@@ -273,23 +274,23 @@ def nan_ply(path):
 
 
 BAD_FILES = [
-    ("trunc.ply", truncated_ply, "truncated: 3 vertices need 72 bytes of data, the file has 67"),
-    ("short.ply", lambda p: write_ply(p, POINTS, binary=False) or p.write_bytes(p.read_bytes()[:-20]), "truncated: 2 vertex lines, expected 3"),
-    ("gap.ply", ascii_ply_missing_value, "vertex line 1 has 2 values, expected 3"),
+    ("trunc.ply", truncated_ply, "bad PLY file: element 'vertex': row 2: property 'z': early end-of-file"),
+    ("short.ply", lambda p: write_ply(p, POINTS, binary=False) or p.write_bytes(p.read_bytes()[:-20]), "row 1: property 'z': early end-of-line"),
+    ("gap.ply", ascii_ply_missing_value, "row 0: property 'z': early end-of-line"),
     ("nan.ply", nan_ply, "1 of 4 points have NaN or infinite coordinates"),
     ("nan.pcd", lambda p: write_pcd(p, [[1.0, np.nan, 0.0]], binary=False), "1 of 1 points have NaN"),
     ("nan.npy", lambda p: np.save(p, np.array([[1.0, 0.0, np.inf]])), "1 of 1 points have NaN or infinite"),
     ("noz.pcd", lambda p: p.write_bytes(pcd_bytes("x y", "4 4", "F F", "1 1", 1, "ascii", b"1 2\n")), "no PCD field z"),
-    ("zip.pcd", lambda p: p.write_bytes(pcd_bytes("x y z", "4 4 4", "F F F", "1 1 1", 1, "binary_compressed", b"\0" * 20)), "binary_compressed is not supported"),
+    ("zip.pcd", lambda p: p.write_bytes(pcd_bytes("x y z", "4 4 4", "F F F", "1 1 1", 1, "binary_compressed", b"\0" * 20)), "binary_compressed holds 0 bytes, the header's fields and POINTS make 12"),
     ("trunc.pcd", lambda p: write_pcd(p, POINTS) or p.write_bytes(p.read_bytes()[:-1]), "truncated: 3 points need 72 bytes"),
     ("count.pcd", lambda p: p.write_bytes(pcd_bytes("x y z", "4 4 4", "F F F", "1 1 1", 2, "ascii", b"1 2 3\n", width=1)), "WIDTH x HEIGHT = 1 but POINTS = 2"),
     ("type.pcd", lambda p: p.write_bytes(pcd_bytes("x y z", "4 4 2", "F F F", "1 1 1", 1, "ascii", b"1 2 3\n")), "field 'z' has unknown TYPE F SIZE 2"),
     ("nodata.pcd", lambda p: p.write_bytes(b"VERSION 0.7\nFIELDS x y z\n"), "no DATA line"),
-    ("list.ply", lambda p: p.write_bytes(ply_header("ascii", "property float x\nproperty float y\nproperty float z\nproperty list uchar int n\n", 1) + b"1 2 3 0\n"), "vertex property 'n' is a list"),
-    ("face.ply", lambda p: p.write_bytes(b"ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int v\nelement vertex 0\nproperty float x\nend_header\n"), "first PLY element must be 'vertex', got 'face'"),
+    ("list.ply", lambda p: p.write_bytes(ply_header("ascii", "property list uchar float x\nproperty float y\nproperty float z\n", 1) + b"1 1 2 3\n"), "vertex property 'x' is a list"),
+    ("face.ply", lambda p: p.write_bytes(b"ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int v\nelement vertex 0\nproperty float x\nend_header\n"), "no PLY vertex property y z"),
     ("noz.ply", lambda p: p.write_bytes(ply_header("ascii", "property float x\nproperty float y\n", 1) + b"1 2\n"), "no PLY vertex property z"),
-    ("fmt.ply", lambda p: p.write_bytes(ply_header("binary_middle_endian", "property float x\n", 0)), "unknown PLY format 'binary_middle_endian'"),
-    ("header.ply", lambda p: p.write_bytes(b"ply\nformat ascii 1.0\nelement vertex 1\n"), "no end_header line"),
+    ("fmt.ply", lambda p: p.write_bytes(ply_header("binary_middle_endian", "property float x\n", 0)), "don't understand format 'binary_middle_endian'"),
+    ("header.ply", lambda p: p.write_bytes(b"ply\nformat ascii 1.0\nelement vertex 1\n"), "bad PLY file: line 4: early end-of-file"),
     ("notply.ply", lambda p: p.write_bytes(b"\x89PNG\r\n"), "not a PLY file"),
     ("bin.pcd", lambda p: p.write_bytes(b"\xff\xfe\x00garbage\n" * 3), "not a PCD file"),
     ("wide.npy", lambda p: np.save(p, np.zeros((5, 2))), "has shape (5, 2), expected (360, 360), or an (N, 3) point cloud"),

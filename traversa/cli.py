@@ -197,26 +197,60 @@ def _cmd_study(args) -> int:
 
 def _cmd_predict(args) -> int:
     from traversa import features
-    from traversa.inputs import range_image_of
+    from traversa.inputs import read_input
+    from traversa.levelling import ScannerPose
     from traversa.models import load_models
 
     params = _params(args.params)
     models = load_models(args.models or params.learning.models_path, params)
-    image = range_image_of(args.input, params)
-    vector = features.compute_features(image, params.scanner, params.features)
+    pose = None
+    if any(v is not None for v in (args.scanner_height, args.scanner_pitch, args.scanner_roll)):
+        pose = ScannerPose(
+            height_m=params.robot.scanner_height_m
+            if args.scanner_height is None
+            else args.scanner_height,
+            pitch_deg=args.scanner_pitch or 0.0,
+            roll_deg=args.scanner_roll or 0.0,
+        )
+    given = read_input(args.input, params, pose=pose, level=args.level)
+    vector = features.compute_features(given.image, params.scanner, params.features)
     predictions = models.predict(vector)
     rows = [
         {"name": name, "afforded": afforded, "decision": round(value, 6)}
         for name, (afforded, value) in predictions.items()
     ]
+    _report_cloud(args.input, given, fitted=args.level)
     if args.json:
-        print(json.dumps({"actions": rows}, indent=2))
+        out = {"actions": rows}
+        if given.coverage is not None:
+            out["coverage"] = given.coverage.to_dict()
+        if given.pose is not None:
+            out["pose"] = {**given.pose.to_dict(), "fitted": args.level}
+        print(json.dumps(out, indent=2))
     else:
         print(f"{'action':<10} {'prediction':<14} {'SVM decision':>12}")
         for row in rows:
             verdict = "afforded" if row["afforded"] else "not afforded"
             print(f"{row['name']:<10} {verdict:<14} {row['decision']:>12.3f}")
     return 0
+
+
+def _report_cloud(path, given, fitted: bool) -> None:
+    """How a point cloud became the image, on stderr: the fitted pose, the coverage."""
+    if given.pose is not None and fitted:
+        p = given.pose
+        print(
+            f"{path}: levelled by the floor: scanner {p.height_m:.3f} m above it,"
+            f" pitch {p.pitch_deg:+.2f} deg, roll {p.roll_deg:+.2f} deg",
+            file=sys.stderr,
+        )
+    if given.coverage is not None:
+        c = given.coverage
+        print(
+            f"{path}: {c.sampled_share:.1%} of pixels hold a point, {c.filled_share:.1%} after"
+            f" filling gaps; {c.empty_pixels} pixels empty, read as misses",
+            file=sys.stderr,
+        )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -294,16 +328,55 @@ def build_parser() -> argparse.ArgumentParser:
     study.set_defaults(func=_cmd_study)
 
     predict = sub.add_parser(
-        "predict", help="predict each action's affordance from a scene, range image or point cloud"
+        "predict",
+        help="predict each action's affordance from a scene, range image or point cloud",
+        description="Per action: afforded or not, and the SVM decision value. A point cloud"
+        " (.ply, .pcd ascii/binary/binary_compressed, uos .3d, or .npy N x 3) is moved into"
+        " the model's scanner frame (level, the floor robot.scanner_height_m below) from"
+        " --scanner-height/--scanner-pitch/--scanner-roll or, with --level, from the floor"
+        " it sees; readings at zero or beyond max range and points on the robot's own body"
+        " are dropped; it is projected into the range image (nearest point per pixel) and"
+        " each pixel without a point between two points of one surface, one pixel away,"
+        " gets their mean range; pixels still empty read as misses. The coverage (and a"
+        " fitted pose) is printed on stderr and in --json.",
     )
     predict.add_argument(
         "input",
-        help="scene .json, range image .npy (rows x cols, metres), or point cloud .ply, .pcd"
-        " or .npy (N x 3, scanner frame: x forward, y left, z up, metres)",
+        help="scene .json, range image .npy (rows x cols, metres), or point cloud .ply, .pcd,"
+        " .npy (N x 3, scanner frame: x forward, y left, z up, metres) or uos .3d (3DTK:"
+        " x right, y up, z forward, centimetres)",
     )
     predict.add_argument("--params", default=None, help=PARAMS_HELP)
     predict.add_argument(
         "--models", default=None, help="model file (default: learning.models_path)"
+    )
+    predict.add_argument(
+        "--scanner-height",
+        type=float,
+        default=None,
+        metavar="M",
+        help="the cloud's scanner: optical centre's height above the floor, metres"
+        " (default: robot.scanner_height_m)",
+    )
+    predict.add_argument(
+        "--scanner-pitch",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="the cloud's scanner: pitch, degrees, + looks down (default: 0)",
+    )
+    predict.add_argument(
+        "--scanner-roll",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="the cloud's scanner: roll, degrees, + tips its left end up (default: 0)",
+    )
+    predict.add_argument(
+        "--level",
+        action="store_true",
+        help="fit the floor (RANSAC, then least squares) to find the cloud's scanner height"
+        " and tilt; fails if no floor is in view",
     )
     predict.add_argument("--json", action="store_true", help="print JSON")
     predict.set_defaults(func=_cmd_predict)
@@ -315,6 +388,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if getattr(args, "workers", None) is not None and args.workers < 1:
         parser.error("--workers must be >= 1")
+    if getattr(args, "level", False) and any(
+        getattr(args, name) is not None
+        for name in ("scanner_height", "scanner_pitch", "scanner_roll")
+    ):
+        parser.error("--level fits the scanner's height and tilt; give either it or --scanner-*")
     try:
         return args.func(args)
     except (ConfigError, SceneError, DatasetError, InputError, ModelError) as exc:

@@ -1,19 +1,23 @@
 """What a user hands to ``traversa predict``, turned into the scanner's range image.
 
 A scene file is simulated and scanned; a ``.npy`` range image is checked against the
-scanner's geometry; a point cloud (``.ply``, ``.pcd``, or an (N, 3) ``.npy``) is projected
-into it. Every problem is an :class:`InputError` naming the file.
+scanner's geometry; a point cloud (``.ply``, ``.pcd``, uos ``.3d``, or an (N, 3) ``.npy``)
+is moved into the model's scanner frame and projected into it, its gaps filled. Every
+problem is an :class:`InputError` naming the file.
 """
 
 from __future__ import annotations
 
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from traversa import scanner
+from traversa import levelling, pointcloud, scanner
 from traversa.config import Params
+from traversa.levelling import ScannerPose
+from traversa.pointcloud import Coverage
 
 
 class InputError(ValueError):
@@ -62,25 +66,70 @@ def scan_scene_file(path: str | Path, params: Params) -> np.ndarray:
     return image
 
 
-def range_image_of(path: str | Path, params: Params) -> np.ndarray:
+@dataclass(frozen=True)
+class PredictInput:
+    """A range image for the models, and for a point cloud how it was made."""
+
+    image: np.ndarray
+    coverage: Coverage | None = None
+    """Point clouds: the pixels the cloud covered, before and after filling gaps."""
+    pose: ScannerPose | None = None
+    """Point clouds moved into the model's frame: the scanner pose used (fitted with
+    ``level``)."""
+
+
+def read_input(
+    path: str | Path, params: Params, pose: ScannerPose | None = None, level: bool = False
+) -> PredictInput:
     """The range image of a scene (``.json``), range image (``.npy``, rows x cols) or point
-    cloud (``.ply``, ``.pcd``, ``.npy`` (N, 3); scanner frame) file."""
-    # Imported here: pointcloud imports InputError from this module.
-    from traversa import pointcloud
+    cloud (``.ply``, ``.pcd``, uos ``.3d``, ``.npy`` (N, 3); scanner frame) file.
+
+    A cloud is cleaned of no-echo readings, moved into the model's scanner frame from
+    ``pose`` (a real scanner's height and tilt) or, with ``level``, from the floor it
+    sees, cleaned of the robot's own body, projected, and its gaps filled
+    (``pointcloud.cloud_image``). A pose or ``level`` applies to clouds only.
+    """
+    # Imported here: cloud_formats imports InputError from this module.
+    from traversa import cloud_formats
 
     path = Path(path)
     suffix = path.suffix.lower()
-    if suffix == ".json":
-        return scan_scene_file(path, params)
-    if suffix == ".npy":
-        array = load_npy_array(path, "range image or point cloud")
-        if pointcloud.is_cloud_array(array, params.scanner):
-            points = pointcloud.points_of_array(array, path)
-            return pointcloud.project_points(points, params.scanner)
-        return _checked_range_image(path, array, params)
-    if suffix in (".ply", ".pcd"):
-        return pointcloud.project_points(pointcloud.read_point_cloud(path), params.scanner)
-    raise InputError(
-        f"{path}: unknown input type {suffix!r}; give a scene .json, a range image .npy,"
-        " or a point cloud .ply, .pcd or (N, 3) .npy"
-    )
+    if suffix in (".json", ".npy"):
+        array = load_npy_array(path, "range image or point cloud") if suffix == ".npy" else None
+        if array is None or not cloud_formats.is_cloud_array(array, params.scanner):
+            if pose is not None or level:
+                raise InputError(
+                    f"{path}: a scanner pose or --level applies to point clouds only,"
+                    " not to a scene or a range image"
+                )
+            if array is None:
+                return PredictInput(scan_scene_file(path, params))
+            return PredictInput(_checked_range_image(path, array, params))
+        points = cloud_formats.points_of_array(array, path)
+    elif suffix in cloud_formats.CLOUD_SUFFIXES:
+        points = cloud_formats.read_point_cloud(path)
+    else:
+        raise InputError(
+            f"{path}: unknown input type {suffix!r}; give a scene .json, a range image .npy,"
+            " or a point cloud .ply, .pcd, .3d or (N, 3) .npy"
+        )
+    return _cloud_input(path, points, params, pose, level)
+
+
+def _cloud_input(path, points, params: Params, pose, level: bool) -> PredictInput:
+    points = pointcloud.drop_no_echo(points, params.scanner)
+    if level:
+        try:
+            pose = levelling.fit_floor(points).pose
+        except levelling.LevellingError as exc:
+            raise InputError(f"{path}: {exc}") from None
+    if pose is not None:
+        points = levelling.to_model_frame(points, pose, params.robot)
+    points = pointcloud.drop_robot_body(points, params.robot)
+    image, coverage = pointcloud.cloud_image(points, params.scanner, params.features)
+    return PredictInput(image, coverage, pose)
+
+
+def range_image_of(path: str | Path, params: Params) -> np.ndarray:
+    """The range image ``read_input`` makes of a file, without a pose."""
+    return read_input(path, params).image

@@ -1,7 +1,10 @@
-"""Point clouds to and from the pitching scanner's range image, and the files they come in.
+"""Point clouds into the pitching scanner's range image: projection, the readings a real
+scanner adds that the model never saw, and the gaps its own sampling leaves.
 
-``project_points`` inverts ``scanner.scan_points``; ``read_point_cloud`` reads ``.ply``,
-``.pcd`` and ``.npy`` clouds; ``write_ply`` and ``write_pcd`` export a (simulated) scan.
+``project_points`` inverts ``scanner.scan_points``; ``nearest_ranges`` is the same
+projection with empty pixels kept apart from misses, and ``fill_gaps`` fills the pixels a
+sparser scan left without a point; ``cloud_image`` chains them. The files clouds come in
+are read by ``traversa.cloud_formats``.
 
 Frame and conventions: points are in the scanner frame of ``traversa.scanner`` (x forward,
 y left, z up, origin at the optical centre, metres). A point's range is r = |p|, its pitch
@@ -23,47 +26,28 @@ points within float32 rounding of max_range_m.
 
 from __future__ import annotations
 
-import re
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 
-from traversa.config import ScannerParams
-from traversa.inputs import InputError, load_npy_array
+from traversa import scanner
+from traversa.config import FeatureParams, RobotParams, ScannerParams
 
-#: A 2-D ``.npy`` array with this many columns or fewer (and at least 3) is a point cloud
-#: (x, y, z, then e.g. intensity, colour or a normal); a wider one is a range image.
-MAX_CLOUD_COLUMNS = 16
-
-_PLY_TYPES = {
-    "char": "i1",
-    "int8": "i1",
-    "uchar": "u1",
-    "uint8": "u1",
-    "short": "i2",
-    "int16": "i2",
-    "ushort": "u2",
-    "uint16": "u2",
-    "int": "i4",
-    "int32": "i4",
-    "uint": "u4",
-    "uint32": "u4",
-    "float": "f4",
-    "float32": "f4",
-    "double": "f8",
-    "float64": "f8",
-}
-_PLY_FORMATS = {"ascii": None, "binary_little_endian": "<", "binary_big_endian": ">"}
-_PCD_TYPES = {("F", 4), ("F", 8), *((t, s) for t in "IU" for s in (1, 2, 4, 8))}
-_XYZ = ("x", "y", "z")
+#: Readings nearer than this are a scanner's "no echo" (many report 0 for it).
+NO_ECHO_RANGE_M = 0.005
+#: Added to the robot's box on every side but the floor's: mounts, cables, bumpers.
+BODY_MARGIN_M = 0.02
+#: How far ``fill_gaps`` looks for a pixel's neighbours: 1 pixel (0.46 deg of pitch, 0.5
+#: deg of fan at the default image), one beam step of a 0.5 x 0.5 degree scanner.
+FILL_RADIUS_PX = 1
 
 
 # -- projection -----------------------------------------------------------------------
 
 
-def project_points(points, params: ScannerParams) -> np.ndarray:
-    """The (rows, cols) float32 range image the scanner would read off these (N, 3)
-    scanner-frame points: the nearest point per pixel, misses at max_range_m."""
+def nearest_ranges(points, params: ScannerParams) -> np.ndarray:
+    """(rows, cols) float64: the nearest point's range per pixel of these (N, 3)
+    scanner-frame points, NaN where no point falls (not yet a miss: see ``fill_gaps``)."""
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] != 3:
         raise ValueError(f"points must be an (N, 3) array, got shape {pts.shape}")
@@ -81,296 +65,123 @@ def project_points(points, params: ScannerParams) -> np.ndarray:
     cols = np.minimum(v[inside].astype(np.intp), params.cols - 1)
     image = np.full(params.rows * params.cols, np.inf)
     np.minimum.at(image, rows * params.cols + cols, r[inside])
-    np.minimum(image, params.max_range_m, out=image)  # empty pixels: misses
-    return image.reshape(params.rows, params.cols).astype(np.float32)
+    image[np.isinf(image)] = np.nan
+    return image.reshape(params.rows, params.cols)
 
 
-# -- reading --------------------------------------------------------------------------
+def as_range_image(ranges: np.ndarray, params: ScannerParams) -> np.ndarray:
+    """The float32 range image of ``nearest_ranges``: pixels without a point are misses."""
+    image = np.where(np.isnan(ranges), params.max_range_m, ranges)
+    np.minimum(image, params.max_range_m, out=image)
+    return image.astype(np.float32)
 
 
-def read_point_cloud(path: str | Path) -> np.ndarray:
-    """(N, 3) float64 points of a ``.ply``, ``.pcd`` or ``.npy`` file, in the scanner
-    frame; any problem is an InputError naming the file."""
-    path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix == ".npy":
-        return points_of_array(load_npy_array(path, "point cloud"), path)
-    if suffix not in (".ply", ".pcd"):
-        raise InputError(
-            f"{path}: unknown point cloud type {suffix!r}; give a .ply, .pcd or .npy file"
-        )
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read ({exc.strerror or exc})") from None
-    points = _read_ply(path, data) if suffix == ".ply" else _read_pcd(path, data)
-    return _finite(path, points)
+def project_points(points, params: ScannerParams) -> np.ndarray:
+    """The (rows, cols) float32 range image the scanner would read off these (N, 3)
+    scanner-frame points: the nearest point per pixel, misses at max_range_m."""
+    return as_range_image(nearest_ranges(points, params), params)
 
 
-def is_cloud_array(array: np.ndarray, params: ScannerParams) -> bool:
-    """Whether a ``.npy`` array is a point cloud rather than a range image, by shape: a
-    range image is (rows, cols); a cloud has fields x, y, z or 3..MAX_CLOUD_COLUMNS columns."""
-    if array.dtype.names is not None:
-        return all(name in array.dtype.names for name in _XYZ)
-    return (
-        array.ndim == 2
-        and 3 <= array.shape[1] <= MAX_CLOUD_COLUMNS
-        and array.shape != (params.rows, params.cols)
+# -- a real scanner's readings --------------------------------------------------------
+
+
+def drop_no_echo(points: np.ndarray, params: ScannerParams) -> np.ndarray:
+    """The points that are echoes: without the readings at (near) zero range and at or
+    beyond max_range_m, which scanners report for a beam that returned nothing. Done in
+    the scanner's own frame, before any pose change could move such a reading into range."""
+    r = np.linalg.norm(points, axis=1)
+    return points[(r >= NO_ECHO_RANGE_M) & (r < params.max_range_m)]
+
+
+def drop_robot_body(points: np.ndarray, robot: RobotParams) -> np.ndarray:
+    """The points outside the robot's own box, in the model's scanner frame (level, the
+    floor scanner_height_m below): a real scanner sees its chassis, the simulated one
+    never does. A box, not a sphere around the scanner: a sphere that holds the
+    chassis' far corner (57 cm) would also take the floor just ahead of the robot."""
+    centre_x = -robot.scanner_forward_m
+    x, y, z = points[:, 0], points[:, 1], points[:, 2]
+    inside = (
+        (np.abs(x - centre_x) <= robot.length_m / 2 + BODY_MARGIN_M)
+        & (np.abs(y) <= robot.width_m / 2 + BODY_MARGIN_M)
+        & (z > robot.ground_clearance_m - robot.scanner_height_m)
+        & (z <= robot.height_m - robot.scanner_height_m + BODY_MARGIN_M)
     )
+    return points[~inside]
 
 
-def points_of_array(array: np.ndarray, path: str | Path) -> np.ndarray:
-    """(N, 3) float64 points of an (N, >=3) numeric array (x, y, z first) or of a
-    structured array with fields x, y, z."""
-    if array.dtype.names is not None:
-        missing = [name for name in _XYZ if name not in array.dtype.names]
-        if missing:
-            raise InputError(f"{path}: point cloud has no field {' '.join(missing)}")
-        try:
-            points = np.stack([array[name].astype(np.float64) for name in _XYZ], axis=-1)
-        except (TypeError, ValueError) as exc:
-            raise InputError(f"{path}: point cloud fields are not numbers ({exc})") from None
-        return _finite(path, points.reshape(-1, 3))
-    if not (np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)):
-        raise InputError(f"{path}: point cloud has dtype {array.dtype}, expected real numbers")
-    if array.ndim != 2 or not 3 <= array.shape[1] <= MAX_CLOUD_COLUMNS:
-        raise InputError(f"{path}: array has shape {array.shape}, expected an (N, 3) point cloud")
-    return _finite(path, array[:, :3].astype(np.float64))
+# -- gaps -----------------------------------------------------------------------------
 
 
-def _finite(path, points: np.ndarray) -> np.ndarray:
-    """The points, or an InputError: NaN is how many tools mark a missing return, but a
-    predict input should say what it saw, so such points are not guessed away here."""
-    bad = ~np.isfinite(points).all(axis=1)
-    if bad.any():
-        raise InputError(
-            f"{path}: {int(bad.sum())} of {len(points)} points have NaN or infinite"
-            " coordinates; remove invalid points first"
-        )
-    return points
+@dataclass(frozen=True)
+class Coverage:
+    """How much of the image a cloud covered: shares of all pixels."""
+
+    sampled_share: float
+    """Pixels with a point of the cloud."""
+    filled_share: float
+    """Pixels with a point or a filled range, after ``fill_gaps``."""
+    empty_pixels: int
+    """Pixels still without either: they read as misses (sky, beyond range, unsampled)."""
+
+    def to_dict(self) -> dict:
+        return {
+            "sampled_share": round(self.sampled_share, 6),
+            "filled_share": round(self.filled_share, 6),
+            "empty_pixels": self.empty_pixels,
+        }
 
 
-def _ascii_table(path, body: bytes, n_rows: int, n_cols: int, what: str) -> np.ndarray:
-    """The first n_rows non-blank lines of n_cols numbers each, as float64 (n_rows, n_cols)."""
-    rows = [words for words in map(bytes.split, body.splitlines()) if words][:n_rows]
-    if len(rows) < n_rows:
-        raise InputError(f"{path}: truncated: {len(rows)} {what} lines, expected {n_rows}")
-    for k, words in enumerate(rows):
-        if len(words) != n_cols:
-            raise InputError(
-                f"{path}: {what} line {k + 1} has {len(words)} values, expected {n_cols}"
-            )
-    try:
-        values = np.array([word for words in rows for word in words], dtype=np.float64)
-    except ValueError as exc:
-        raise InputError(f"{path}: {what} data is not numbers ({exc})") from None
-    return values.reshape(n_rows, n_cols)
+#: The four lines through a pixel's 3 x 3 neighbourhood: offsets of one end, the other
+#: end is opposite.
+_OPPOSITE_PAIRS = ((-1, 0), (0, -1), (-1, -1), (-1, 1))
 
 
-def _binary_table(path, data: bytes, offset: int, dtype: np.dtype, n: int, what: str):
-    """n records of dtype from data at offset, or an InputError if the file is short."""
-    need, have = n * dtype.itemsize, len(data) - offset
-    if have < need:
-        raise InputError(
-            f"{path}: truncated: {n} {what} need {need} bytes of data, the file has {have}"
-        )
-    return np.frombuffer(data, dtype=dtype, count=n, offset=offset)
+def fill_gaps(ranges: np.ndarray, scanner_params: ScannerParams, fp: FeatureParams):
+    """The ranges of ``nearest_ranges`` with gaps filled: a pixel without a point gets
+    the mean range of two opposite neighbours (above and below, left and right, or a
+    diagonal, FILL_RADIUS_PX away) that both have a point, no miss, and lie on one
+    surface (their ranges differ by no more than the features' depth jump); where
+    several such pairs lie on different surfaces the nearest surface's pairs are used.
+
+    Why pairs: a pixel between two points of one surface is a beam the scan stepped
+    over, but a pixel with points on one side only may be a true miss (sky over an
+    object's top, the floor beyond range), which a dense cloud leaves empty too; filling
+    it would grow every silhouette. Why not across a jump: a mean of two surfaces is a
+    point on neither. Why the nearer: at a silhouette the beam could have hit either,
+    and the nearer keeps an obstacle's extent. Filled ranges are not used to fill others.
+    """
+    rows, cols = ranges.shape
+    echo = np.isfinite(ranges) & ~scanner.miss_mask(np.nan_to_num(ranges), scanner_params)
+    padded = np.pad(np.where(echo, ranges, np.nan), FILL_RADIUS_PX, constant_values=np.nan)
+    means = np.full((len(_OPPOSITE_PAIRS), rows, cols), np.nan)
+    for k, (di, dj) in enumerate(_OPPOSITE_PAIRS):
+        a = padded[1 + di : 1 + di + rows, 1 + dj : 1 + dj + cols]
+        b = padded[1 - di : 1 - di + rows, 1 - dj : 1 - dj + cols]
+        one_surface = np.abs(a - b) <= _jump_limit(np.fmin(a, b), fp)  # NaN: False
+        np.divide(a + b, 2.0, out=means[k], where=one_surface)
+    nearest = np.fmin.reduce(means, axis=0)
+    on_nearest = means <= nearest + _jump_limit(nearest, fp)
+    count = on_nearest.sum(axis=0)
+    total = np.where(on_nearest, means, 0.0).sum(axis=0)
+    fill = np.isnan(ranges) & (count > 0)
+    filled = ranges.copy()
+    filled[fill] = total[fill] / count[fill]
+    return filled
 
 
-def _header_text(path, header: bytes, kind: str) -> list[str]:
-    try:
-        return header.decode("ascii").splitlines()
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a {kind} file (the header is not ASCII text)") from None
+def _jump_limit(nearer: np.ndarray, fp: FeatureParams) -> np.ndarray:
+    """The largest range difference of two neighbours on one surface, as in the
+    features' normals: depth_jump of the nearer range, at least depth_jump_min_m."""
+    return np.maximum(nearer * fp.depth_jump, fp.depth_jump_min_m)
 
 
-def _read_ply(path: Path, data: bytes) -> np.ndarray:
-    """The x, y, z of the first element, ``vertex``, of an ascii or binary PLY file."""
-    if not data.startswith(b"ply"):
-        raise InputError(f"{path}: not a PLY file (it does not start with 'ply')")
-    end = re.search(rb"^end_header[ \t]*\r?\n", data, re.MULTILINE)
-    if end is None:
-        raise InputError(f"{path}: PLY header has no end_header line (truncated?)")
-    lines = _header_text(path, data[: end.start()], "PLY")
-    fmt = None
-    elements: list[tuple[str, int, list]] = []
-    for line in lines[1:]:
-        words = line.split()
-        if not words or words[0] in ("comment", "obj_info"):
-            continue
-        if words[0] == "format" and len(words) == 3:
-            if words[1] not in _PLY_FORMATS:
-                raise InputError(f"{path}: unknown PLY format {words[1]!r}")
-            fmt = words[1]
-        elif words[0] == "element" and len(words) == 3 and words[2].isdigit():
-            elements.append((words[1], int(words[2]), []))
-        elif words[0] == "property" and elements and len(words) >= 3:
-            elements[-1][2].append(words[1:])
-        else:
-            raise InputError(f"{path}: bad PLY header line {line.strip()!r}")
-    if fmt is None:
-        raise InputError(f"{path}: PLY header has no format line")
-    if not elements or elements[0][0] != "vertex":
-        first = elements[0][0] if elements else "none"
-        raise InputError(f"{path}: the first PLY element must be 'vertex', got {first!r}")
-    _, n, props = elements[0]
-    names = []
-    for prop in props:
-        if prop[0] == "list":
-            raise InputError(f"{path}: PLY vertex property {prop[-1]!r} is a list")
-        if len(prop) != 2 or prop[0] not in _PLY_TYPES:
-            raise InputError(f"{path}: bad PLY vertex property {' '.join(prop)!r}")
-        names.append(prop[1])
-    columns = _xyz_columns(path, names, "PLY vertex property")
-    body = data[end.end() :]
-    if fmt == "ascii":
-        table = _ascii_table(path, body, n, len(props), "vertex")
-        return table[:, columns]
-    endian = _PLY_FORMATS[fmt]
-    dtype = np.dtype([(f"p{k}", endian + _PLY_TYPES[t]) for k, (t, _) in enumerate(props)])
-    records = _binary_table(path, body, 0, dtype, n, "vertices")
-    return np.stack([records[f"p{k}"].astype(np.float64) for k in columns], axis=-1)
-
-
-def _xyz_columns(path, names: list[str], what: str) -> list[int]:
-    missing = [axis for axis in _XYZ if axis not in names]
-    if missing:
-        raise InputError(f"{path}: no {what} {' '.join(missing)}")
-    for axis in _XYZ:
-        if names.count(axis) > 1:
-            raise InputError(f"{path}: {what} {axis} appears twice")
-    return [names.index(axis) for axis in _XYZ]
-
-
-def _read_pcd(path: Path, data: bytes) -> np.ndarray:
-    """The x, y, z of a PCD v0.7 file (DATA ascii or binary), moved into the sensor's
-    frame by undoing its VIEWPOINT (the sensor pose; identity when points are in it)."""
-    fields = {}
-    pos = 0
-    while "DATA" not in fields:
-        nl = data.find(b"\n", pos)
-        if nl < 0:
-            raise InputError(f"{path}: PCD header has no DATA line (not a PCD file, or truncated)")
-        words = " ".join(_header_text(path, data[pos:nl], "PCD")).split()
-        pos = nl + 1
-        if not words or words[0].startswith("#"):
-            continue
-        fields[words[0].upper()] = words[1:]
-    names = fields.get("FIELDS")
-    if not names:
-        raise InputError(f"{path}: PCD header has no FIELDS line")
-    k = len(names)
-    sizes = _pcd_ints(path, fields, "SIZE", k)
-    types = fields.get("TYPE", [])
-    counts = _pcd_ints(path, fields, "COUNT", k) if "COUNT" in fields else [1] * k
-    if len(types) != k:
-        raise InputError(f"{path}: PCD TYPE has {len(types)} entries for {k} FIELDS")
-    for name, t, s in zip(names, types, sizes, strict=True):
-        if (t.upper(), s) not in _PCD_TYPES:
-            raise InputError(f"{path}: PCD field {name!r} has unknown TYPE {t} SIZE {s}")
-    columns = _xyz_columns(path, names, "PCD field")
-    for axis, c in zip(_XYZ, columns, strict=True):
-        if counts[c] != 1:
-            raise InputError(f"{path}: PCD field {axis} has COUNT {counts[c]}, expected 1")
-    width = _pcd_ints(path, fields, "WIDTH", 1)[0] if "WIDTH" in fields else None
-    height = _pcd_ints(path, fields, "HEIGHT", 1)[0] if "HEIGHT" in fields else 1
-    n = _pcd_ints(path, fields, "POINTS", 1)[0] if "POINTS" in fields else None
-    if n is None and width is None:
-        raise InputError(f"{path}: PCD header has neither POINTS nor WIDTH")
-    n = width * height if n is None else n
-    if width is not None and width * height != n:
-        raise InputError(f"{path}: PCD WIDTH x HEIGHT = {width * height} but POINTS = {n}")
-    mode = fields["DATA"][0].lower() if fields["DATA"] else ""
-    if mode == "ascii":
-        offsets = np.cumsum([0, *counts])
-        table = _ascii_table(path, data[pos:], n, int(offsets[-1]), "point")
-        points = table[:, [int(offsets[c]) for c in columns]]
-    elif mode == "binary":
-        dtype = np.dtype(
-            [
-                (f"f{j}", f"<{t.lower()}{s}", (c,))
-                for j, (t, s, c) in enumerate(zip(types, sizes, counts, strict=True))
-            ]
-        )
-        records = _binary_table(path, data, pos, dtype, n, "points")
-        points = np.stack([records[f"f{c}"][:, 0].astype(np.float64) for c in columns], axis=-1)
-    elif mode == "binary_compressed":
-        raise InputError(
-            f"{path}: PCD DATA binary_compressed is not supported; save it as binary or ascii"
-            " (e.g. pcl_convert_pcd_ascii_binary in.pcd out.pcd 1)"
-        )
-    else:
-        raise InputError(f"{path}: unknown PCD DATA {mode!r}; expected ascii or binary")
-    return _undo_viewpoint(path, fields.get("VIEWPOINT"), points)
-
-
-def _pcd_ints(path, fields: dict, key: str, k: int) -> list[int]:
-    words = fields.get(key, [])
-    if len(words) != k or not all(w.isdigit() for w in words):
-        raise InputError(f"{path}: PCD {key} must be {k} non-negative integer(s), got {words}")
-    return [int(w) for w in words]
-
-
-def _undo_viewpoint(path, words, points: np.ndarray) -> np.ndarray:
-    """Points in the sensor frame: R^T (p - t) for the VIEWPOINT tx ty tz qw qx qy qz."""
-    if words is None:
-        return points
-    try:
-        view = np.array(words, dtype=np.float64)
-    except ValueError:
-        view = np.zeros(0)
-    if view.shape != (7,) or not np.isfinite(view).all() or not np.any(view[3:]):
-        raise InputError(f"{path}: PCD VIEWPOINT must be 7 numbers tx ty tz qw qx qy qz")
-    t, (w, x, y, z) = view[:3], view[3:] / np.linalg.norm(view[3:])
-    if not t.any() and abs(w) == 1.0:
-        return points
-    rotation = np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
+def cloud_image(points, scanner_params: ScannerParams, fp: FeatureParams):
+    """(float32 range image, Coverage) of scanner-frame points: projected, gaps filled."""
+    ranges = nearest_ranges(points, scanner_params)
+    filled = fill_gaps(ranges, scanner_params, fp)
+    coverage = Coverage(
+        sampled_share=float(np.isfinite(ranges).mean()),
+        filled_share=float(np.isfinite(filled).mean()),
+        empty_pixels=int(np.isnan(filled).sum()),
     )
-    return (points - t) @ rotation
-
-
-# -- writing --------------------------------------------------------------------------
-
-
-def _as_points(points) -> np.ndarray:
-    pts = np.asarray(points, dtype=np.float64)
-    if pts.ndim != 2 or pts.shape[1] != 3:
-        raise ValueError(f"points must be an (N, 3) array, got shape {pts.shape}")
-    return pts
-
-
-def _ascii_rows(points: np.ndarray) -> bytes:
-    """One line per point, at full double precision (repr round-trips exactly)."""
-    return "".join(f"{x!r} {y!r} {z!r}\n" for x, y, z in points.tolist()).encode()
-
-
-def write_ply(path: str | Path, points, binary: bool = True) -> None:
-    """Write (N, 3) points as a PLY file of double x, y, z (binary little-endian or ascii)."""
-    pts = _as_points(points)
-    header = (
-        "ply\n"
-        f"format {'binary_little_endian' if binary else 'ascii'} 1.0\n"
-        "comment traversa scanner frame: x forward, y left, z up, metres\n"
-        f"element vertex {len(pts)}\n"
-        "property double x\nproperty double y\nproperty double z\nend_header\n"
-    )
-    body = pts.astype("<f8").tobytes() if binary else _ascii_rows(pts)
-    Path(path).write_bytes(header.encode() + body)
-
-
-def write_pcd(path: str | Path, points, binary: bool = True) -> None:
-    """Write (N, 3) points as a PCD v0.7 file of double x, y, z (DATA binary or ascii)."""
-    pts = _as_points(points)
-    header = (
-        "# .PCD v0.7 - Point Cloud Data file format (traversa scanner frame)\n"
-        "VERSION 0.7\nFIELDS x y z\nSIZE 8 8 8\nTYPE F F F\nCOUNT 1 1 1\n"
-        f"WIDTH {len(pts)}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {len(pts)}\n"
-        f"DATA {'binary' if binary else 'ascii'}\n"
-    )
-    body = pts.astype("<f8").tobytes() if binary else _ascii_rows(pts)
-    Path(path).write_bytes(header.encode() + body)
+    return as_range_image(filled, scanner_params), coverage
