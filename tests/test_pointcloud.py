@@ -9,12 +9,11 @@ import time
 import numpy as np
 import pytest
 
-from traversa import episodes, features, scanner
+from traversa import episodes, scanner
 from traversa.cli import main
 from traversa.cloud_formats import read_point_cloud, write_pcd, write_ply
 from traversa.config import Params, ScannerParams
 from traversa.inputs import InputError, range_image_of
-from traversa.models import AffordanceModel, ModelSet, params_fingerprint, save_models
 from traversa.pointcloud import project_points
 from traversa.scene import ObjectSpec
 
@@ -326,20 +325,6 @@ def test_writers_reject_a_non_cloud(tmp_path):
 
 
 # -- traversa predict -----------------------------------------------------------------
-
-
-@pytest.fixture(scope="module")
-def model_file(tmp_path_factory):
-    """As in test_predict: 'forward' is afforded when the central grid's mean range just
-    below the horizon is beyond 1.5 m."""
-    p = Params()
-    table = features.feature_index_table(p.scanner, p.features)
-    mean = table.index[(table.grid_row == 17) & (table.grid_col == 14) & (table.kind == "mean")]
-    one = np.array([int(mean[0])])
-    model = AffordanceModel("forward", 0.0, one, np.zeros(1), np.ones(1), np.array([1.0]), -1.5)
-    path = tmp_path_factory.mktemp("models") / "affordances.json"
-    save_models(path, ModelSet((model,), len(table), params_fingerprint(p)))
-    return path
 
 
 def predict_json(capsys, path, model_file):
