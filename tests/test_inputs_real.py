@@ -268,12 +268,11 @@ def test_a_dense_clouds_image_is_not_changed_by_filling(level_scan):
     )
 
 
-@pytest.fixture(scope="module")
-def trained_models():
-    """Seven linear SVMs of the paper's protocol, learned on 100 simulated episodes."""
+def small_trained_models(n_episodes: int = 100):
+    """Seven linear SVMs of the paper's protocol, learned on n simulated episodes."""
     runner = episodes.EpisodeRunner(P)
     try:
-        results = [runner.run(int(s)) for s in episodes.episode_seeds(11, 100)]
+        results = [runner.run(int(s)) for s in episodes.episode_seeds(11, n_episodes)]
     finally:
         runner.close()
     small = LearningParams(
@@ -294,6 +293,25 @@ def trained_models():
     return protocol.model_set(P.actions.headings_deg, params_fingerprint(P))
 
 
+@pytest.fixture(scope="module")
+def trained_models():
+    return small_trained_models()
+
+
+def sparse_scan_images(world, rows: int, seeds):
+    """Per scene: the full scan, and a scan of ``rows`` rows over the same span as a cloud
+    projected with its gaps filled and without."""
+    sparse = dataclasses.replace(SP, rows=rows)
+    full, filled, unfilled = [], [], []
+    for seed in seeds:
+        world.reset(scene(int(seed)))
+        full.append(scanner.scan(world, SP))
+        points = scanner.scan_points(scanner.scan(world, sparse), sparse)
+        filled.append(pointcloud.cloud_image(points, SP, P.features)[0])
+        unfilled.append(pointcloud.project_points(points, SP))
+    return full, filled, unfilled
+
+
 def decisions(models, images) -> np.ndarray:
     vectors = np.stack([features.compute_features(im, SP, P.features) for im in images])
     return models.decisions(vectors) > 0
@@ -306,23 +324,10 @@ def test_a_sparser_scan_filled_gets_the_full_scans_decisions(
     """0.5 deg pitch steps over the same span are 331 rows; 226 (0.73 deg) is sparser.
     Filled: all 280 decisions agree at 331 rows, all but one at 226 (measured); without
     filling, 97.9% and 92.1%. One decision flips at 226 rows, so the bound is not 1."""
-    sparse = dataclasses.replace(SP, rows=rows)
-    full, filled, unfilled, floor_empty = [], [], [], []
-    for seed in episodes.episode_seeds(99, 40):
-        world.reset(scene(int(seed)))
-        full.append(scanner.scan(world, SP))
-        points = scanner.scan_points(scanner.scan(world, sparse), sparse)
-        image, _ = pointcloud.cloud_image(points, SP, P.features)
-        filled.append(image)
-        unfilled.append(pointcloud.project_points(points, SP))
-        floor = ~scanner.miss_mask(full[-1], SP)
-        floor_empty.append(
-            (
-                scanner.miss_mask(unfilled[-1], SP)[floor].mean(),
-                scanner.miss_mask(image, SP)[floor].mean(),
-            )
-        )
-    before, after = np.mean(floor_empty, axis=0)
+    full, filled, unfilled = sparse_scan_images(world, rows, episodes.episode_seeds(99, 40))
+    hit = ~scanner.miss_mask(np.stack(full), SP)
+    before = scanner.miss_mask(np.stack(unfilled), SP)[hit].mean()
+    after = scanner.miss_mask(np.stack(filled), SP)[hit].mean()
     assert before > 0.05 and after < 0.01  # 8% and 37% of the hit pixels empty, then 0.2-0.3%
     reference = decisions(trained_models, full)
     assert 0.05 < (~reference).mean()  # some actions are not afforded
