@@ -443,6 +443,7 @@ BAD_INPUTS = [
     ("wall.npy", no_floor_cloud, ["--level"], "no floor in view: 0 points lie 0.1 m or more below"),
     ("ramp.npy", steep_floor_cloud, ["--level"], "no floor in view: no plane through the points below the scanner is within 30 deg of level"),
     ("image.npy", lambda p: np.save(p, np.full((360, 360), 4.0)), ["--scanner-pitch", "5"], "applies to point clouds only"),
+    ("none.npy", lambda p: np.save(p, np.zeros((0, 3))), [], "the cloud has no points"),
     ("cloud.las", lambda p: p.write_text("x"), [], "unknown input type '.las'"),
 ]  # fmt: skip
 

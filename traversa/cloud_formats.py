@@ -50,14 +50,16 @@ def read_point_cloud(path: str | Path) -> np.ndarray:
             f"{path}: unknown point cloud type {suffix!r}; give a .ply, .pcd, .3d or .npy file"
         )
     if suffix == ".npy":
-        points = points_of_array(load_npy_array(path, "point cloud"), path)
-    else:
-        try:
-            data = path.read_bytes()
-        except OSError as exc:
-            raise InputError(f"{path}: cannot read ({exc.strerror or exc})") from None
-        reader = {".ply": _read_ply, ".pcd": _read_pcd, ".3d": _read_uos}[suffix]
-        points = reader(path, data)
+        return points_of_array(load_npy_array(path, "point cloud"), path)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    reader = {".ply": _read_ply, ".pcd": _read_pcd, ".3d": _read_uos}[suffix]
+    return _not_empty(path, reader(path, data))
+
+
+def _not_empty(path, points: np.ndarray) -> np.ndarray:
     if len(points) == 0:
         raise InputError(f"{path}: the cloud has no points")
     return points
@@ -86,12 +88,12 @@ def points_of_array(array: np.ndarray, path: str | Path) -> np.ndarray:
             points = np.stack([array[name].astype(np.float64) for name in _XYZ], axis=-1)
         except (TypeError, ValueError) as exc:
             raise InputError(f"{path}: point cloud fields are not numbers ({exc})") from None
-        return _finite(path, points.reshape(-1, 3))
+        return _not_empty(path, _finite(path, points.reshape(-1, 3)))
     if not (np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)):
         raise InputError(f"{path}: point cloud has dtype {array.dtype}, expected real numbers")
     if array.ndim != 2 or not 3 <= array.shape[1] <= MAX_CLOUD_COLUMNS:
         raise InputError(f"{path}: array has shape {array.shape}, expected an (N, 3) point cloud")
-    return _finite(path, array[:, :3].astype(np.float64))
+    return _not_empty(path, _finite(path, array[:, :3].astype(np.float64)))
 
 
 def _finite(path, points: np.ndarray) -> np.ndarray:

@@ -94,16 +94,13 @@ def read_input(
 
     path = Path(path)
     suffix = path.suffix.lower()
-    if suffix in (".json", ".npy"):
-        array = load_npy_array(path, "range image or point cloud") if suffix == ".npy" else None
-        if array is None or not cloud_formats.is_cloud_array(array, params.scanner):
-            if pose is not None or level:
-                raise InputError(
-                    f"{path}: a scanner pose or --level applies to point clouds only,"
-                    " not to a scene or a range image"
-                )
-            if array is None:
-                return PredictInput(scan_scene_file(path, params))
+    if suffix == ".json":
+        _check_no_pose(path, pose, level)
+        return PredictInput(scan_scene_file(path, params))
+    if suffix == ".npy":
+        array = load_npy_array(path, "range image or point cloud")
+        if not cloud_formats.is_cloud_array(array, params.scanner):
+            _check_no_pose(path, pose, level)
             return PredictInput(_checked_range_image(path, array, params))
         points = cloud_formats.points_of_array(array, path)
     elif suffix in cloud_formats.CLOUD_SUFFIXES:
@@ -114,6 +111,16 @@ def read_input(
             " or a point cloud .ply, .pcd, .3d or (N, 3) .npy"
         )
     return _cloud_input(path, points, params, pose, level)
+
+
+def _check_no_pose(path, pose, level: bool) -> None:
+    """A scene is scanned and a range image was taken by the model's own scanner: there is
+    no other scanner's pose to undo."""
+    if pose is not None or level:
+        raise InputError(
+            f"{path}: a scanner pose or --level applies to point clouds only,"
+            " not to a scene or a range image"
+        )
 
 
 def _cloud_input(path, points, params: Params, pose, level: bool) -> PredictInput:

@@ -95,7 +95,12 @@ def fit_floor(points: np.ndarray) -> FloorFit:
     """The floor plane of a scan, robustly: RANSAC over the points below the scanner
     (planes through 3 points, only near-level ones, scored by their inliers on one
     sample), then least-squares refits on the best plane's inliers among all of them.
-    Seeded, so deterministic. A LevellingError when there is no floor in view."""
+    Seeded, so deterministic. A LevellingError when there is no floor in view.
+
+    The best-supported level plane is taken for the floor: a table top that fills more
+    of the view than the floor below it would be taken for it, and the height read off
+    it; scans of the robot's surroundings from its own height see the floor first.
+    """
     below = points[points[:, 2] < -FLOOR_BELOW_M]
     if len(below) < MIN_FLOOR_POINTS:
         raise LevellingError(
