@@ -10,6 +10,7 @@ stages:
       - traversa/sim.py
       - traversa/scanner.py
       - traversa/features.py
+      - traversa/plane_fit.py
       - traversa/episodes.py
       - traversa/dataset.py
       - traversa/raycast.py
@@ -38,6 +39,7 @@ stages:
       - traversa/report.py
       - traversa/record.py
       - traversa/features.py
+      - traversa/plane_fit.py
       - traversa/scanner.py
       - traversa/episodes.py
       - traversa/sim.py
@@ -85,6 +87,7 @@ stages:
       - traversa/sim.py
       - traversa/scanner.py
       - traversa/features.py
+      - traversa/plane_fit.py
       - traversa/episodes.py
       - traversa/dataset.py
       - traversa/raycast.py
@@ -113,6 +116,7 @@ stages:
       -p params_path params.yaml -p reports_dir reports
     deps:
       - notebooks/02_learning.ipynb
+      - traversa/verdicts.py
       - data/episodes
       - data/models
       - data/scene_sweep
@@ -165,10 +169,12 @@ stages:
       -p params_path params.yaml -p reports_dir reports
     deps:
       - notebooks/03_relevant_grids.ipynb
+      - traversa/verdicts.py
       - data/episodes
       - data/models
       - traversa/report.py
       - traversa/features.py
+      - traversa/plane_fit.py
       - traversa/learn.py
       - traversa/models.py
     params:
@@ -197,6 +203,7 @@ stages:
       - traversa/sim.py
       - traversa/scanner.py
       - traversa/features.py
+      - traversa/plane_fit.py
       - traversa/episodes.py
       - traversa/dataset.py
       - traversa/raycast.py
@@ -229,8 +236,12 @@ stages:
     params:
       - learning
       - experience
-    outs:
-      - data/models_experienced
+    outs:                     # the deployed models are committed: `traversa predict` uses them
+      - data/models_experienced/affordances.json:
+          cache: false
+      - data/models_experienced/relieff_weights.npy
+      - data/models_experienced/protocol_summary.csv
+      - data/models_experienced/search_curves.csv
 
   04_wandering:
     cmd: >-
@@ -239,8 +250,12 @@ stages:
       -p params_path params.yaml -p reports_dir reports
     deps:
       - notebooks/04_wandering.ipynb
+      - traversa/verdicts.py
       - data/models
-      - data/models_experienced
+      - data/models_experienced/affordances.json
+      - data/models_experienced/relieff_weights.npy
+      - data/models_experienced/protocol_summary.csv
+      - data/models_experienced/search_curves.csv
       - data/experience
       - data/episodes
       - traversa/experience.py
@@ -253,6 +268,7 @@ stages:
       - traversa/raycast.py
       - traversa/scanner.py
       - traversa/features.py
+      - traversa/plane_fit.py
       - traversa/robot.py
       - traversa/scene.py
       - traversa/record.py
@@ -302,6 +318,7 @@ stages:
       - traversa/sim.py
       - traversa/scanner.py
       - traversa/features.py
+      - traversa/plane_fit.py
       - traversa/episodes.py
       - traversa/dataset.py
       - traversa/raycast.py
@@ -332,6 +349,7 @@ stages:
       -p params_path params.yaml -p reports_dir reports
     deps:
       - notebooks/05_generalization.ipynb
+      - traversa/verdicts.py
       - data/generalization
       - traversa/single_object.py
       - traversa/generalization.py
@@ -371,6 +389,7 @@ stages:
       - data/episodes
       - traversa/perception_study.py
       - traversa/features.py
+      - traversa/plane_fit.py
       - traversa/scanner.py
       - traversa/sim.py
       - traversa/raycast.py
@@ -412,6 +431,7 @@ stages:
       -p params_path params.yaml -p reports_dir reports
     deps:
       - notebooks/06_sim_to_real.ipynb
+      - traversa/verdicts.py
       - data/models
       - data/perception_study
       - traversa/perception_study.py
@@ -423,6 +443,7 @@ stages:
       - traversa/scene.py
       - traversa/robot.py
       - traversa/features.py
+      - traversa/plane_fit.py
       - traversa/models.py
       - traversa/report.py
       - traversa/record.py

@@ -7,7 +7,6 @@ import json
 import struct
 import subprocess
 import sys
-import time
 
 import lzf
 import numpy as np
@@ -127,7 +126,8 @@ def test_binary_compressed_with_other_fields_is_read_field_by_field(tmp_path):
 
 
 @pytest.mark.parametrize("kind", ["uos", "ascii_pcd", "compressed_pcd"])
-def test_an_80000_point_file_reads_in_well_under_a_second(tmp_path, kind):
+def test_an_80000_point_file_reads_back(tmp_path, kind):
+    """Exactly what was written; how fast: benchmarks/bench_real_clouds.py."""
     rng = np.random.default_rng(0)
     points = rng.uniform([0.1, -3.0, -0.42], [4.0, 3.0, 1.0], size=(80_000, 3))
     path = tmp_path / ("scan.3d" if kind == "uos" else "scan.pcd")
@@ -135,11 +135,8 @@ def test_an_80000_point_file_reads_in_well_under_a_second(tmp_path, kind):
         write_uos(path, points)
     else:
         write_pcd(path, points, binary=False, compressed=kind == "compressed_pcd")
-    start = time.perf_counter()
     got = read_point_cloud(path)
-    elapsed = time.perf_counter() - start
     np.testing.assert_allclose(got, points, rtol=0, atol=1e-12)
-    assert elapsed < 1.0, f"{elapsed:.2f} s"  # 0.05 s (uos, ascii) and 3 ms on one core
 
 
 # -- the scanner's pose ---------------------------------------------------------------
@@ -372,20 +369,19 @@ def test_predict_levels_a_uos_scan_and_reports_pose_and_coverage(
     assert abs(json.loads(out.out)["actions"][0]["decision"] - expected[0]["decision"]) > 0.01
 
 
-def test_predict_end_to_end_within_three_seconds(level_scan, model_file, trained_models, tmp_path):
+def test_predict_end_to_end_in_a_new_process(level_scan, model_file, trained_models, tmp_path):
+    """The installed command levels, fills and predicts; its time: bench_real_clouds.py."""
     _, points = level_scan
     models = tmp_path / "trained.json"
     save_models(models, trained_models)
     write_pcd(tmp_path / "scan.pcd", points, compressed=True)
     command = [sys.executable, "-m", "traversa.cli", "predict", str(tmp_path / "scan.pcd")]
-    start = time.perf_counter()
     done = subprocess.run(
         [*command, "--models", str(models), "--level"], capture_output=True, text=True, cwd=tmp_path
     )
-    elapsed = time.perf_counter() - start
     assert done.returncode == 0, done.stderr
     assert len(done.stdout.splitlines()) == 1 + len(P.actions.names)
-    assert elapsed < 3.0, f"{elapsed:.2f} s"  # ~1.3 s: imports, models, cloud, features
+    assert "levelled by the floor" in done.stderr
 
 
 def no_floor_cloud(path):

@@ -197,12 +197,16 @@ def _cmd_study(args) -> int:
 
 def _cmd_predict(args) -> int:
     from traversa import features
+    from traversa.experience import models_fingerprint
     from traversa.inputs import read_input
     from traversa.levelling import ScannerPose
-    from traversa.models import load_models
+    from traversa.models import load_models, params_fingerprint
 
     params = _params(args.params)
-    models = load_models(args.models or params.learning.models_path, params)
+    # The wandering robot's models by default (committed); the paper's, or any model file
+    # learned with these parameters, on request.
+    either = (models_fingerprint(params), params_fingerprint(params))
+    models = load_models(args.models or params.experience.models_path, params, either)
     pose = None
     if any(v is not None for v in (args.scanner_height, args.scanner_pitch, args.scanner_roll)):
         pose = ScannerPose(
@@ -348,7 +352,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     predict.add_argument("--params", default=None, help=PARAMS_HELP)
     predict.add_argument(
-        "--models", default=None, help="model file (default: learning.models_path)"
+        "--models",
+        default=None,
+        help="model file (default: experience.models_path, the wandering robot's models,"
+        " committed; learning.models_path holds the paper's)",
     )
     predict.add_argument(
         "--scanner-height",

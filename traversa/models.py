@@ -285,10 +285,13 @@ def _model_from_json(entry, where: str, n_features: int) -> Model:
 
 
 def load_models(
-    path: str | Path, params: Params | None = None, expected_fingerprint: str | None = None
+    path: str | Path,
+    params: Params | None = None,
+    expected_fingerprint: str | tuple[str, ...] | None = None,
 ) -> ModelSet:
     """Read and check a model file; with ``params``, also demand their fingerprint
-    (``expected_fingerprint`` if given, else ``params_fingerprint(params)``).
+    (``expected_fingerprint``, or one of several, if given, else
+    ``params_fingerprint(params)``).
 
     Every problem is a one-line :class:`ModelError` that names the file.
     """
@@ -323,7 +326,8 @@ def load_models(
     fp = document.get("params_fingerprint", "")
     if not isinstance(fp, str):
         raise ModelError(f"{path}: 'params_fingerprint' must be a string")
-    if params is not None and fp != (expected_fingerprint or params_fingerprint(params)):
+    expected = expected_fingerprint or params_fingerprint(params) if params is not None else ()
+    if params is not None and fp not in ((expected,) if isinstance(expected, str) else expected):
         raise ModelError(
             f"{path}: learned with other parameters than the given ones; re-run learning"
         )
