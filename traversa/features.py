@@ -186,37 +186,34 @@ def _padded_directions_last(params: ScannerParams, halo: int) -> np.ndarray:
     return last
 
 
-def _plane_bins(
-    ranges: np.ndarray, params: ScannerParams, fp: FeatureParams, wanted: np.ndarray | None = None
+def _window_bins(
+    ranges: np.ndarray, dirs: np.ndarray, params: ScannerParams, fp: FeatureParams, wanted
 ):
-    """(phi_bin, theta_bin, unit normals) inside the whole image padded by
-    ``normal_halo_px``: the least-squares tangents of each pixel's edge-free window (module
-    docstring), compiled in ``traversa.plane_fit``, on the rows and columns around the
-    (``wanted``) hits. A pixel's bins depend only on the pixels within its window."""
+    """(phi_bin, theta_bin, unit normals), each the window's shape, of its ``wanted`` pixels
+    (at least ``normal_halo_px`` inside it): the least-squares tangents of each pixel's
+    edge-free window (module docstring), compiled in ``traversa.plane_fit``, run on the
+    rows and columns around the wanted hits. ``dirs`` is the window's (R, C, 3) beams.
+    A pixel's bins depend only on the pixels within its window."""
     halo = normal_halo_px(fp)
-    rows, cols = ranges.shape
-    inner = (rows - 2 * halo, cols - 2 * halo)
-    phi_bin = np.full(inner, fp.bins, dtype=np.intp)
-    theta_bin = np.full(inner, fp.bins, dtype=np.intp)
-    normals = np.full((*inner, 3), np.nan)
+    phi_bin = np.full(ranges.shape, fp.bins, dtype=np.intp)
+    theta_bin = np.full(ranges.shape, fp.bins, dtype=np.intp)
+    normals = np.full((*ranges.shape, 3), np.nan)
     hit = ~miss_mask(ranges, params)
-    near = hit[halo:-halo, halo:-halo]
-    if wanted is not None:
-        near = near & wanted
+    near = hit & wanted
     hit_rows = np.flatnonzero(near.any(axis=1))
     hit_cols = np.flatnonzero(near.any(axis=0))
     if len(hit_rows) == 0:
         return phi_bin, theta_bin, normals
-    (r0, r1), (c0, c1) = (hit_rows[[0, -1]] + [0, 1]), (hit_cols[[0, -1]] + [0, 1])
-    crop = (slice(r0, r1 + 2 * halo), slice(c0, c1 + 2 * halo))
-    todo = np.zeros((r1 - r0 + 2 * halo, c1 - c0 + 2 * halo), dtype=bool)
-    todo[halo:-halo, halo:-halo] = near[r0:r1, c0:c1]
+    crop = (
+        slice(hit_rows[0] - halo, hit_rows[-1] + halo + 1),
+        slice(hit_cols[0] - halo, hit_cols[-1] + halo + 1),
+    )
     sin_phi_edges, theta_edges, pole = _bin_edges(fp.bins)
-    phi, theta, unit = plane_fit.window_bins(
+    phi_bin[crop], theta_bin[crop], normals[crop] = plane_fit.window_bins(
         np.ascontiguousarray(ranges[crop], dtype=np.float64),
         np.ascontiguousarray(hit[crop]),
-        todo,
-        np.ascontiguousarray(_padded_directions_last(params, halo)[crop]),
+        np.ascontiguousarray(near[crop]),
+        np.ascontiguousarray(dirs[crop]),
         halo,
         fp.normal_support_m,
         math.radians(params.fan_deg / params.cols),
@@ -229,16 +226,23 @@ def _plane_bins(
         pole,
         fp.bins,
     )
-    inside = (slice(halo, -halo), slice(halo, -halo))
-    phi_bin[r0:r1, c0:c1] = phi[inside]
-    theta_bin[r0:r1, c0:c1] = theta[inside]
-    normals[r0:r1, c0:c1] = unit[inside]
     return phi_bin, theta_bin, normals
+
+
+def _plane_image(image: np.ndarray, params: ScannerParams, fp: FeatureParams):
+    """``_window_bins`` of a whole (rows, cols) image, misses framing it, unframed."""
+    halo = normal_halo_px(fp)
+    padded = np.pad(image, halo, constant_values=params.max_range_m)
+    wanted = np.zeros(padded.shape, dtype=bool)
+    inside = (slice(halo, -halo), slice(halo, -halo))
+    wanted[inside] = True
+    out = _window_bins(padded, _padded_directions_last(params, halo), params, fp, wanted)
+    return tuple(a[inside] for a in out)
 
 
 def _normal_bins(ranges: np.ndarray, dirs: np.ndarray, params: ScannerParams, fp: FeatureParams):
     """Latitude and longitude bin (``bins`` = none) of each pixel inside a padded window,
-    for the central differences (the plane fit: ``_plane_bins``).
+    for the central differences (the plane fit: ``_window_bins``).
 
     ``ranges`` is (..., h + 2, w + 2) with misses in the frame, ``dirs`` (3, ...) alike;
     returns two (..., h, w) int arrays. Elementwise only, so any window gives a pixel the
@@ -261,12 +265,12 @@ def _normal_bins(ranges: np.ndarray, dirs: np.ndarray, params: ScannerParams, fp
     return phi_bin, theta_bin
 
 
-def _image_bins(image: np.ndarray, params: ScannerParams, fp: FeatureParams, wanted=None):
+def _image_bins(image: np.ndarray, params: ScannerParams, fp: FeatureParams):
     """The normal bins of a whole (rows, cols) image, misses framing it."""
+    if fp.normals == "plane":
+        return _plane_image(image, params, fp)[:2]
     halo = normal_halo_px(fp)
     padded = np.pad(image, halo, constant_values=params.max_range_m)
-    if fp.normals == "plane":
-        return _plane_bins(padded, params, fp, wanted)[:2]
     return _normal_bins(padded, _padded_directions(params, halo), params, fp)
 
 
@@ -313,15 +317,8 @@ def compute_features(
         per_grid = [_blocks(a, layout) for a in (image, phi_bin, theta_bin)]
     elif feature_params.normals == "plane":
         index = check_grid_indices(grids, layout.n_grids)
-        image = check_range_image_shape(range_image, scanner_params).ravel()
-        # One image holding only the pixels read (the rest misses): the plane sums of a
-        # wanted pixel's window read no other pixel, and overlapping windows share work.
-        wanted, read = _grid_masks(index, layout, halo)
-        image = image.reshape(wanted.shape)
-        check_range_values(image[read], scanner_params)
-        canvas = np.where(read, image, scanner_params.max_range_m).astype(np.float64)
-        phi_bin, theta_bin = _image_bins(canvas, scanner_params, feature_params, wanted)
-        per_grid = [_blocks(a, layout)[index] for a in (canvas, phi_bin, theta_bin)]
+        image = check_range_image_shape(range_image, scanner_params)
+        per_grid = _plane_subset(image, index, layout, scanner_params, feature_params)
     else:
         index = check_grid_indices(grids, layout.n_grids)
         image = check_range_image_shape(range_image, scanner_params).ravel()
@@ -358,6 +355,41 @@ def _grid_masks(index: np.ndarray, layout: FeatureLayout, halo: int):
     low_c, high_c = np.maximum(cols - halo, 0) // g, np.minimum(cols + halo, cols[-1]) // g
     by_row = chosen[low_r] | chosen[own_r] | chosen[high_r]
     return wanted, by_row[:, low_c] | by_row[:, own_c] | by_row[:, high_c]
+
+
+def _plane_subset(image, index, layout: FeatureLayout, params: ScannerParams, fp: FeatureParams):
+    """Per grid of ``index`` its (n, pixels) ranges and normal bins, from a window over the
+    grids' bounding box and their halo that holds only the pixels read (the rest misses):
+    the plane sums of a wanted pixel's window read no other pixel, and neighbouring grids
+    share the window."""
+    g, halo = layout.grid_px, normal_halo_px(fp)
+    if len(index) == 0:
+        return [np.zeros((0, g * g)), np.zeros((0, g * g), np.intp), np.zeros((0, g * g), np.intp)]
+    grid_row, grid_col = np.divmod(index, layout.grid_cols)
+    top, left = grid_row.min() * g, grid_col.min() * g
+    bottom, right = (grid_row.max() + 1) * g, (grid_col.max() + 1) * g
+    wanted, read = _grid_masks(index, layout, halo)
+    # The window in the coordinates of the image padded by the halo: [top, bottom + 2 halo).
+    rows, cols = image.shape
+    box = (
+        slice(max(top - halo, 0), min(bottom + halo, rows)),
+        slice(max(left - halo, 0), min(right + halo, cols)),
+    )
+    values = image[box].astype(np.float64)
+    check_range_values(values[read[box]], params)
+    window = np.full((bottom - top + 2 * halo, right - left + 2 * halo), params.max_range_m)
+    at = (
+        slice(box[0].start - top + halo, box[0].stop - top + halo),
+        slice(box[1].start - left + halo, box[1].stop - left + halo),
+    )
+    window[at] = np.where(read[box], values, params.max_range_m)
+    inner = np.zeros(window.shape, dtype=bool)
+    inner[halo:-halo, halo:-halo] = wanted[top:bottom, left:right]
+    dirs = _padded_directions_last(params, halo)[top : bottom + 2 * halo, left : right + 2 * halo]
+    phi_bin, theta_bin, _ = _window_bins(window, dirs, params, fp, inner)
+    rows = (halo + grid_row * g - top)[:, None, None] + np.arange(g)[:, None]
+    cols = (halo + grid_col * g - left)[:, None, None] + np.arange(g)[None, :]
+    return [a[rows, cols].reshape(len(index), g * g) for a in (window, phi_bin, theta_bin)]
 
 
 class _Windows(NamedTuple):
@@ -463,10 +495,10 @@ def normal_vectors(range_image, scanner_params: ScannerParams, feature_params: F
     """(rows, cols, 3) unit normals in the scanner frame, turned toward the scanner, from
     the estimator of ``feature_params``; NaN where a pixel has none."""
     image = check_range_image(range_image, scanner_params)
+    if feature_params.normals == "plane":
+        return _plane_image(image, scanner_params, feature_params)[2]
     halo = normal_halo_px(feature_params)
     padded = np.pad(image, halo, constant_values=scanner_params.max_range_m)
-    if feature_params.normals == "plane":
-        return _plane_bins(padded, scanner_params, feature_params)[2]
     normals, valid = _central_normals(
         padded, _padded_directions(scanner_params, halo), scanner_params
     )
