@@ -49,7 +49,7 @@ def sim_to_real_metrics(training, reality):
             "training": {"accuracy": training},
             "reality": {"accuracy": reality, "majority": 0.6},
         },
-        "office": {"training": {"accuracy": 0.9}, "reality": {"accuracy": 0.88}},
+        "office": {"training": {"accuracy": 0.9}, "reality": {"accuracy": 0.88, "majority": 0.95}},
         "perception_study": {
             "variants": [
                 {"variant": "central", "train_noise_m": 0.0, "fig6_reality_accuracy": 0.55}
@@ -66,6 +66,8 @@ def test_sim_to_real_holds_only_when_the_profile_costs_little():
         "fails"
     )
     assert "55.0% on the Fig. 6 placements" in verdicts.sim_to_real(sim_to_real_metrics(0.97, 0.9))
+    office = verdict_column(verdicts.sim_to_real(sim_to_real_metrics(0.97, 0.94)))[1]
+    assert office.startswith("holds, with a caveat: most office placements")
 
 
 def test_majority_accuracy_is_the_best_constant_answer():

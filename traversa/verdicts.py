@@ -207,15 +207,24 @@ def sim_to_real(metrics: dict) -> str:
             " robot, without modification (Fig. 6)",
             "shown on Kurt3D",
             f"Fig. 6 placements {_pct(training)} in the training world, {_pct(reality)} in"
-            f" the reality profile (majority answer {_pct(fig6['reality']['majority'])});"
-            f" office objects {_pct(office['training']['accuracy'])} /"
-            f" {_pct(office['reality']['accuracy'])}",
+            f" the reality profile (majority answer {_pct(fig6['reality']['majority'])})",
             (
                 "holds, with a caveat: in a simulated reality profile, not on a real robot"
                 if holds
                 else "fails in the simulated reality profile"
             ),
-        )
+        ),
+        (
+            "... and for office objects never seen in training",
+            "trash bins, PC cases",
+            f"{_pct(office['training']['accuracy'])} in the training world,"
+            f" {_pct(office['reality']['accuracy'])} in the reality profile (majority answer"
+            f" {_pct(office['reality']['majority'])})",
+            "holds"
+            if office["reality"]["accuracy"] >= office["reality"]["majority"]
+            else "holds, with a caveat: most office placements afford most actions, and"
+            " answering each action's majority class would score more",
+        ),
     ]
     if central:
         rows.append(
