@@ -298,6 +298,8 @@ stages:
           cache: false
       - reports/tables/economy.csv:
           cache: false
+      - reports/tables/decision_economy.csv:
+          cache: false
       - reports/tables/experience_accuracy.csv:
           cache: false
       - reports/recordings/04_wandering.rrd:

@@ -64,12 +64,6 @@ def variants(params: Params) -> list[Variant]:
     return out
 
 
-def _noisy(params: Params, noise_std_m: float) -> Params:
-    return dataclasses.replace(
-        params, scanner=dataclasses.replace(params.scanner, noise_std_m=noise_std_m)
-    )
-
-
 def floor_bin_share(params: Params, fp: FeatureParams, noise_std_m: float, draws: int) -> float:
     """Share of the empty floor's pixels whose normal lands in the floor bin (phi 90) when
     scanned with ``noise_std_m`` of range noise, over ``draws`` scans."""
@@ -80,11 +74,10 @@ def floor_bin_share(params: Params, fp: FeatureParams, noise_std_m: float, draws
         world.reset([])
         floor = ~scanner.miss_mask(scanner.scan(world, params.scanner), params.scanner)
         noisy = dataclasses.replace(params.scanner, noise_std_m=noise_std_m)
-        rng = np.random.default_rng(params.perception_study.seed)
+        rng = np.random.default_rng(params.perception_study.seed) if noise_std_m > 0 else None
         hits = 0
         for _ in range(draws):
-            image = scanner.scan(world, noisy, rng=rng) if noise_std_m > 0 else None
-            image = image if image is not None else scanner.scan(world, params.scanner)
+            image = scanner.scan(world, noisy, rng=rng)
             phi_bin, _ = normal_bin_maps(image, params.scanner, fp)
             hits += int((phi_bin[floor] == fp.bins - 1).sum())
     finally:
@@ -113,7 +106,6 @@ def _rescan_chunk(task) -> tuple[list[np.ndarray], np.ndarray]:
     scenes, keys, noise_std_m = task
     params, feature_sets, world = _worker["params"], _worker["feature_sets"], _worker["world"]
     scan_params = dataclasses.replace(params.scanner, noise_std_m=noise_std_m)
-    out = [np.empty((len(scenes), 0), dtype=np.float32)] * len(feature_sets)
     rows = [[] for _ in feature_sets]
     seconds = np.zeros(len(feature_sets))
     for scene_json, key in zip(scenes, keys, strict=True):
@@ -126,8 +118,7 @@ def _rescan_chunk(task) -> tuple[list[np.ndarray], np.ndarray]:
             start = time.perf_counter()
             rows[k].append(compute_features(image, params.scanner, fp))
             seconds[k] += time.perf_counter() - start
-    out = [np.stack(r) for r in rows]
-    return out, seconds
+    return [np.stack(r) for r in rows], seconds
 
 
 def _pool_map(params: Params, feature_sets, function, tasks, workers: int, progress, desc, unit):

@@ -14,15 +14,8 @@ import sys
 from pathlib import Path
 
 from traversa.perception_study import markdown_table
-
-
-def _pct(x: float) -> str:
-    return f"{100 * x:.1f}%"
-
-
-def _range(values) -> str:
-    values = list(values)
-    return f"{_pct(min(values))}-{_pct(max(values))}"
+from traversa.verdicts import _pct
+from traversa.verdicts import _span as _range
 
 
 def load_metrics(reports: Path) -> dict:
