@@ -5,15 +5,21 @@ stages:
   episodes:
     cmd: traversa generate --params params.yaml --quiet
     deps:
-      - traversa/scene.py
-      - traversa/robot.py
-      - traversa/sim.py
-      - traversa/scanner.py
-      - traversa/features.py
-      - traversa/plane_fit.py
-      - traversa/episodes.py
-      - traversa/dataset.py
-      - traversa/raycast.py
+      - traversa/blas.py
+      - traversa/cli.py
+      - traversa/config.py
+      - traversa/errors.py
+      - traversa/experiments/episodes.py
+      - traversa/perception/features.py
+      - traversa/perception/plane_fit.py
+      - traversa/perception/scanner.py
+      - traversa/storage/atomic.py
+      - traversa/storage/dataset.py
+      - traversa/storage/recordings.py
+      - traversa/world/raycast.py
+      - traversa/world/robot.py
+      - traversa/world/scene.py
+      - traversa/world/sim.py
     params:
       - world
       - robot
@@ -36,14 +42,21 @@ stages:
     deps:
       - notebooks/01_perception.ipynb
       - data/episodes
-      - traversa/report.py
-      - traversa/record.py
-      - traversa/features.py
-      - traversa/plane_fit.py
-      - traversa/scanner.py
-      - traversa/episodes.py
-      - traversa/sim.py
-      - traversa/raycast.py
+      - traversa/blas.py
+      - traversa/config.py
+      - traversa/errors.py
+      - traversa/experiments/episodes.py
+      - traversa/perception/features.py
+      - traversa/perception/plane_fit.py
+      - traversa/perception/scanner.py
+      - traversa/reporting/figures.py
+      - traversa/storage/atomic.py
+      - traversa/storage/dataset.py
+      - traversa/storage/recordings.py
+      - traversa/world/raycast.py
+      - traversa/world/robot.py
+      - traversa/world/scene.py
+      - traversa/world/sim.py
     params:
       - world
       - robot
@@ -71,9 +84,27 @@ stages:
     cmd: traversa learn --params params.yaml
     deps:
       - data/episodes
-      - traversa/relieff.py
-      - traversa/learn.py
-      - traversa/models.py
+      - traversa/blas.py
+      - traversa/cli.py
+      - traversa/config.py
+      - traversa/control/controller.py
+      - traversa/errors.py
+      - traversa/experiments/episodes.py
+      - traversa/experiments/experience.py
+      - traversa/learning/models.py
+      - traversa/learning/relieff.py
+      - traversa/learning/training.py
+      - traversa/perception/features.py
+      - traversa/perception/plane_fit.py
+      - traversa/perception/scanner.py
+      - traversa/storage/atomic.py
+      - traversa/storage/dataset.py
+      - traversa/storage/recordings.py
+      - traversa/world/raycast.py
+      - traversa/world/robot.py
+      - traversa/world/room.py
+      - traversa/world/scene.py
+      - traversa/world/sim.py
     params:
       - learning
     outs:
@@ -82,19 +113,25 @@ stages:
   scene_sweep:
     cmd: traversa sweep --params params.yaml --quiet
     deps:
-      - traversa/scene.py
-      - traversa/robot.py
-      - traversa/sim.py
-      - traversa/scanner.py
-      - traversa/features.py
-      - traversa/plane_fit.py
-      - traversa/episodes.py
-      - traversa/dataset.py
-      - traversa/raycast.py
-      - traversa/relieff.py
-      - traversa/learn.py
-      - traversa/models.py
-      - traversa/sweep.py
+      - traversa/blas.py
+      - traversa/cli.py
+      - traversa/config.py
+      - traversa/errors.py
+      - traversa/experiments/episodes.py
+      - traversa/experiments/sweep.py
+      - traversa/learning/models.py
+      - traversa/learning/relieff.py
+      - traversa/learning/training.py
+      - traversa/perception/features.py
+      - traversa/perception/plane_fit.py
+      - traversa/perception/scanner.py
+      - traversa/storage/atomic.py
+      - traversa/storage/dataset.py
+      - traversa/storage/recordings.py
+      - traversa/world/raycast.py
+      - traversa/world/robot.py
+      - traversa/world/scene.py
+      - traversa/world/sim.py
     params:
       - world
       - robot
@@ -116,18 +153,30 @@ stages:
       -p params_path params.yaml -p reports_dir reports
     deps:
       - notebooks/02_learning.ipynb
-      - traversa/verdicts.py
       - data/episodes
       - data/models
       - data/scene_sweep
-      - traversa/sweep.py
-      - traversa/learn.py
-      - traversa/relieff.py
-      - traversa/report.py
-      - traversa/label_noise.py
-      - traversa/episodes.py
-      - traversa/sim.py
-      - traversa/raycast.py
+      - traversa/blas.py
+      - traversa/config.py
+      - traversa/errors.py
+      - traversa/experiments/episodes.py
+      - traversa/experiments/label_noise.py
+      - traversa/experiments/sweep.py
+      - traversa/learning/models.py
+      - traversa/learning/relieff.py
+      - traversa/learning/training.py
+      - traversa/perception/features.py
+      - traversa/perception/plane_fit.py
+      - traversa/perception/scanner.py
+      - traversa/reporting/figures.py
+      - traversa/reporting/verdicts.py
+      - traversa/storage/atomic.py
+      - traversa/storage/dataset.py
+      - traversa/storage/recordings.py
+      - traversa/world/raycast.py
+      - traversa/world/robot.py
+      - traversa/world/scene.py
+      - traversa/world/sim.py
     params:
       - learning
       - world
@@ -169,14 +218,22 @@ stages:
       -p params_path params.yaml -p reports_dir reports
     deps:
       - notebooks/03_relevant_grids.ipynb
-      - traversa/verdicts.py
       - data/episodes
       - data/models
-      - traversa/report.py
-      - traversa/features.py
-      - traversa/plane_fit.py
-      - traversa/learn.py
-      - traversa/models.py
+      - traversa/blas.py
+      - traversa/config.py
+      - traversa/errors.py
+      - traversa/learning/models.py
+      - traversa/learning/relieff.py
+      - traversa/learning/training.py
+      - traversa/perception/features.py
+      - traversa/perception/plane_fit.py
+      - traversa/perception/scanner.py
+      - traversa/reporting/figures.py
+      - traversa/reporting/verdicts.py
+      - traversa/storage/atomic.py
+      - traversa/storage/dataset.py
+      - traversa/world/scene.py
     params:
       - learning
       - features
@@ -198,17 +255,27 @@ stages:
   experience:
     cmd: traversa generate --params params.yaml --section experience --quiet
     deps:
-      - traversa/scene.py
-      - traversa/robot.py
-      - traversa/sim.py
-      - traversa/scanner.py
-      - traversa/features.py
-      - traversa/plane_fit.py
-      - traversa/episodes.py
-      - traversa/dataset.py
-      - traversa/raycast.py
-      - traversa/room.py
-      - traversa/experience.py
+      - traversa/blas.py
+      - traversa/cli.py
+      - traversa/config.py
+      - traversa/control/controller.py
+      - traversa/errors.py
+      - traversa/experiments/episodes.py
+      - traversa/experiments/experience.py
+      - traversa/learning/models.py
+      - traversa/learning/relieff.py
+      - traversa/learning/training.py
+      - traversa/perception/features.py
+      - traversa/perception/plane_fit.py
+      - traversa/perception/scanner.py
+      - traversa/storage/atomic.py
+      - traversa/storage/dataset.py
+      - traversa/storage/recordings.py
+      - traversa/world/raycast.py
+      - traversa/world/robot.py
+      - traversa/world/room.py
+      - traversa/world/scene.py
+      - traversa/world/sim.py
     params:
       - world
       - robot
@@ -229,10 +296,27 @@ stages:
     deps:
       - data/episodes
       - data/experience
-      - traversa/relieff.py
-      - traversa/learn.py
-      - traversa/models.py
-      - traversa/experience.py
+      - traversa/blas.py
+      - traversa/cli.py
+      - traversa/config.py
+      - traversa/control/controller.py
+      - traversa/errors.py
+      - traversa/experiments/episodes.py
+      - traversa/experiments/experience.py
+      - traversa/learning/models.py
+      - traversa/learning/relieff.py
+      - traversa/learning/training.py
+      - traversa/perception/features.py
+      - traversa/perception/plane_fit.py
+      - traversa/perception/scanner.py
+      - traversa/storage/atomic.py
+      - traversa/storage/dataset.py
+      - traversa/storage/recordings.py
+      - traversa/world/raycast.py
+      - traversa/world/robot.py
+      - traversa/world/room.py
+      - traversa/world/scene.py
+      - traversa/world/sim.py
     params:
       - learning
       - experience
@@ -250,7 +334,6 @@ stages:
       -p params_path params.yaml -p reports_dir reports
     deps:
       - notebooks/04_wandering.ipynb
-      - traversa/verdicts.py
       - data/models
       - data/models_experienced/affordances.json
       - data/models_experienced/relieff_weights.npy
@@ -258,21 +341,30 @@ stages:
       - data/models_experienced/search_curves.csv
       - data/experience
       - data/episodes
-      - traversa/experience.py
-      - traversa/wandering.py
-      - traversa/room.py
-      - traversa/baselines.py
-      - traversa/control.py
-      - traversa/models.py
-      - traversa/sim.py
-      - traversa/raycast.py
-      - traversa/scanner.py
-      - traversa/features.py
-      - traversa/plane_fit.py
-      - traversa/robot.py
-      - traversa/scene.py
-      - traversa/record.py
-      - traversa/report.py
+      - traversa/blas.py
+      - traversa/config.py
+      - traversa/control/baselines.py
+      - traversa/control/controller.py
+      - traversa/errors.py
+      - traversa/experiments/episodes.py
+      - traversa/experiments/experience.py
+      - traversa/experiments/wandering.py
+      - traversa/learning/models.py
+      - traversa/learning/relieff.py
+      - traversa/learning/training.py
+      - traversa/perception/features.py
+      - traversa/perception/plane_fit.py
+      - traversa/perception/scanner.py
+      - traversa/reporting/figures.py
+      - traversa/reporting/verdicts.py
+      - traversa/storage/atomic.py
+      - traversa/storage/dataset.py
+      - traversa/storage/recordings.py
+      - traversa/world/raycast.py
+      - traversa/world/robot.py
+      - traversa/world/room.py
+      - traversa/world/scene.py
+      - traversa/world/sim.py
     params:
       - world
       - robot
@@ -315,16 +407,22 @@ stages:
   generalization_episodes:
     cmd: traversa generate --params params.yaml --section generalization --quiet
     deps:
-      - traversa/scene.py
-      - traversa/robot.py
-      - traversa/sim.py
-      - traversa/scanner.py
-      - traversa/features.py
-      - traversa/plane_fit.py
-      - traversa/episodes.py
-      - traversa/dataset.py
-      - traversa/raycast.py
-      - traversa/single_object.py
+      - traversa/blas.py
+      - traversa/cli.py
+      - traversa/config.py
+      - traversa/errors.py
+      - traversa/experiments/episodes.py
+      - traversa/experiments/single_object.py
+      - traversa/perception/features.py
+      - traversa/perception/plane_fit.py
+      - traversa/perception/scanner.py
+      - traversa/storage/atomic.py
+      - traversa/storage/dataset.py
+      - traversa/storage/recordings.py
+      - traversa/world/raycast.py
+      - traversa/world/robot.py
+      - traversa/world/scene.py
+      - traversa/world/sim.py
     params:
       - world
       - robot
@@ -351,15 +449,28 @@ stages:
       -p params_path params.yaml -p reports_dir reports
     deps:
       - notebooks/05_generalization.ipynb
-      - traversa/verdicts.py
       - data/generalization
-      - traversa/single_object.py
-      - traversa/generalization.py
-      - traversa/dataset.py
-      - traversa/learn.py
-      - traversa/relieff.py
-      - traversa/models.py
-      - traversa/report.py
+      - traversa/blas.py
+      - traversa/config.py
+      - traversa/errors.py
+      - traversa/experiments/episodes.py
+      - traversa/experiments/generalization.py
+      - traversa/experiments/single_object.py
+      - traversa/learning/models.py
+      - traversa/learning/relieff.py
+      - traversa/learning/training.py
+      - traversa/perception/features.py
+      - traversa/perception/plane_fit.py
+      - traversa/perception/scanner.py
+      - traversa/reporting/figures.py
+      - traversa/reporting/verdicts.py
+      - traversa/storage/atomic.py
+      - traversa/storage/dataset.py
+      - traversa/storage/recordings.py
+      - traversa/world/raycast.py
+      - traversa/world/robot.py
+      - traversa/world/scene.py
+      - traversa/world/sim.py
     params:
       - world
       - robot
@@ -389,20 +500,26 @@ stages:
     cmd: traversa study --params params.yaml --quiet
     deps:
       - data/episodes
-      - traversa/perception_study.py
-      - traversa/features.py
-      - traversa/plane_fit.py
-      - traversa/scanner.py
-      - traversa/sim.py
-      - traversa/raycast.py
-      - traversa/scene.py
-      - traversa/robot.py
-      - traversa/relieff.py
-      - traversa/learn.py
-      - traversa/models.py
-      - traversa/reality.py
-      - traversa/sim_to_real.py
-      - traversa/dataset.py
+      - traversa/blas.py
+      - traversa/cli.py
+      - traversa/config.py
+      - traversa/errors.py
+      - traversa/experiments/perception_study.py
+      - traversa/experiments/reality.py
+      - traversa/experiments/sim_to_real.py
+      - traversa/learning/models.py
+      - traversa/learning/relieff.py
+      - traversa/learning/training.py
+      - traversa/perception/features.py
+      - traversa/perception/plane_fit.py
+      - traversa/perception/scanner.py
+      - traversa/storage/atomic.py
+      - traversa/storage/dataset.py
+      - traversa/storage/recordings.py
+      - traversa/world/raycast.py
+      - traversa/world/robot.py
+      - traversa/world/scene.py
+      - traversa/world/sim.py
     params:
       - world
       - robot
@@ -433,22 +550,29 @@ stages:
       -p params_path params.yaml -p reports_dir reports
     deps:
       - notebooks/06_sim_to_real.ipynb
-      - traversa/verdicts.py
       - data/models
       - data/perception_study
-      - traversa/perception_study.py
-      - traversa/reality.py
-      - traversa/sim_to_real.py
-      - traversa/sim.py
-      - traversa/raycast.py
-      - traversa/scanner.py
-      - traversa/scene.py
-      - traversa/robot.py
-      - traversa/features.py
-      - traversa/plane_fit.py
-      - traversa/models.py
-      - traversa/report.py
-      - traversa/record.py
+      - traversa/blas.py
+      - traversa/config.py
+      - traversa/errors.py
+      - traversa/experiments/perception_study.py
+      - traversa/experiments/reality.py
+      - traversa/experiments/sim_to_real.py
+      - traversa/learning/models.py
+      - traversa/learning/relieff.py
+      - traversa/learning/training.py
+      - traversa/perception/features.py
+      - traversa/perception/plane_fit.py
+      - traversa/perception/scanner.py
+      - traversa/reporting/figures.py
+      - traversa/reporting/verdicts.py
+      - traversa/storage/atomic.py
+      - traversa/storage/dataset.py
+      - traversa/storage/recordings.py
+      - traversa/world/raycast.py
+      - traversa/world/robot.py
+      - traversa/world/scene.py
+      - traversa/world/sim.py
     params:                   # the models' fingerprint covers the dataset's sections
       - world
       - robot

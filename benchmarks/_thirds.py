@@ -7,8 +7,9 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from traversa import dataset, learn
-from traversa.episodes import generate
+from traversa.experiments.episodes import generate
+from traversa.learning import training
+from traversa.storage import dataset
 
 
 def generate_and_learn(params, out: Path, workers: int):
@@ -17,4 +18,4 @@ def generate_and_learn(params, out: Path, workers: int):
     data = dataset.load_dataset(out, params)
     n = data.features.shape[0]
     protocol = dataclasses.replace(params.learning, n_test=n // 3, n_relief=n // 3)
-    return data, learn.run_protocol(data.features, data.labels, data.actions, protocol, 2007)
+    return data, training.run_protocol(data.features, data.labels, data.actions, protocol, 2007)

@@ -35,10 +35,12 @@ ROOT = Path(__file__).resolve().parent.parent
 def worker(params_path: str, n_rooms: int, n_actions: int, repeats: int) -> None:
     """One version: for each state, on a line from the driver, time ``repeats``
     decisions and answer with their median and the decision; on the next, act."""
-    from traversa import blas, experience, models, wandering
+    from traversa import blas
     from traversa.config import load_params
-    from traversa.robot import make_actions
-    from traversa.sim import World
+    from traversa.experiments import experience, wandering
+    from traversa.learning import models
+    from traversa.world.robot import make_actions
+    from traversa.world.sim import World
 
     params = load_params(params_path)
     learned = {

@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from traversa import features, scanner
 from traversa.config import load_params
-from traversa.episodes import EpisodeRunner, episode_seeds, generate, sample_scene
+from traversa.experiments.episodes import EpisodeRunner, episode_seeds, generate, sample_scene
+from traversa.perception import features, scanner
 
 
 def best_ms(fn, repeat: int) -> tuple[float, float]:

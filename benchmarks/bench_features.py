@@ -14,10 +14,10 @@ import time
 
 import numpy as np
 
-from traversa import features, scanner
 from traversa.config import load_params
-from traversa.episodes import sample_scene
-from traversa.sim import World
+from traversa.experiments.episodes import sample_scene
+from traversa.perception import features, scanner
+from traversa.world.sim import World
 
 
 def main() -> None:

@@ -30,10 +30,12 @@ from tests.test_inputs_real import (
     small_trained_models,
     sparse_scan_images,
 )
-from traversa import episodes, levelling, pointcloud, reality, scanner
-from traversa.cloud_formats import read_point_cloud, write_pcd, write_ply, write_uos
-from traversa.models import save_models
-from traversa.sim import World
+from traversa.experiments import episodes, reality
+from traversa.learning.models import save_models
+from traversa.perception import scanner
+from traversa.scans import levelling, pointcloud
+from traversa.scans.cloud_formats import read_point_cloud, write_pcd, write_ply, write_uos
+from traversa.world.sim import World
 
 WRITERS = {
     "uos .3d": ("scan.3d", write_uos),

@@ -43,7 +43,7 @@ def current_rss_mb() -> float:
 
 def measure(case: str, args: argparse.Namespace) -> dict:
     """One benchmark case, run inside a child process."""
-    from traversa.relieff import (
+    from traversa.learning.relieff import (
         ReliefF,
         pairwise_manhattan,
         range_normalize,

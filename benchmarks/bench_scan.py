@@ -17,10 +17,12 @@ import unittest.mock
 
 import numpy as np
 
-from traversa import blas, episodes, experience, scanner, wandering
+from traversa import blas
 from traversa.config import load_params
-from traversa.control import RelevantPerception
-from traversa.sim import World
+from traversa.control.controller import RelevantPerception
+from traversa.experiments import episodes, experience, wandering
+from traversa.perception import scanner
+from traversa.world.sim import World
 
 
 def median_ms(fn, repeats: int, cone: bool) -> float:

@@ -15,7 +15,7 @@ model is asked there too. Prints tables; asserts nothing.
 
 ``--models scenes_only`` (default): notebook 02's models, learned from the episodes alone,
 the ones that get stuck; ``experienced``: the models that also learned from the robot's
-walks through training rooms (``traversa.experience``).
+walks through training rooms (``traversa.experiments.experience``).
 """
 
 from __future__ import annotations
@@ -28,17 +28,19 @@ import numpy as np
 import pandas as pd
 import pybullet
 
-from traversa import blas, scanner, wandering
+from traversa import blas
 from traversa.config import load_params
-from traversa.control import wander
-from traversa.experience import load_experienced_models
-from traversa.features import compute_features
-from traversa.models import load_models
-from traversa.robot import make_actions
-from traversa.room import objects_at
-from traversa.scanner import pixels_of_grids
-from traversa.scene import ObjectSpec, robot_clearance
-from traversa.sim import World
+from traversa.control.controller import wander
+from traversa.experiments import wandering
+from traversa.experiments.experience import load_experienced_models
+from traversa.learning.models import load_models
+from traversa.perception import scanner
+from traversa.perception.features import compute_features
+from traversa.perception.scanner import pixels_of_grids
+from traversa.world.robot import make_actions
+from traversa.world.room import objects_at
+from traversa.world.scene import ObjectSpec, robot_clearance
+from traversa.world.sim import World
 
 #: Objects closer than this to the robot's collision shape count as in contact.
 CONTACT_M = 0.01
@@ -56,7 +58,7 @@ class _Only:
         return self._world.scanner_pose()
 
     def cast_rays(self, starts, ends, near=None):
-        from traversa import raycast
+        from traversa.world import raycast
 
         return raycast.cast(starts, ends, self._primitives, floor=True, near=near)
 
@@ -409,7 +411,7 @@ def probe(params, models, size: float = 0.3) -> pd.DataFrame:
 def training_support(params) -> dict:
     """How often the training scenes (re-drawn from the episode seeds, no physics) hold an
     object near the bumper in the robot's corridor, and where forward's grids look."""
-    from traversa.episodes import episode_seeds, sample_scene
+    from traversa.experiments.episodes import episode_seeds, sample_scene
 
     r = params.robot
     near = []

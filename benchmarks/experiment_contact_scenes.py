@@ -28,10 +28,11 @@ from pathlib import Path
 import numpy as np
 from _thirds import generate_and_learn  # benchmarks/: the script's own folder
 
-import traversa.episodes as episodes_module
-import traversa.scene as scene_module
-from traversa import models, wandering
+import traversa.experiments.episodes as episodes_module
+import traversa.world.scene as scene_module
 from traversa.config import load_params
+from traversa.experiments import wandering
+from traversa.learning import models
 
 
 def _rectangle(cx, cy, hx, hy, yaw):

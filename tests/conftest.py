@@ -5,10 +5,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from traversa import features
 from traversa.config import Params, load_params
-from traversa.models import AffordanceModel, ModelSet, params_fingerprint, save_models
-from traversa.sim import World
+from traversa.learning.models import AffordanceModel, ModelSet, params_fingerprint, save_models
+from traversa.perception import features
+from traversa.world.sim import World
 
 TINY_PARAMS = Path(__file__).parent / "params_tiny.yaml"
 

@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from traversa.cli import main
-from traversa.scene import ObjectSpec, scene_to_dict
+from traversa.world.scene import ObjectSpec, scene_to_dict
 
 
 @pytest.fixture
@@ -60,6 +60,46 @@ def test_malformed_scene_is_one_line_and_exit_2(tmp_path):
         f"traversa: error: {bad}.objects[0].size: must be > 0, got -1"
     ]
     assert proc.stdout == ""
+
+
+@pytest.mark.parametrize(
+    ("objects", "named"),
+    [
+        # A 30 cm box whose centre is inside the robot's body: Bullet would eject it.
+        ([{"shape": "box", "size": 0.3, "x": 0.1, "y": 0}], "the robot and objects[0] (box)"),
+        # Two 30 cm boxes 25 cm apart, centre to centre: they share 5 cm.
+        (
+            [
+                {"shape": "box", "size": 0.3, "x": 1.0, "y": 0},
+                {"shape": "box", "size": 0.3, "x": 1.25, "y": 0},
+            ],
+            "objects[0] (box) and objects[1] (box) overlap by 5.0 cm",
+        ),
+    ],
+)
+@pytest.mark.parametrize("command", [("scene", "run"), ("predict",)])
+def test_scenes_that_cannot_exist_are_refused(tmp_path, objects, named, command):
+    path = tmp_path / "impossible.json"
+    path.write_text(json.dumps({"objects": objects}))
+    proc = run_cli(*command, str(path))  # predict: the committed models
+    assert proc.returncode == 2, proc.stderr
+    (line,) = proc.stderr.strip().splitlines()
+    assert line.startswith(f"traversa: error: {path}: ") and named in line
+    assert proc.stdout == ""
+
+
+def test_objects_that_only_touch_are_a_scene(tmp_path):
+    """Two boxes face to face and a sphere resting against the bumper can exist."""
+    path = tmp_path / "touching.json"
+    objects = [
+        {"shape": "box", "size": 0.3, "x": 1.0, "y": 0},
+        {"shape": "box", "size": 0.3, "x": 1.3, "y": 0},
+        {"shape": "sphere", "size": 0.2, "x": 0.0, "y": 0.266},
+    ]
+    path.write_text(json.dumps({"objects": objects}))
+    proc = run_cli("scene", "run", str(path), "--json")
+    assert proc.returncode == 0, proc.stderr
+    assert len(json.loads(proc.stdout)["actions"]) == 7
 
 
 @pytest.mark.parametrize(

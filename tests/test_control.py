@@ -6,26 +6,26 @@ import dataclasses
 import numpy as np
 import pytest
 
-from traversa import scanner
 from traversa.config import Params
-from traversa.control import (
+from traversa.control.controller import (
     Controller,
     RelevantPerception,
     default_priorities,
     perceive_full,
     wander,
 )
-from traversa.episodes import sample_scene
-from traversa.features import (
+from traversa.experiments.episodes import sample_scene
+from traversa.learning.models import ConstantModel
+from traversa.perception import scanner
+from traversa.perception.features import (
     feature_indices_of_grids,
     feature_layout,
     normal_halo_px,
     pixels_for_grids,
 )
-from traversa.models import ConstantModel
-from traversa.robot import make_actions
-from traversa.scene import ObjectSpec
-from traversa.sim import World
+from traversa.world.robot import make_actions
+from traversa.world.scene import ObjectSpec
+from traversa.world.sim import World
 
 ORDER = ["forward", "left_20", "right_20", "left_40", "right_40", "left_60", "right_60"]
 

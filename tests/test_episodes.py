@@ -8,9 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from traversa import dataset, episodes
-from traversa.episodes import EpisodeRunner, episode_seeds, generate, sample_scene
-from traversa.scene import robot_clearance, scene_from_dict
+from traversa.experiments import episodes
+from traversa.experiments.episodes import EpisodeRunner, episode_seeds, generate, sample_scene
+from traversa.storage import dataset
+from traversa.world.scene import robot_clearance, scene_from_dict
 
 FILES = ("features.npz", "outcomes.parquet", "episodes.parquet", "meta.json")
 

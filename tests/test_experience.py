@@ -9,13 +9,14 @@ import numpy as np
 import pytest
 
 from tests.test_cli import run_cli
-from traversa import dataset, experience
 from traversa.config import ConfigError, params_from_dict
-from traversa.episodes import generate
-from traversa.models import ModelError
-from traversa.robot import make_actions
-from traversa.room import sample_room
-from traversa.sim import World
+from traversa.experiments import experience
+from traversa.experiments.episodes import generate
+from traversa.learning.models import ModelError
+from traversa.storage import dataset
+from traversa.world.robot import make_actions
+from traversa.world.room import sample_room
+from traversa.world.sim import World
 
 FILES = ("features.npz", "episodes.parquet", "outcomes.parquet", "meta.json")
 
@@ -95,7 +96,7 @@ def test_mixed_moves_take_the_first_success_in_priority_order(tiny_params, walk_
 
 
 def test_split_keeps_the_episodes_split_and_holds_out_whole_walks(tiny_params):
-    from traversa.learn import split_indices
+    from traversa.learning.training import split_indices
 
     p = dataclasses.replace(
         tiny_params,
@@ -158,7 +159,7 @@ def test_experienced_models_learn_and_are_checked_against_their_params(tmp_path,
 
 def test_accuracy_table_scores_each_model_set_on_each_part():
     from tests.test_control import ORDER
-    from traversa.models import ConstantModel, ModelSet
+    from traversa.learning.models import ConstantModel, ModelSet
 
     yes = ModelSet(tuple(ConstantModel(n, 0.0, True) for n in ORDER), n_features=6)
     labels = np.zeros((4, len(ORDER)), dtype=bool)

@@ -5,9 +5,9 @@ subset of grids equals the full computation bit for bit."""
 import numpy as np
 import pytest
 
-from traversa import features
 from traversa.config import FeatureParams, ScannerParams
-from traversa.scanner import pixels_of_grids, ray_directions
+from traversa.perception import features
+from traversa.perception.scanner import pixels_of_grids, ray_directions
 
 SP = ScannerParams()
 FP = FeatureParams()

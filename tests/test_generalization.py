@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from traversa import generalization, single_object
 from traversa.config import SHAPES, ConfigError, params_from_dict
-from traversa.dataset import DatasetError
-from traversa.learn import Split, run_on_split
+from traversa.experiments import generalization, single_object
+from traversa.learning.training import Split, run_on_split
+from traversa.storage.dataset import DatasetError
 
 
 @pytest.fixture(scope="module")

@@ -12,14 +12,17 @@ import lzf
 import numpy as np
 import pytest
 
-from traversa import episodes, features, learn, levelling, pointcloud, reality, scanner
 from traversa.cli import main
-from traversa.cloud_formats import read_point_cloud, write_pcd, write_uos
 from traversa.config import LearningParams, Params, ScannerParams
-from traversa.inputs import InputError, read_input
-from traversa.levelling import ScannerPose
-from traversa.models import params_fingerprint, save_models
-from traversa.scene import ObjectSpec
+from traversa.experiments import episodes, reality
+from traversa.learning import training
+from traversa.learning.models import params_fingerprint, save_models
+from traversa.perception import features, scanner
+from traversa.scans import levelling, pointcloud
+from traversa.scans.cloud_formats import read_point_cloud, write_pcd, write_uos
+from traversa.scans.inputs import InputError, read_input
+from traversa.scans.levelling import ScannerPose
+from traversa.world.scene import ObjectSpec
 
 P = Params()
 SP = P.scanner
@@ -280,7 +283,7 @@ def small_trained_models(n_episodes: int = 100):
         spread_seeds=(1, 2),
         curve_sizes=(50,),
     )
-    protocol = learn.run_protocol(
+    protocol = training.run_protocol(
         np.stack([e.features for e in results]),
         np.stack([e.success for e in results]),
         list(P.actions.names),

@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from traversa import label_noise
-from traversa.episodes import EpisodeRunner, sample_scene
-from traversa.scene import ObjectSpec
+from traversa.experiments import label_noise
+from traversa.experiments.episodes import EpisodeRunner, sample_scene
+from traversa.world.scene import ObjectSpec
 
 
 @pytest.fixture(scope="module")

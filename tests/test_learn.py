@@ -7,7 +7,8 @@ import pytest
 from sklearn.svm import SVC
 
 from traversa.config import ConfigError, LearningParams, params_from_dict
-from traversa.learn import (
+from traversa.learning.models import AffordanceModel, ConstantModel
+from traversa.learning.training import (
     Split,
     ablation,
     confusion,
@@ -18,7 +19,6 @@ from traversa.learn import (
     split_indices,
     split_spread,
 )
-from traversa.models import AffordanceModel, ConstantModel
 
 N_ACTIONS = 7
 NAMES = [f"action_{a}" for a in range(N_ACTIONS)]

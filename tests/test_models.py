@@ -7,9 +7,8 @@ import pytest
 from sklearn.svm import SVC
 
 from traversa.config import LearningParams, Params
-from traversa.learn import fit_min_max, run_protocol
-from traversa.models import FORMAT_VERSION as MODEL_FORMAT_VERSION
-from traversa.models import (
+from traversa.learning.models import FORMAT_VERSION as MODEL_FORMAT_VERSION
+from traversa.learning.models import (
     AffordanceModel,
     ConstantModel,
     ModelError,
@@ -18,6 +17,7 @@ from traversa.models import (
     params_fingerprint,
     save_models,
 )
+from traversa.learning.training import fit_min_max, run_protocol
 
 NAMES = ["forward", "left_20", "right_20"]
 HEADINGS = [0.0, 20.0, -20.0]

@@ -10,8 +10,8 @@ import pytest
 
 from tests.conftest import TINY_PARAMS
 from traversa.cli import main
-from traversa.episodes import generate
-from traversa.record import read_entity_paths
+from traversa.experiments.episodes import generate
+from traversa.storage.recordings import read_entity_paths
 
 NOTEBOOKS = Path(__file__).parent.parent / "notebooks"
 
@@ -107,7 +107,7 @@ def test_03_relevant_grids(workspace):
 
 
 def test_05_generalization(workspace, tiny_params):
-    from traversa.single_object import generate_all
+    from traversa.experiments.single_object import generate_all
 
     generate_all(tiny_params, root=workspace, progress=False)
     executed = execute("05_generalization.ipynb", workspace)

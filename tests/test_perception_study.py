@@ -9,10 +9,11 @@ import pandas as pd
 import pytest
 
 from tests.conftest import TINY_PARAMS
-from traversa import dataset, perception_study
 from traversa.cli import main
 from traversa.config import FeatureParams
-from traversa.episodes import generate
+from traversa.experiments import perception_study
+from traversa.experiments.episodes import generate
+from traversa.storage import dataset
 
 
 def test_variants_are_central_and_one_plane_per_support(params):

@@ -5,9 +5,9 @@ when pushed along it. Nothing but the simulated motion decides."""
 import numpy as np
 import pytest
 
-from traversa.robot import make_actions
-from traversa.scene import ObjectSpec
-from traversa.sim import World
+from traversa.world.robot import make_actions
+from traversa.world.scene import ObjectSpec
+from traversa.world.sim import World
 
 
 @pytest.fixture(scope="module")

@@ -9,13 +9,14 @@ import time
 import numpy as np
 import pytest
 
-from traversa import episodes, scanner
 from traversa.cli import main
-from traversa.cloud_formats import read_point_cloud, write_pcd, write_ply
 from traversa.config import Params, ScannerParams
-from traversa.inputs import InputError, range_image_of
-from traversa.pointcloud import project_points
-from traversa.scene import ObjectSpec
+from traversa.experiments import episodes
+from traversa.perception import scanner
+from traversa.scans.cloud_formats import read_point_cloud, write_pcd, write_ply
+from traversa.scans.inputs import InputError, range_image_of
+from traversa.scans.pointcloud import project_points
+from traversa.world.scene import ObjectSpec
 
 
 def simulated_scan(world, params: Params, seed: int) -> np.ndarray:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from traversa.cli import main
-from traversa.scene import ObjectSpec, scene_to_dict
+from traversa.world.scene import ObjectSpec, scene_to_dict
 
 
 def predict(capsys, *args):

@@ -8,9 +8,11 @@ import numpy as np
 import pybullet
 import pytest
 
-from traversa import episodes, raycast, scanner
-from traversa.raycast import Primitive
-from traversa.scene import ObjectSpec
+from traversa.experiments import episodes
+from traversa.perception import scanner
+from traversa.world import raycast
+from traversa.world.raycast import Primitive
+from traversa.world.scene import ObjectSpec
 
 I3 = np.eye(3)
 
@@ -259,7 +261,7 @@ def test_unknown_shape_sends_every_ray_to_bullet(world, params):
 
 
 def test_world_held_still_reads_the_scene_once_and_refuses_to_move(world, params, monkeypatch):
-    from traversa.robot import make_actions
+    from traversa.world.robot import make_actions
 
     world.reset([ObjectSpec("sphere", size=0.4, x=1.2, y=0.0)])
     starts, ends = scan_rays(world, params)
@@ -286,8 +288,8 @@ def test_world_held_still_reads_the_scene_once_and_refuses_to_move(world, params
 def test_static_bodies_are_read_once_moving_ones_every_time(world, params):
     """Walls (mass 0) keep their primitive from the first read; an object's pose is read
     again at every read, so a pushed object is seen where it went."""
-    from traversa.robot import make_actions
-    from traversa.room import room_walls
+    from traversa.world.robot import make_actions
+    from traversa.world.room import room_walls
 
     world.reset([ObjectSpec("sphere", size=0.4, x=0.7, y=0.0)], room_walls(params.room))
     _, first = world._analytic_scene()

@@ -1,10 +1,10 @@
-"""README's result tables are the committed metrics' (``python -m traversa.readme``)."""
+"""README's result tables are the committed metrics' (``python -m traversa.reporting.readme``)."""
 
 from pathlib import Path
 
 import pytest
 
-from traversa import readme
+from traversa.reporting import readme
 
 ROOT = Path(__file__).parent.parent
 
@@ -15,7 +15,9 @@ def test_readme_tables_are_written_from_the_metrics():
     found = readme.current_blocks((ROOT / "README.md").read_text(), expected)
     for name, block in expected.items():
         assert found[name] is not None, f"README.md has no <!-- {name}:begin --> markers"
-        assert found[name] == block, f"README's {name} table is stale: python -m traversa.readme"
+        assert found[name] == block, (
+            f"README's {name} table is stale: python -m traversa.reporting.readme"
+        )
 
 
 def test_a_stale_table_is_rewritten(tmp_path):

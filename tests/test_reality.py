@@ -7,11 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from traversa import reality, scanner
 from traversa.config import ConfigError, RealityParams, ScannerParams, params_from_dict
-from traversa.robot import make_actions
-from traversa.scene import ObjectSpec, SceneError, scene_from_dict, scene_to_dict
-from traversa.sim_to_real import OFFICE_OBJECTS, office_object
+from traversa.experiments import reality
+from traversa.experiments.sim_to_real import OFFICE_OBJECTS, office_object
+from traversa.perception import scanner
+from traversa.world.robot import make_actions
+from traversa.world.scene import ObjectSpec, SceneError, scene_from_dict, scene_to_dict
 
 SCAN = ScannerParams(rows=60, cols=61)  # an odd width: column 30 looks straight ahead
 #: More pixels for measuring the noise's statistics.
@@ -240,8 +241,8 @@ def test_lying_bin_rolls_away(world, params):
 
 
 def _tiny_experiment(tiny_params):
-    from traversa.features import feature_layout
-    from traversa.models import ConstantModel, ModelSet
+    from traversa.learning.models import ConstantModel, ModelSet
+    from traversa.perception.features import feature_layout
 
     n = feature_layout(tiny_params.scanner, tiny_params.features).n_features
     names = tiny_params.actions.names
@@ -253,7 +254,7 @@ def _tiny_experiment(tiny_params):
 
 
 def test_a_placement_replays_exactly_and_the_profile_changes_it(world, tiny_params):
-    from traversa import sim_to_real
+    from traversa.experiments import sim_to_real
 
     model_set = _tiny_experiment(tiny_params)
     (placement,) = [p for p in sim_to_real.fig6_placements(tiny_params) if p.bearing_deg == 0]
@@ -284,7 +285,7 @@ def test_a_placement_replays_exactly_and_the_profile_changes_it(world, tiny_para
 def test_accuracy_table_counts_both_errors():
     import pandas as pd
 
-    from traversa.sim_to_real import accuracy_table
+    from traversa.experiments.sim_to_real import accuracy_table
 
     rows = pd.DataFrame(
         {

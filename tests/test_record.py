@@ -12,11 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from traversa import record
 from traversa.config import Params
-from traversa.robot import make_actions
-from traversa.scene import ObjectSpec
-from traversa.sim import World
+from traversa.storage import recordings
+from traversa.world.robot import make_actions
+from traversa.world.scene import ObjectSpec
+from traversa.world.sim import World
 
 PARAMS = Params()
 OBJECTS = [
@@ -53,7 +53,7 @@ def episode():
 @pytest.fixture(scope="module")
 def rrd(episode, tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("rec") / "episode.rrd"
-    record.record_episode(path, **episode)
+    recordings.record_episode(path, **episode)
     return path
 
 
@@ -80,14 +80,14 @@ def test_file_is_small(rrd):
 
 
 def test_entity_layout(rrd, episode):
-    paths = record.read_entity_paths(rrd)
+    paths = recordings.read_entity_paths(rrd)
     expected = {
-        record.WORLD,
-        record.RANGE_IMAGE,
-        record.CLOUD,
-        record.ROBOT,
-        record.ROBOT_BODY,
-        record.LOG,
+        recordings.WORLD,
+        recordings.RANGE_IMAGE,
+        recordings.CLOUD,
+        recordings.ROBOT,
+        recordings.ROBOT_BODY,
+        recordings.LOG,
         "/world/objects/0_box",
         "/world/objects/1_sphere",
         "/world/trajectories/forward",
@@ -98,19 +98,21 @@ def test_entity_layout(rrd, episode):
     assert expected <= set(paths)
     # Scene row, then per action: a reset row and one row per sample.
     n_pose_rows = 1 + sum(1 + len(o.trajectory) for o in episode["outcomes"])
-    assert paths[record.ROBOT] == n_pose_rows
+    assert paths[recordings.ROBOT] == n_pose_rows
     assert paths["/world/objects/0_box"] == n_pose_rows + 1  # + the static geometry
-    assert paths[record.LOG] == 1 + 2 * len(episode["actions"])
+    assert paths[recordings.LOG] == 1 + 2 * len(episode["actions"])
 
 
 def test_robot_positions_match_outcome_trajectories(rrd, episode):
-    logged = np.array(record.read_column(rrd, record.ROBOT, "Transform3D:translation"))[:, 0]
+    logged = np.array(recordings.read_column(rrd, recordings.ROBOT, "Transform3D:translation"))[
+        :, 0
+    ]
     expected = [[0.0, 0.0]]
     for outcome in episode["outcomes"]:
         expected += [[0.0, 0.0]] + outcome.trajectory[:, 1:3].tolist()
     np.testing.assert_allclose(logged[:, :2], expected, atol=1e-6)
     np.testing.assert_array_equal(logged[:, 2], 0.0)
-    quats = np.array(record.read_column(rrd, record.ROBOT, "Transform3D:quaternion"))[:, 0]
+    quats = np.array(recordings.read_column(rrd, recordings.ROBOT, "Transform3D:quaternion"))[:, 0]
     yaws = 2.0 * np.arctan2(quats[:, 2], quats[:, 3])
     last = episode["outcomes"][-1].trajectory
     np.testing.assert_allclose(yaws[-len(last) :], last[:, 3], atol=1e-5)
@@ -118,7 +120,9 @@ def test_robot_positions_match_outcome_trajectories(rrd, episode):
 
 def test_object_poses_match_outcome_and_reset_per_action(rrd, episode):
     # The box is pushed by "forward", so its reset before left_40 is visible in the data.
-    logged = np.array(record.read_column(rrd, "/world/objects/0_box", "Transform3D:translation"))
+    logged = np.array(
+        recordings.read_column(rrd, "/world/objects/0_box", "Transform3D:translation")
+    )
     logged = logged[:, 0]
     forward, left = episode["outcomes"]
     n = len(forward.trajectory)
@@ -129,47 +133,47 @@ def test_object_poses_match_outcome_and_reset_per_action(rrd, episode):
 
 
 def _strip_rgb(path: Path, action_name: str) -> tuple[int, int, int]:
-    (rgba,) = record.read_column(path, f"/world/trajectories/{action_name}", "LineStrips3D:colors")[
-        -1
-    ]
+    (rgba,) = recordings.read_column(
+        path, f"/world/trajectories/{action_name}", "LineStrips3D:colors"
+    )[-1]
     return rgba >> 24, (rgba >> 16) & 0xFF, (rgba >> 8) & 0xFF
 
 
 def test_trajectory_strips_end_at_end_pose_and_show_outcome(rrd, episode):
     for action, outcome in zip(episode["actions"], episode["outcomes"], strict=True):
         entity = f"/world/trajectories/{action.name}"
-        (strip,) = record.read_column(rrd, entity, "LineStrips3D:strips")[-1]
+        (strip,) = recordings.read_column(rrd, entity, "LineStrips3D:strips")[-1]
         strip = np.array(strip)
         assert len(strip) == len(outcome.trajectory) + 2  # start + samples + end pose
         np.testing.assert_allclose(strip[-1, :2], outcome.end_pose[:2], atol=1e-6)
-        want = record._SUCCESS_COLOR if outcome.success else record._FAILURE_COLOR
+        want = recordings._SUCCESS_COLOR if outcome.success else recordings._FAILURE_COLOR
         assert _strip_rgb(rrd, action.name) == want
 
 
 def test_given_success_labels_override_the_outcomes(episode, tmp_path):
-    path = record.record_episode(tmp_path / "relabelled.rrd", **episode, success=[True, True])
-    assert _strip_rgb(path, "forward") == record._SUCCESS_COLOR
+    path = recordings.record_episode(tmp_path / "relabelled.rrd", **episode, success=[True, True])
+    assert _strip_rgb(path, "forward") == recordings._SUCCESS_COLOR
 
 
 def test_cloud_is_strided_float32(rrd, episode):
-    (points,) = record.read_column(rrd, record.CLOUD, "Points3D:positions")
-    stride = math.ceil(N_POINTS / record.MAX_CLOUD_POINTS)
+    (points,) = recordings.read_column(rrd, recordings.CLOUD, "Points3D:positions")
+    stride = math.ceil(N_POINTS / recordings.MAX_CLOUD_POINTS)
     want = episode["points_world"][::stride].astype(np.float32)
-    assert len(points) == len(want) <= record.MAX_CLOUD_POINTS
+    assert len(points) == len(want) <= recordings.MAX_CLOUD_POINTS
     np.testing.assert_array_equal(np.array(points, dtype=np.float32), want)
 
 
 def test_range_image_is_stored_in_metres(rrd):
-    ((buffer,),) = record.read_column(rrd, record.RANGE_IMAGE, "DepthImage:buffer")
+    ((buffer,),) = recordings.read_column(rrd, recordings.RANGE_IMAGE, "DepthImage:buffer")
     image = np.frombuffer(bytes(buffer), dtype=np.float32)
     assert image.size == 360 * 360
     np.testing.assert_array_equal(image, 4.0)
-    assert record.read_column(rrd, record.RANGE_IMAGE, "DepthImage:meter") == [[1.0]]
+    assert recordings.read_column(rrd, recordings.RANGE_IMAGE, "DepthImage:meter") == [[1.0]]
 
 
 def test_downsample_drops_non_finite_points():
     points = np.array([[0, 0, 0], [np.nan, 0, 0], [1, 1, 1], [2, 2, 2]], np.float32)
-    np.testing.assert_array_equal(record.downsample(points, 2), [[0, 0, 0], [2, 2, 2]])
+    np.testing.assert_array_equal(recordings.downsample(points, 2), [[0, 0, 0], [2, 2, 2]])
 
 
 def test_rest_states_match_the_settled_simulator():
@@ -181,7 +185,7 @@ def test_rest_states_match_the_settled_simulator():
     with World(PARAMS.world, PARAMS.robot) as world:
         world.reset(objects)
         settled = world.object_states()
-    placed = record.rest_states(objects)
+    placed = recordings.rest_states(objects)
     np.testing.assert_allclose(placed[:, :3], settled[:, :3], atol=2e-3)
     # q and -q are the same rotation.
     dots = np.abs(np.sum(placed[:, 3:] * settled[:, 3:], axis=1))
@@ -191,7 +195,7 @@ def test_rest_states_match_the_settled_simulator():
 def test_bad_range_image_fails_clearly_and_writes_nothing(episode, tmp_path):
     target = tmp_path / "bad.rrd"
     with pytest.raises(ValueError, match=r"range image: .*got shape \(360,\)"):
-        record.record_episode(target, **{**episode, "range_image": np.zeros(360, np.float32)})
+        recordings.record_episode(target, **{**episode, "range_image": np.zeros(360, np.float32)})
     assert list(tmp_path.iterdir()) == []
 
 
@@ -201,16 +205,16 @@ def test_outcome_without_samples_is_rejected(episode, tmp_path):
         unrecorded = world.run_action(episode["actions"][0])
     outcomes = [unrecorded, episode["outcomes"][1]]
     with pytest.raises(ValueError, match="record_every > 0"):
-        record.record_episode(tmp_path / "x.rrd", **{**episode, "outcomes": outcomes})
+        recordings.record_episode(tmp_path / "x.rrd", **{**episode, "outcomes": outcomes})
     assert list(tmp_path.iterdir()) == []
 
 
 def test_crash_mid_write_keeps_the_previous_file(tmp_path):
     target = tmp_path / "keep.rrd"
     target.write_bytes(b"previous")
-    with pytest.raises(RuntimeError, match="boom"), record.open_recording(target) as rec:
-        record.set_time(rec, 0, 0.0)
-        record.log_robot_pose(rec, (1.0, 2.0, 0.5))
+    with pytest.raises(RuntimeError, match="boom"), recordings.open_recording(target) as rec:
+        recordings.set_time(rec, 0, 0.0)
+        recordings.log_robot_pose(rec, (1.0, 2.0, 0.5))
         raise RuntimeError("boom")
     assert target.read_bytes() == b"previous"
     assert [p.name for p in tmp_path.iterdir()] == ["keep.rrd"]
@@ -219,14 +223,17 @@ def test_crash_mid_write_keeps_the_previous_file(tmp_path):
 def test_lower_layer_writes_a_readable_recording(tmp_path):
     # The layer a wandering recorder reuses: several scans and poses on one timeline.
     target = tmp_path / "sub" / "wander.rrd"
-    with record.open_recording(target, recording_id="wander") as rec:
-        record.log_object_shapes(rec, OBJECTS)
+    with recordings.open_recording(target, recording_id="wander") as rec:
+        recordings.log_object_shapes(rec, OBJECTS)
         for i in range(3):
-            record.set_time(rec, i, 0.5 * i)
-            record.log_robot_pose(rec, (0.1 * i, 0.0, 0.0))
-            record.log_object_poses(rec, OBJECTS, record.rest_states(OBJECTS))
-            record.log_scan(rec, np.full((4, 6), 2.0), np.zeros((10, 3)))
-    paths = record.read_entity_paths(target)
-    assert paths[record.ROBOT] == 3 and paths[record.RANGE_IMAGE] == 3
-    xs = [row[0][0] for row in record.read_column(target, record.ROBOT, "Transform3D:translation")]
+            recordings.set_time(rec, i, 0.5 * i)
+            recordings.log_robot_pose(rec, (0.1 * i, 0.0, 0.0))
+            recordings.log_object_poses(rec, OBJECTS, recordings.rest_states(OBJECTS))
+            recordings.log_scan(rec, np.full((4, 6), 2.0), np.zeros((10, 3)))
+    paths = recordings.read_entity_paths(target)
+    assert paths[recordings.ROBOT] == 3 and paths[recordings.RANGE_IMAGE] == 3
+    xs = [
+        row[0][0]
+        for row in recordings.read_column(target, recordings.ROBOT, "Transform3D:translation")
+    ]
     np.testing.assert_allclose(xs, [0.0, 0.1, 0.2], atol=1e-7)

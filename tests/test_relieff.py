@@ -6,7 +6,7 @@ from sklearn.base import clone
 from sklearn.feature_selection import f_classif
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
-from traversa.relieff import (
+from traversa.learning.relieff import (
     ReliefF,
     pairwise_manhattan,
     range_normalize,

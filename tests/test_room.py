@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from tests.test_raycast import scan_rays, silhouette, surface_ids
-from traversa import scanner
 from traversa.config import RoomParams
-from traversa.robot import make_actions
-from traversa.room import RoomError, objects_at, room_walls, sample_room
-from traversa.scene import ObjectSpec
+from traversa.perception import scanner
+from traversa.world.robot import make_actions
+from traversa.world.room import RoomError, objects_at, room_walls, sample_room
+from traversa.world.scene import ObjectSpec
 
 
 def test_room_objects_do_not_overlap_and_stay_inside(params):

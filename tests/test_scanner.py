@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from traversa import features, scanner
-from traversa.scene import ObjectSpec
+from traversa.perception import features, scanner
+from traversa.world.scene import ObjectSpec
 
 WALL_M = 1.0
 """Distance from the scanner to the wall's face."""
@@ -190,8 +190,8 @@ def test_image_cull_changes_no_bit(world, params, monkeypatch, supersample):
     from poses all over it, with the scanner tilted, for subsets in any order."""
     import pybullet
 
-    from traversa.reality import TiltedScanner, tilt_rotation
-    from traversa.room import room_walls, sample_room
+    from traversa.experiments.reality import TiltedScanner, tilt_rotation
+    from traversa.world.room import room_walls, sample_room
 
     sp = dataclasses.replace(params.scanner, supersample=supersample)
     room = sample_room(11, params.room, params.robot)
@@ -220,7 +220,7 @@ def test_image_cull_keeps_every_ray_that_passes_a_sphere(params):
     image for small far spheres (else it would not cull)."""
     import math as m
 
-    from traversa.reality import tilt_rotation
+    from traversa.experiments.reality import tilt_rotation
 
     sp = dataclasses.replace(params.scanner, supersample=2)
     dirs = scanner._subray_directions(sp).reshape(-1, 3)

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from traversa.scene import ObjectSpec, SceneError, load_scene, scene_from_dict, scene_to_dict
+from traversa.world.scene import ObjectSpec, SceneError, load_scene, scene_from_dict, scene_to_dict
 
 
 def test_round_trip(tmp_path):

@@ -8,8 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from traversa import dataset, sweep
 from traversa.config import ConfigError, load_params
+from traversa.experiments import sweep
+from traversa.storage import dataset
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +53,7 @@ def test_a_second_run_reuses_the_datasets(swept, monkeypatch):
     def no_generation(*args, **kwargs):
         raise AssertionError("a complete sweep dataset was generated again")
 
-    monkeypatch.setattr("traversa.episodes.generate", no_generation)
+    monkeypatch.setattr("traversa.experiments.episodes.generate", no_generation)
     again = sweep.run_sweep(params, workers=1, progress=False)
     np.testing.assert_array_equal(again.test_accuracy, first.test_accuracy)
 

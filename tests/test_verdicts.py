@@ -3,7 +3,7 @@ the metrics move."""
 
 import pandas as pd
 
-from traversa import verdicts
+from traversa.reporting import verdicts
 
 
 def learning_metrics(accuracies, kept):

@@ -10,17 +10,17 @@ import pandas as pd
 import pytest
 
 from tests.test_control import ORDER, StubModel, StubModels, stubs
-from traversa import wandering
-from traversa.baselines import (
+from traversa.control.baselines import (
     ObstacleAvoidanceController,
     RandomController,
     corridor_mask,
 )
-from traversa.control import Controller, wander
-from traversa.robot import make_actions
-from traversa.room import room_walls
-from traversa.scene import ObjectSpec
-from traversa.sim import World
+from traversa.control.controller import Controller, wander
+from traversa.experiments import wandering
+from traversa.world.robot import make_actions
+from traversa.world.room import room_walls
+from traversa.world.scene import ObjectSpec
+from traversa.world.sim import World
 
 
 @pytest.fixture(scope="module")

@@ -11,11 +11,8 @@ import json
 import sys
 from pathlib import Path
 
-from traversa.config import ConfigError, Params, load_params
-from traversa.dataset import DatasetError
-from traversa.inputs import InputError
-from traversa.models import ModelError
-from traversa.scene import SceneError
+from traversa.config import Params, load_params
+from traversa.errors import TraversaError
 
 EXIT_USAGE = 2
 PARAMS_HELP = "parameter file (default: ./params.yaml, else built-in defaults)"
@@ -36,7 +33,7 @@ def _cmd_generate(args) -> int:
         return _generate_generalization(params, args)
     if args.section == "experience":
         return _generate_experience(params, args)
-    from traversa.episodes import generate  # after the checks: importing Bullet is slow
+    from traversa.experiments.episodes import generate  # after the checks: importing Bullet is slow
 
     meta = generate(params, out_dir=args.out, workers=args.workers, progress=not args.quiet)
     print(f"{meta['n_episodes']} episodes, {meta['n_features']} features each")
@@ -50,7 +47,7 @@ def _generate_generalization(params, args) -> int:
     """Table I's datasets: one object ahead, one action, one dataset per shape."""
     import dataclasses
 
-    from traversa import single_object
+    from traversa.experiments import single_object
 
     if args.out is not None:
         g = dataclasses.replace(params.generalization, out_dir=args.out)
@@ -67,8 +64,8 @@ def _generate_generalization(params, args) -> int:
 
 def _generate_experience(params, args) -> int:
     """The robot's own experience: walks through training rooms, every state labeled."""
-    from traversa import experience
-    from traversa.episodes import generate  # after the checks: importing Bullet is slow
+    from traversa.experiments import experience
+    from traversa.experiments.episodes import generate  # after the checks: importing Bullet is slow
 
     walk_params = experience.experience_params(params)
     meta = generate(
@@ -89,13 +86,15 @@ def _generate_experience(params, args) -> int:
 
 
 def _cmd_scene_run(args) -> int:
-    from traversa.scene import load_scene
+    from traversa.world.scene import load_scene
 
     params = _params(args.params)
     objects = load_scene(args.scene)
-    from traversa.episodes import run_scene  # after the checks: importing Bullet is slow
+    from traversa.experiments.episodes import (
+        run_scene,  # after the checks: importing Bullet is slow
+    )
 
-    result = run_scene(params, objects, record_path=args.record)
+    result = run_scene(params, objects, record_path=args.record, where=args.scene)
     if args.json:
         print(json.dumps({"actions": result}, indent=2))
     else:
@@ -113,11 +112,12 @@ def _cmd_scene_run(args) -> int:
 
 def _cmd_learn(args) -> int:
     params = _params(args.params)
-    from traversa import dataset, learn, models
+    from traversa.learning import models, training
+    from traversa.storage import dataset
 
     data = dataset.load_dataset(args.data or params.episodes.out_dir, params)
     if args.section == "experience":
-        from traversa import experience
+        from traversa.experiments import experience
 
         walks = experience.load_walks(params)
         out = Path(params.experience.models_path)
@@ -126,7 +126,7 @@ def _cmd_learn(args) -> int:
         print(f"{len(data.features)} episodes and {len(walks.features)} walk states")
     else:
         out = Path(params.learning.models_path)
-        result = learn.run_protocol(
+        result = training.run_protocol(
             data.features,
             data.labels,
             data.actions,
@@ -136,7 +136,7 @@ def _cmd_learn(args) -> int:
         fingerprint = models.params_fingerprint(params)
     model_set = result.model_set(data.meta["headings_deg"], fingerprint)
     models.save_models(out, model_set)
-    learn.save_protocol(result, out.parent)
+    training.save_protocol(result, out.parent)
     summary = result.summary()
     print(
         f"learned {len(summary)} actions in {result.total_s:.1f} s (ReliefF {result.relieff_s:.1f} s)"
@@ -152,7 +152,7 @@ def _cmd_learn(args) -> int:
 
 def _cmd_sweep(args) -> int:
     params = _params(args.params)
-    from traversa import sweep
+    from traversa.experiments import sweep
 
     results = sweep.run_sweep(params, workers=args.workers, progress=not args.quiet)
     table = sweep.summary(results)
@@ -174,7 +174,8 @@ def _cmd_study(args) -> int:
     if args.workers is not None:
         study = dataclasses.replace(params.perception_study, workers=args.workers)
         params = dataclasses.replace(params, perception_study=study)
-    from traversa import dataset, perception_study
+    from traversa.experiments import perception_study
+    from traversa.storage import dataset
 
     data = dataset.load_dataset(params.episodes.out_dir, params)
     results = perception_study.run_study(params, data, progress=not args.quiet)
@@ -196,11 +197,11 @@ def _cmd_study(args) -> int:
 
 
 def _cmd_predict(args) -> int:
-    from traversa import features
-    from traversa.experience import models_fingerprint
-    from traversa.inputs import read_input
-    from traversa.levelling import ScannerPose
-    from traversa.models import load_models, params_fingerprint
+    from traversa.experiments.experience import models_fingerprint
+    from traversa.learning.models import load_models, params_fingerprint
+    from traversa.perception import features
+    from traversa.scans.inputs import read_input
+    from traversa.scans.levelling import ScannerPose
 
     params = _params(args.params)
     # The wandering robot's models by default (committed); the paper's, or any model file
@@ -402,7 +403,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--level fits the scanner's height and tilt; give either it or --scanner-*")
     try:
         return args.func(args)
-    except (ConfigError, SceneError, DatasetError, InputError, ModelError) as exc:
+    except TraversaError as exc:
         print(f"traversa: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:

@@ -16,8 +16,10 @@ from pathlib import Path
 
 import yaml
 
+from traversa.errors import TraversaError
 
-class ConfigError(ValueError):
+
+class ConfigError(TraversaError):
     """A parameter file that is not what the pipeline expects; the message names the field."""
 
 
@@ -182,7 +184,7 @@ class FeatureParams:
     grid_px: int = 12
     bins: int = 18
     normals: str = "plane"
-    """Normal estimator (see ``traversa.features``): "plane", a least-squares plane over a
+    """Normal estimator (see ``traversa.perception.features``): "plane", a least-squares plane over a
     window of about normal_support_m that stops at depth jumps, or "central", the cross
     product of 1-pixel central differences."""
     normal_support_m: float = 0.04

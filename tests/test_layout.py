@@ -1,0 +1,233 @@
+"""The package's layers import only downwards, and every pipeline stage depends on the code
+it runs and declares every report it writes (so `dvc status` cannot be clean while a
+result is stale)."""
+
+from __future__ import annotations
+
+import ast
+import json
+import re
+import subprocess
+from functools import cache
+from pathlib import Path
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGE = ROOT / "traversa"
+
+# Lowest first: a module may import its own layer and the layers before it, never after.
+LAYERS = (
+    ("config", "blas", "errors"),
+    ("world",),
+    ("perception",),
+    ("storage",),
+    ("learning",),
+    ("control",),
+    ("experiments",),
+    ("scans",),
+    ("reporting",),
+    ("cli",),
+)
+RANK = {name: rank for rank, names in enumerate(LAYERS) for name in names}
+
+
+def module_file(module: str) -> Path | None:
+    """The file of ``traversa.a.b``, or None when it is not a traversa module."""
+    parts = module.split(".")
+    if parts[0] != "traversa":
+        return None
+    base = PACKAGE.joinpath(*parts[1:])
+    if base.with_suffix(".py").exists():
+        return base.with_suffix(".py")
+    if (base / "__init__.py").exists():
+        return base / "__init__.py"
+    return None
+
+
+def imported_files(tree: ast.AST) -> set[Path]:
+    """Every traversa module a syntax tree imports, at any depth (function-level too)."""
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+        else:
+            continue
+        for name in names:
+            path = module_file(name)
+            if path is not None and path.name != "__init__.py":
+                found.add(path)
+    return found
+
+
+@cache
+def file_imports(path: Path) -> frozenset[Path]:
+    return frozenset(imported_files(ast.parse(path.read_text())))
+
+
+def closure(files) -> set[Path]:
+    """The files ``files`` import, transitively (the packages' __init__ files hold only
+    docstrings, checked below, so they are left out)."""
+    todo, seen = list(files), set()
+    while todo:
+        path = todo.pop()
+        if path in seen:
+            continue
+        seen.add(path)
+        if path != PACKAGE / "cli.py":  # its commands' imports are followed one by one
+            todo.extend(file_imports(path))
+    return {p for p in seen if p.name != "__init__.py"}
+
+
+def layer(path: Path) -> str:
+    rel = path.relative_to(PACKAGE)
+    return rel.parts[0] if len(rel.parts) > 1 else rel.stem
+
+
+def package_modules() -> list[Path]:
+    return sorted(p for p in PACKAGE.rglob("*.py") if "__pycache__" not in p.parts)
+
+
+def test_every_module_sits_in_a_known_layer():
+    unknown = [str(p.relative_to(ROOT)) for p in package_modules() if layer(p) not in RANK]
+    unknown = [u for u in unknown if u != "traversa/__init__.py"]
+    assert not unknown, f"modules outside the layers {sorted(RANK)}: {unknown}"
+
+
+def test_package_init_files_hold_only_docstrings():
+    """Stages do not depend on the __init__ files, so they must not hold code."""
+    for path in PACKAGE.rglob("__init__.py"):
+        body = ast.parse(path.read_text()).body
+        code = [
+            n for n in body if not (isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant))
+        ]
+        assert not code, f"{path.relative_to(ROOT)} holds code; stages would not see it change"
+
+
+def test_layers_import_only_downwards():
+    upward = []
+    for path in package_modules():
+        if path == PACKAGE / "__init__.py":
+            continue
+        for target in file_imports(path):
+            if RANK[layer(target)] > RANK[layer(path)]:
+                upward.append(f"{path.relative_to(ROOT)} -> {target.relative_to(ROOT)}")
+    assert not upward, "imports against the layers' direction:\n" + "\n".join(upward)
+
+
+def test_the_layer_test_sees_a_violation(tmp_path):
+    """The checker itself: a world module importing the controller is caught."""
+    tree = ast.parse("def f():\n    from traversa.control.controller import Controller\n")
+    (target,) = imported_files(tree)
+    assert RANK[layer(target)] > RANK["world"]
+
+
+# --- the pipeline's stages ---------------------------------------------------------------
+
+
+@cache
+def stages() -> dict:
+    return yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+
+
+def notebook_tree(path: Path) -> ast.AST:
+    cells = json.loads(path.read_text())["cells"]
+    code = "\n".join(
+        "".join(c["source"]) for c in cells if c["cell_type"] == "code"
+    )  # papermill's injected parameters are plain assignments
+    return ast.parse(code)
+
+
+def cli_functions() -> dict[str, ast.FunctionDef]:
+    tree = ast.parse((PACKAGE / "cli.py").read_text())
+    return {n.name: n for n in tree.body if isinstance(n, ast.FunctionDef)}
+
+
+def cli_entry_files(subcommand: str, section: str | None) -> set[Path]:
+    """What ``traversa <subcommand> [--section S]`` imports: cli.py's module level, the
+    command's function and the cli functions it calls; a ``_<sub>_<section>`` helper only
+    for its own section."""
+    functions = cli_functions()
+    module_level = ast.parse((PACKAGE / "cli.py").read_text())
+    module_level.body = [n for n in module_level.body if not isinstance(n, ast.FunctionDef)]
+    found = imported_files(module_level) | {PACKAGE / "cli.py"}
+    todo, seen = [f"_cmd_{subcommand.replace('-', '_')}"], set()
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        found |= imported_files(functions[name])
+        for node in ast.walk(functions[name]):
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+                callee = node.func.id
+                if callee not in functions:
+                    continue
+                prefix = f"_{subcommand}_"
+                if callee.startswith(prefix) and callee != f"{prefix}{section}":
+                    continue
+                todo.append(callee)
+    return found
+
+
+def stage_entry_files(stage: dict) -> set[Path]:
+    cmd = " ".join(stage["cmd"].split())
+    if cmd.startswith("papermill"):
+        notebook = ROOT / re.search(r"(notebooks/\S+\.ipynb)", cmd).group(1)
+        return imported_files(notebook_tree(notebook))
+    words = cmd.split()
+    assert words[0] == "traversa", f"a stage command neither papermill nor traversa: {cmd}"
+    section = words[words.index("--section") + 1] if "--section" in words else None
+    return cli_entry_files(words[1], section)
+
+
+def declared_code(stage: dict) -> set[Path]:
+    deps = [ROOT / d for d in stage.get("deps", []) if str(d).startswith("traversa")]
+    return {p for p in deps if p.suffix == ".py"}
+
+
+@pytest.mark.parametrize("name", sorted(stages()))
+def test_stage_depends_on_exactly_the_code_it_runs(name):
+    stage = stages()[name]
+    needed = {p for p in closure(stage_entry_files(stage)) if p.is_relative_to(PACKAGE)}
+    declared = declared_code(stage)
+    missing = sorted(str(p.relative_to(ROOT)) for p in needed - declared)
+    extra = sorted(str(p.relative_to(ROOT)) for p in declared - needed)
+    assert not missing, f"stage {name} runs code it does not depend on: {missing}"
+    assert not extra, f"stage {name} depends on code it never imports: {extra}"
+
+
+def test_the_closure_follows_function_level_imports():
+    """The cli imports Bullet's modules inside functions; the closure must still see them."""
+    files = closure(cli_entry_files("generate", None))
+    assert PACKAGE / "world" / "sim.py" in files
+    assert PACKAGE / "experiments" / "experience.py" not in files
+    assert PACKAGE / "experiments" / "experience.py" in closure(
+        cli_entry_files("generate", "experience")
+    )
+
+
+def declared_outputs() -> set[str]:
+    outs = set()
+    for stage in stages().values():
+        for key in ("outs", "metrics", "plots"):
+            for out in stage.get(key, []):
+                outs.add(next(iter(out)) if isinstance(out, dict) else out)
+    return outs
+
+
+def test_every_committed_report_is_a_declared_output():
+    """A file under reports/ that no stage declares is one `dvc status` cannot see go stale."""
+    listed = subprocess.run(
+        ["git", "ls-files", "reports"], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout.split()
+    if not listed:
+        pytest.skip("not a git checkout")
+    outs = declared_outputs()
+    undeclared = [
+        f for f in listed if f not in outs and not any(f.startswith(o + "/") for o in outs)
+    ]
+    assert not undeclared, f"reports no stage declares: {undeclared}"

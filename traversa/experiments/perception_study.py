@@ -1,0 +1,462 @@
+"""Which perception survives a real scanner: the normal estimator and the training
+scanner's noise, measured side by side (Sec. V-D's "transferred without modification").
+
+The first ``perception_study.n_episodes`` episodes are rescanned: their scenes rebuilt,
+scanned at each training noise level, and turned into features by each variant (the
+"central" differences and the "plane" fit at each support). An episode's labels are the
+physics' and do not depend on the scanner, so every variant learns and is tested on the
+same scenes, labels and splits (a third each for ReliefF, threshold and test). Each
+variant's models then meet the Fig. 6 and office placements of notebook 06 in the
+reality profile: the same draws (``sim_to_real.placement_rng``), hence the same scans
+and outcomes, read by each variant's features.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import multiprocessing
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from traversa import blas
+from traversa.config import FeatureParams, Params
+from traversa.perception import scanner
+from traversa.perception.features import compute_features, normal_bin_maps
+
+__all__ = [
+    "Variant",
+    "variants",
+    "floor_bin_share",
+    "rescan",
+    "observe_reality",
+    "profiles",
+    "default_variant",
+    "mark_default",
+    "markdown_table",
+    "metrics",
+    "read_results",
+    "read_variants",
+    "run_study",
+    "summary",
+]
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One way of turning a range image into features."""
+
+    name: str
+    features: FeatureParams
+
+
+def variants(params: Params) -> list[Variant]:
+    """ "central" and one "plane" variant per support of ``perception_study.supports_m``;
+    every other feature parameter as in ``params.features``."""
+    base = params.features
+    out = [Variant("central", dataclasses.replace(base, normals="central"))]
+    for support in params.perception_study.supports_m:
+        fp = dataclasses.replace(base, normals="plane", normal_support_m=support)
+        out.append(Variant(f"plane {support * 100:g} cm", fp))
+    return out
+
+
+def floor_bin_share(params: Params, fp: FeatureParams, noise_std_m: float, draws: int) -> float:
+    """Share of the empty floor's pixels whose normal lands in the floor bin (phi 90) when
+    scanned with ``noise_std_m`` of range noise, over ``draws`` scans."""
+    from traversa.world.sim import World
+
+    world = World(params.world, params.robot)
+    try:
+        world.reset([])
+        floor = ~scanner.miss_mask(scanner.scan(world, params.scanner), params.scanner)
+        noisy = dataclasses.replace(params.scanner, noise_std_m=noise_std_m)
+        rng = np.random.default_rng(params.perception_study.seed) if noise_std_m > 0 else None
+        hits = 0
+        for _ in range(draws):
+            image = scanner.scan(world, noisy, rng=rng)
+            phi_bin, _ = normal_bin_maps(image, params.scanner, fp)
+            hits += int((phi_bin[floor] == fp.bins - 1).sum())
+    finally:
+        world.close()
+    return hits / (draws * int(floor.sum()))
+
+
+# -- rescanning the episodes' scenes, in worker processes --------------------------------
+
+_worker: dict = {}
+
+
+def _init_worker(params: Params, feature_sets: list[FeatureParams]) -> None:
+    from traversa.world.sim import World
+
+    blas.one_thread()
+    _worker.update(
+        params=params, feature_sets=feature_sets, world=World(params.world, params.robot)
+    )
+
+
+def _rescan_chunk(task) -> tuple[list[np.ndarray], np.ndarray]:
+    """Features of each variant for one chunk of scenes, and each variant's seconds."""
+    from traversa.world.scene import scene_from_dict
+
+    scenes, keys, noise_std_m = task
+    params, feature_sets, world = _worker["params"], _worker["feature_sets"], _worker["world"]
+    scan_params = dataclasses.replace(params.scanner, noise_std_m=noise_std_m)
+    rows = [[] for _ in feature_sets]
+    seconds = np.zeros(len(feature_sets))
+    for scene_json, key in zip(scenes, keys, strict=True):
+        world.reset(scene_from_dict(json.loads(scene_json)))
+        rng = np.random.default_rng(
+            np.random.SeedSequence(params.perception_study.seed, spawn_key=key)
+        )
+        image = scanner.scan(world, scan_params, rng=rng if noise_std_m > 0 else None)
+        for k, fp in enumerate(feature_sets):
+            start = time.perf_counter()
+            rows[k].append(compute_features(image, params.scanner, fp))
+            seconds[k] += time.perf_counter() - start
+    return [np.stack(r) for r in rows], seconds
+
+
+def _pool_map(params: Params, feature_sets, function, tasks, workers: int, progress, desc, unit):
+    """``function`` over ``tasks`` in order, in ``workers`` processes (or this one)."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(tasks), desc=desc, unit=unit, disable=not progress)
+    results = []
+    if workers == 1 or len(tasks) <= 1:
+        _init_worker(params, feature_sets)
+        try:
+            for task in tasks:
+                results.append(function(task))
+                bar.update()
+        finally:
+            _worker.pop("world").close()
+    else:
+        context = multiprocessing.get_context("spawn")
+        with context.Pool(workers, _init_worker, (params, feature_sets)) as pool:
+            for result in pool.imap(function, tasks):  # in task order, whatever finishes first
+                results.append(result)
+                bar.update()
+    bar.close()
+    return results
+
+
+def rescan(
+    params: Params,
+    scenes: list[str],
+    noise_std_m: float,
+    noise_index: int,
+    feature_sets: list[FeatureParams],
+    progress: bool = True,
+    chunk: int = 25,
+) -> tuple[list[np.ndarray], np.ndarray]:
+    """(per variant the (n, features) matrix, per variant mean seconds per image) of the
+    scenes (JSON) scanned with ``noise_std_m``; episode k's noise comes from the spawn key
+    (noise_index, k), the same whatever the number of workers."""
+    tasks = [
+        (
+            scenes[lo : lo + chunk],
+            [(noise_index, k) for k in range(lo, min(lo + chunk, len(scenes)))],
+            noise_std_m,
+        )
+        for lo in range(0, len(scenes), chunk)
+    ]
+    workers = params.perception_study.workers
+    results = _pool_map(
+        params,
+        feature_sets,
+        _rescan_chunk,
+        tasks,
+        workers,
+        progress,
+        f"rescan {noise_std_m * 1000:g} mm",
+        "chunk",
+    )
+    matrices = [np.concatenate([r[0][k] for r in results]) for k in range(len(feature_sets))]
+    seconds = np.sum([r[1] for r in results], axis=0) / len(scenes)
+    return matrices, seconds
+
+
+def _observe(task):
+    from traversa.experiments import sim_to_real
+
+    group, index, repeat, placement, profile = task
+    params = _worker["params"]
+    rng = sim_to_real.placement_rng(params.sim_to_real.seed, "reality", index, repeat)
+    seen = sim_to_real.observe_placement(_worker["world"], params, placement, profile, rng)
+    return group, seen.image, seen.truth
+
+
+def profiles(params: Params) -> dict:
+    """The profiles each variant meets: notebook 06's reality profile, and the same with
+    ``perception_study.harsh_range_noise_std_m`` of range noise per reading (a scanner
+    whose pixels are as noisy as its readings: no averaging of 720 x 720 to 360 x 360)."""
+    harsh = dataclasses.replace(
+        params.reality, range_noise_std_m=params.perception_study.harsh_range_noise_std_m
+    )
+    return {"reality": params.reality, "harsh": harsh}
+
+
+def observe_reality(params: Params, profile=None, progress: bool = True):
+    """The scans and outcomes of notebook 06's Fig. 6 and office placements in
+    ``profile`` (default: the reality profile), with 06's draws: (group, image, truth)s."""
+    from traversa.experiments import sim_to_real
+
+    profile = params.reality if profile is None else profile
+    placements = sim_to_real.fig6_placements(params) + sim_to_real.office_placements(params)
+    tasks = [  # numbered as notebook 06 numbers them, so the draws are its draws
+        (placement.group, i, r, placement, profile)
+        for i, placement in enumerate(placements)
+        for r in range(params.sim_to_real.repeats)
+    ]
+    workers = params.perception_study.workers
+    return _pool_map(params, [], _observe, tasks, workers, progress, "placements", "placement")
+
+
+def _learn(task):
+    """The protocol on one variant's features; the model set and what the rows need."""
+    from traversa.learning import training
+    from traversa.world.robot import make_actions
+
+    X, labels, names, protocol, seed = task
+    result = training.run_protocol(X, labels, names, protocol, seed)
+    headings = [a.heading_deg for a in make_actions(_worker["params"].actions)]
+    summary = [
+        (r.name, r.test_accuracy, r.balanced_accuracy, r.n_selected, r.train_afforded_share)
+        for r in result.actions
+    ]
+    return result.model_set(headings), summary, result.split.test
+
+
+# -- the study ---------------------------------------------------------------------------
+
+
+def _fingerprint(params: Params) -> str:
+    from traversa.storage import dataset
+
+    relevant = {
+        "dataset": dataset.fingerprint(params),
+        "study": dataclasses.asdict(params.perception_study) | {"workers": None},
+        "learning": dataclasses.asdict(params.learning),
+        "reality": dataclasses.asdict(params.reality),
+        "sim_to_real": dataclasses.asdict(params.sim_to_real),
+        "features": dataclasses.asdict(params.features),
+    }
+    return json.dumps(relevant, sort_keys=True, default=str)
+
+
+def run_study(params: Params, data, progress: bool = True) -> pd.DataFrame:
+    """One row per (variant, training noise, action): in-simulation test accuracy, balanced
+    and majority accuracy, features kept, and the Fig. 6 and office accuracy in the
+    reality profile and in its harsh variant (``profiles``); written to ``perception_study.out_dir``/results.csv with the
+    per-variant floor-bin shares and feature times (variants.csv).
+
+    ``data`` is the loaded episode dataset (``dataset.load_dataset``): its scenes and
+    labels are used, never its features. Noise levels already done by an interrupted run
+    with the same parameters are kept (``partial/``).
+    """
+    from traversa.storage import dataset
+
+    study = params.perception_study
+    n = study.n_episodes
+    if data.labels.shape[0] < n:
+        raise dataset.DatasetError(
+            f"perception_study.n_episodes is {n}, the dataset holds {data.labels.shape[0]}"
+        )
+    out = Path(study.out_dir)
+    partial = out / "partial"
+    stamp = partial / "fingerprint.json"
+    fp = _fingerprint(params)
+    if partial.exists() and (not stamp.exists() or stamp.read_text() != fp):
+        for old in partial.glob("*"):
+            old.unlink()
+    partial.mkdir(parents=True, exist_ok=True)
+    dataset.atomic_write(stamp, lambda t: t.write_text(fp))
+
+    kinds = variants(params)
+    feature_sets = [v.features for v in kinds]
+    scenes = data.episodes["scene"].tolist()[:n]
+    labels = data.labels[:n]
+    names = data.actions
+    protocol = dataclasses.replace(params.learning, n_test=n // 3, n_relief=n // 3)
+
+    met = None  # per profile, the placements' (group, image, truth)
+    variant_rows = []
+    tables = []
+    for noise_index, noise in enumerate(study.noise_std_m):
+        done = partial / f"noise_{noise_index}.csv"
+        if done.exists():
+            tables.append(pd.read_csv(done))
+            continue
+        if met is None:
+            met = {k: observe_reality(params, p, progress) for k, p in profiles(params).items()}
+        matrices, seconds = rescan(params, scenes, noise, noise_index, feature_sets, progress)
+        tasks = [(X, labels, names, protocol, study.split_seed) for X in matrices]
+        learned = _pool_map(
+            params, [], _learn, tasks, study.workers, progress, "protocols", "variant"
+        )
+        del matrices, tasks
+        rows = []
+        for variant, (models, summary_rows, test), sec in zip(kinds, learned, seconds, strict=True):
+            accuracy = {}
+            for profile, seen in met.items():
+                groups = np.array([g for g, _, _ in seen])
+                truth = np.stack([t for _, _, t in seen])
+                vectors = np.stack(
+                    [
+                        compute_features(image, params.scanner, variant.features)
+                        for _, image, _ in seen
+                    ]
+                )
+                right = (models.decisions(vectors) > 0) == truth
+                for group in ("fig6", "office"):
+                    accuracy[f"{group}_{profile}_accuracy"] = right[groups == group].mean(axis=0)
+            for a, (name, test_acc, balanced, n_selected, afforded) in enumerate(summary_rows):
+                majority = afforded >= 0.5
+                row = {
+                    "variant": variant.name,
+                    "normals": variant.features.normals,
+                    "support_m": (
+                        variant.features.normal_support_m
+                        if variant.features.normals == "plane"
+                        else np.nan
+                    ),
+                    "train_noise_m": noise,
+                    "action": name,
+                    "test_accuracy": test_acc,
+                    "balanced_accuracy": balanced,
+                    "majority_accuracy": float(np.mean(labels[test, a] == majority)),
+                    "n_selected": n_selected,
+                    "feature_ms": 1000 * sec,
+                }
+                row.update({k: float(v[a]) for k, v in accuracy.items()})
+                rows.append(row)
+        table = pd.DataFrame(rows)
+        dataset.atomic_write(done, lambda t, table=table: table.to_csv(t, index=False))
+        tables.append(table)
+
+    for variant in kinds:
+        variant_rows.append(
+            {
+                "variant": variant.name,
+                "floor_bin_share_1cm": floor_bin_share(
+                    params, variant.features, 0.01, study.floor_draws
+                ),
+                "floor_bin_share_noiseless": floor_bin_share(params, variant.features, 0.0, 1),
+            }
+        )
+    results = pd.concat(tables, ignore_index=True)
+    out.mkdir(parents=True, exist_ok=True)
+    dataset.atomic_write(out / "results.csv", lambda t: results.to_csv(t, index=False))
+    shares = pd.DataFrame(variant_rows)
+    dataset.atomic_write(out / "variants.csv", lambda t: shares.to_csv(t, index=False))
+    for old in partial.glob("*"):
+        old.unlink()
+    partial.rmdir()
+    return results
+
+
+def read_variants(params: Params) -> pd.DataFrame:
+    """The per-variant table (floor-bin shares) a finished study wrote."""
+    return pd.read_csv(Path(params.perception_study.out_dir) / "variants.csv")
+
+
+def read_results(params: Params) -> pd.DataFrame:
+    """The per-(variant, noise, action) table a finished study wrote."""
+    return pd.read_csv(Path(params.perception_study.out_dir) / "results.csv")
+
+
+def default_variant(params: Params) -> str:
+    """The name of the variant that ``params.features`` is (KeyError if none is)."""
+    for v in variants(params):
+        if v.features == params.features:
+            return v.name
+    raise KeyError(f"features {params.features} are none of the study's variants")
+
+
+def mark_default(table: pd.DataFrame, params: Params) -> pd.DataFrame:
+    """``table`` with a ``default`` column: the row of the pipeline's own perception
+    (``features`` and ``scanner.noise_std_m`` of ``params``)."""
+    name = default_variant(params)
+    out = table.copy()
+    out.insert(
+        0,
+        "default",
+        (out["variant"] == name) & np.isclose(out["train_noise_m"], params.scanner.noise_std_m),
+    )
+    return out
+
+
+def summary(results: pd.DataFrame, shares: pd.DataFrame) -> pd.DataFrame:
+    """One row per (variant, training noise): accuracies averaged over the actions, the
+    worst action's test accuracy, the reality accuracies, floor-bin share, feature time."""
+    table = (
+        results.groupby(["variant", "train_noise_m"], sort=False)
+        .agg(
+            test_accuracy=("test_accuracy", "mean"),
+            worst_test_accuracy=("test_accuracy", "min"),
+            balanced_accuracy=("balanced_accuracy", "mean"),
+            majority_accuracy=("majority_accuracy", "mean"),
+            fig6_reality_accuracy=("fig6_reality_accuracy", "mean"),
+            office_reality_accuracy=("office_reality_accuracy", "mean"),
+            fig6_harsh_accuracy=("fig6_harsh_accuracy", "mean"),
+            office_harsh_accuracy=("office_harsh_accuracy", "mean"),
+            n_selected=("n_selected", "mean"),
+            feature_ms=("feature_ms", "first"),
+        )
+        .reset_index()
+    )
+    return table.merge(shares, on="variant", how="left")
+
+
+def metrics(table: pd.DataFrame) -> dict:
+    """The metrics file's view of the study: the default row, and every row."""
+    columns = [
+        "variant",
+        "train_noise_m",
+        "test_accuracy",
+        "worst_test_accuracy",
+        "balanced_accuracy",
+        "majority_accuracy",
+        "fig6_reality_accuracy",
+        "office_reality_accuracy",
+        "fig6_harsh_accuracy",
+        "office_harsh_accuracy",
+        "floor_bin_share_1cm",
+        "feature_ms",
+    ]
+
+    def row(r) -> dict:
+        return {c: (r[c] if isinstance(r[c], str) else round(float(r[c]), 4)) for c in columns}
+
+    rows = [row(r) for _, r in table.iterrows()]
+    (default,) = [row(r) for _, r in table.iterrows() if r["default"]]
+    return {"default": default, "variants": rows}
+
+
+def markdown_table(study_metrics: dict) -> str:
+    """The study as a markdown table (README's, kept equal to the metrics by a test):
+    one row per variant and training noise, the pipeline's own in bold."""
+    lines = [
+        "| normals | training noise | test accuracy (worst action) | Fig. 6 / office, reality"
+        " | Fig. 6 / office, harsh | floor bin at 1 cm | ms per image |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in study_metrics["variants"]:
+        mark = "**" if r == study_metrics["default"] else ""
+        cells = [
+            r["variant"],
+            f"{r['train_noise_m'] * 1000:g} mm",
+            f"{r['test_accuracy']:.1%} ({r['worst_test_accuracy']:.1%})",
+            f"{r['fig6_reality_accuracy']:.1%} / {r['office_reality_accuracy']:.1%}",
+            f"{r['fig6_harsh_accuracy']:.1%} / {r['office_harsh_accuracy']:.1%}",
+            f"{r['floor_bin_share_1cm']:.1%}",
+            f"{r['feature_ms']:.1f}",
+        ]
+        lines.append("| " + " | ".join(f"{mark}{c}{mark}" for c in cells) + " |")
+    return "\n".join(lines) + "\n"

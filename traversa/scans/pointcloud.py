@@ -1,0 +1,187 @@
+"""Point clouds into the pitching scanner's range image: projection, the readings a real
+scanner adds that the model never saw, and the gaps its own sampling leaves.
+
+``project_points`` inverts ``scanner.scan_points``; ``nearest_ranges`` is the same
+projection with empty pixels kept apart from misses, and ``fill_gaps`` fills the pixels a
+sparser scan left without a point; ``cloud_image`` chains them. The files clouds come in
+are read by ``traversa.scans.cloud_formats``.
+
+Frame and conventions: points are in the scanner frame of ``traversa.perception.scanner`` (x forward,
+y left, z up, origin at the optical centre, metres). A point's range is r = |p|, its pitch
+p = atan2(z, x) and its fan angle a = atan2(y, hypot(x, z)) (= asin(y / r), but exact near
++-90 degrees): for the beam (cos a cos p, sin a, cos a sin p) these give back a and p
+whenever cos a > 0, which holds for every pixel centre. Row i covers the continuous index
+u = rows * (1 - p / pitch_deg) / 2 in [i, i + 1), column j likewise with
+v = cols * (1 - a / (fan_deg / 2)) / 2, so the pixel whose centre angles are nearest is
+(floor u, floor v); the image's outer edges are closed (u = rows goes to the last row).
+
+Choices: points with x <= 0 are dropped. Every beam has x = cos a cos p > 0 (|p| <=
+pitch_deg < 90 degrees and |a| < 90 degrees at the pixel centres), so such a point is
+behind the scanner (|p| >= 90 degrees, outside the span anyway) or on the pitch axis, where
+its pitch is undefined. Also dropped: points outside the angular span, at r = 0, beyond
+max_range_m, or not finite. Where several points fall in one pixel the nearest wins (the
+laser reports its first return); pixels with no point read max_range_m, a miss, as do
+points within float32 rounding of max_range_m.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from traversa.config import FeatureParams, RobotParams, ScannerParams
+from traversa.perception import scanner
+
+#: Readings nearer than this are a scanner's "no echo" (many report 0 for it).
+NO_ECHO_RANGE_M = 0.005
+#: Added to the robot's box on every side but the floor's: mounts, cables, bumpers.
+BODY_MARGIN_M = 0.02
+#: How far ``fill_gaps`` looks for a pixel's neighbours: 1 pixel (0.46 deg of pitch, 0.5
+#: deg of fan at the default image), one beam step of a 0.5 x 0.5 degree scanner.
+FILL_RADIUS_PX = 1
+
+
+# -- projection -----------------------------------------------------------------------
+
+
+def nearest_ranges(points, params: ScannerParams) -> np.ndarray:
+    """(rows, cols) float64: the nearest point's range per pixel of these (N, 3)
+    scanner-frame points, NaN where no point falls (not yet a miss: see ``fill_gaps``)."""
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise ValueError(f"points must be an (N, 3) array, got shape {pts.shape}")
+    x, y, z = pts[:, 0], pts[:, 1], pts[:, 2]
+    r = np.sqrt(x * x + y * y + z * z)
+    keep = (x > 0) & (r > 0) & (r <= params.max_range_m)  # NaN compares False: dropped
+    if not keep.all():
+        x, y, z, r = x[keep], y[keep], z[keep], r[keep]
+    pitch = np.arctan2(z, x)
+    fan = np.arctan2(y, np.hypot(x, z))
+    u = params.rows * 0.5 * (1.0 - pitch / np.radians(params.pitch_deg))
+    v = params.cols * 0.5 * (1.0 - fan / np.radians(params.fan_deg / 2.0))
+    inside = (u >= 0) & (u <= params.rows) & (v >= 0) & (v <= params.cols)
+    rows = np.minimum(u[inside].astype(np.intp), params.rows - 1)  # floor: u >= 0
+    cols = np.minimum(v[inside].astype(np.intp), params.cols - 1)
+    image = np.full(params.rows * params.cols, np.inf)
+    np.minimum.at(image, rows * params.cols + cols, r[inside])
+    image[np.isinf(image)] = np.nan
+    return image.reshape(params.rows, params.cols)
+
+
+def as_range_image(ranges: np.ndarray, params: ScannerParams) -> np.ndarray:
+    """The float32 range image of ``nearest_ranges``: pixels without a point are misses."""
+    image = np.where(np.isnan(ranges), params.max_range_m, ranges)
+    np.minimum(image, params.max_range_m, out=image)
+    return image.astype(np.float32)
+
+
+def project_points(points, params: ScannerParams) -> np.ndarray:
+    """The (rows, cols) float32 range image the scanner would read off these (N, 3)
+    scanner-frame points: the nearest point per pixel, misses at max_range_m."""
+    return as_range_image(nearest_ranges(points, params), params)
+
+
+# -- a real scanner's readings --------------------------------------------------------
+
+
+def drop_no_echo(points: np.ndarray, params: ScannerParams) -> np.ndarray:
+    """The points that are echoes: without the readings at (near) zero range and at or
+    beyond max_range_m, which scanners report for a beam that returned nothing. Done in
+    the scanner's own frame, before any pose change could move such a reading into range."""
+    r = np.linalg.norm(points, axis=1)
+    return points[(r >= NO_ECHO_RANGE_M) & (r < params.max_range_m)]
+
+
+def drop_robot_body(points: np.ndarray, robot: RobotParams) -> np.ndarray:
+    """The points outside the robot's own box, in the model's scanner frame (level, the
+    floor scanner_height_m below): a real scanner sees its chassis, the simulated one
+    never does. A box, not a sphere around the scanner: a sphere that holds the
+    chassis' far corner (57 cm) would also take the floor just ahead of the robot."""
+    centre_x = -robot.scanner_forward_m
+    x, y, z = points[:, 0], points[:, 1], points[:, 2]
+    inside = (
+        (np.abs(x - centre_x) <= robot.length_m / 2 + BODY_MARGIN_M)
+        & (np.abs(y) <= robot.width_m / 2 + BODY_MARGIN_M)
+        & (z > robot.ground_clearance_m - robot.scanner_height_m)
+        & (z <= robot.height_m - robot.scanner_height_m + BODY_MARGIN_M)
+    )
+    return points[~inside]
+
+
+# -- gaps -----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Coverage:
+    """How much of the image a cloud covered: shares of all pixels."""
+
+    sampled_share: float
+    """Pixels with a point of the cloud."""
+    filled_share: float
+    """Pixels with a point or a filled range, after ``fill_gaps``."""
+    empty_pixels: int
+    """Pixels still without either: they read as misses (sky, beyond range, unsampled)."""
+
+    def to_dict(self) -> dict:
+        return {
+            "sampled_share": round(self.sampled_share, 6),
+            "filled_share": round(self.filled_share, 6),
+            "empty_pixels": self.empty_pixels,
+        }
+
+
+#: The four lines through a pixel's 3 x 3 neighbourhood: offsets of one end, the other
+#: end is opposite.
+_OPPOSITE_PAIRS = ((-1, 0), (0, -1), (-1, -1), (-1, 1))
+
+
+def fill_gaps(ranges: np.ndarray, scanner_params: ScannerParams, fp: FeatureParams):
+    """The ranges of ``nearest_ranges`` with gaps filled: a pixel without a point gets
+    the mean range of two opposite neighbours (above and below, left and right, or a
+    diagonal, FILL_RADIUS_PX away) that both have a point, no miss, and lie on one
+    surface (their ranges differ by no more than the features' depth jump); where
+    several such pairs lie on different surfaces the nearest surface's pairs are used.
+
+    Why pairs: a pixel between two points of one surface is a beam the scan stepped
+    over, but a pixel with points on one side only may be a true miss (sky over an
+    object's top, the floor beyond range), which a dense cloud leaves empty too; filling
+    it would grow every silhouette. Why not across a jump: a mean of two surfaces is a
+    point on neither. Why the nearer: at a silhouette the beam could have hit either,
+    and the nearer keeps an obstacle's extent. Filled ranges are not used to fill others.
+    """
+    rows, cols = ranges.shape
+    echo = np.isfinite(ranges) & ~scanner.miss_mask(np.nan_to_num(ranges), scanner_params)
+    padded = np.pad(np.where(echo, ranges, np.nan), FILL_RADIUS_PX, constant_values=np.nan)
+    means = np.full((len(_OPPOSITE_PAIRS), rows, cols), np.nan)
+    for k, (di, dj) in enumerate(_OPPOSITE_PAIRS):
+        a = padded[1 + di : 1 + di + rows, 1 + dj : 1 + dj + cols]
+        b = padded[1 - di : 1 - di + rows, 1 - dj : 1 - dj + cols]
+        one_surface = np.abs(a - b) <= _jump_limit(np.fmin(a, b), fp)  # NaN: False
+        np.divide(a + b, 2.0, out=means[k], where=one_surface)
+    nearest = np.fmin.reduce(means, axis=0)
+    on_nearest = means <= nearest + _jump_limit(nearest, fp)
+    count = on_nearest.sum(axis=0)
+    total = np.where(on_nearest, means, 0.0).sum(axis=0)
+    fill = np.isnan(ranges) & (count > 0)
+    filled = ranges.copy()
+    filled[fill] = total[fill] / count[fill]
+    return filled
+
+
+def _jump_limit(nearer: np.ndarray, fp: FeatureParams) -> np.ndarray:
+    """The largest range difference of two neighbours on one surface, as in the
+    features' normals: depth_jump of the nearer range, at least depth_jump_min_m."""
+    return np.maximum(nearer * fp.depth_jump, fp.depth_jump_min_m)
+
+
+def cloud_image(points, scanner_params: ScannerParams, fp: FeatureParams):
+    """(float32 range image, Coverage) of scanner-frame points: projected, gaps filled."""
+    ranges = nearest_ranges(points, scanner_params)
+    filled = fill_gaps(ranges, scanner_params, fp)
+    coverage = Coverage(
+        sampled_share=float(np.isfinite(ranges).mean()),
+        filled_share=float(np.isfinite(filled).mean()),
+        empty_pixels=int(np.isnan(filled).sum()),
+    )
+    return as_range_image(filled, scanner_params), coverage

@@ -1,0 +1,1 @@
+"""Storage: the labelled episode datasets and the rerun recordings, written atomically."""

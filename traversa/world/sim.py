@@ -1,0 +1,635 @@
+"""The physics world: the only module that talks to pybullet.
+
+A ``World`` owns one DIRECT-mode Bullet client, so several worlds can live in one
+process. The robot is a chassis on frictionless casters, driven by force-limited
+tracking of its action's arc: whatever stops it (or not) is decided by Bullet's
+contact dynamics, never by what kind of object it touched.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import gc
+import math
+import os
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from traversa.config import RobotParams, WorldParams
+from traversa.world import raycast
+from traversa.world.robot import Action
+from traversa.world.scene import BIN_WALL_M, ObjectSpec, WallSpec
+
+
+@contextlib.contextmanager
+def _silenced_c_output():
+    """Bullet's C code prints its build time and ``argv[0]=`` straight to the process's
+    stdout and stderr, which would corrupt ``--json`` output: send them to /dev/null."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        os.dup2(devnull, 2)
+        yield
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in (*saved, devnull):
+            os.close(fd)
+
+
+with _silenced_c_output():
+    import pybullet  # noqa: E402
+    from pybullet_utils import bullet_client  # noqa: E402
+
+#: pybullet silently drops rays at its batch limit of 16384 (bullet3 issue 4215).
+RAY_BATCH = 16383
+#: Collision group of the robot; rays cast with a mask that excludes it.
+_ROBOT_GROUP = 4
+_RAY_MASK = 0xFFFF & ~_ROBOT_GROUP
+#: Contacts are sampled every this many steps during an action.
+_CONTACT_EVERY = 8
+#: Gains of the drive's arc tracking (1/s) and its velocity loop time constant (s).
+_POSITION_GAIN = 4.0
+_YAW_GAIN = 4.0
+_VELOCITY_TAU = 0.05
+_MAX_YAW_RATE = 3.0
+#: Wall segments of a trash bin's compound shape: with the bottom, pybullet's limit of 16
+#: children per compound (MAX_COMPOUND_COLLISION_SHAPES; more are silently dropped).
+_BIN_SEGMENTS = 15
+
+
+@dataclass
+class ActionOutcome:
+    """What really happened when the robot ran one action from the scene's start state."""
+
+    success: bool
+    """The robot was not forced to stop: its progress reached the success fraction."""
+    progress_m: float
+    """Displacement along the action's expected direction."""
+    end_pose: tuple[float, float, float]
+    touched: tuple[int, ...]
+    """Indices of the scene objects the robot touched."""
+    object_shift_m: np.ndarray
+    """How far each object's centre moved on the floor."""
+    steps: int
+    trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    """Rows (t, x, y, yaw) of the robot, when recorded."""
+    object_trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 7)))
+    """(samples, objects, 7): position and quaternion of each object, when recorded."""
+    touched_wall: bool = False
+    """The robot touched a wall (a static body of ``reset(..., walls)``)."""
+
+
+def _yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
+    return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
+
+
+def _yaw_of(quat) -> float:
+    """Heading (rotation about z) of an xyzw quaternion."""
+    x, y, z, w = quat
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+#: ``World._held_scene`` before the scene is read inside ``World.still``.
+_NOT_READ = object()
+
+
+class World:
+    """A floor, the robot at the origin facing +x, and the scene's objects."""
+
+    def __init__(self, world: WorldParams, robot: RobotParams):
+        self.params = world
+        self.robot_params = robot
+        with _silenced_c_output():
+            self._bullet = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
+        self.object_ids: list[int] = []
+        self.wall_ids: list[int] = []
+        self.robot_id = -1
+        self.time_s = 0.0
+        self._held = 0
+        self._held_scene = _NOT_READ
+        self._shapes: tuple[int, tuple | None] | None = None
+
+    # -- building -----------------------------------------------------------------
+
+    def reset(self, objects: list[ObjectSpec], walls: Sequence[WallSpec] = ()) -> None:
+        """Rebuild the world from scratch: bitwise repeatable, unlike restoreState.
+
+        ``walls`` (opt-in, default none) are static boxes built after the objects, so the
+        objects' body ids, and so every episode, are the same with or without them.
+        """
+        self._build(objects, walls)
+        for _ in range(self.params.settle_steps):
+            self._bullet.stepSimulation()
+
+    def _build(self, objects: list[ObjectSpec], walls: Sequence[WallSpec]) -> None:
+        """The floor, the robot, the objects and the walls as given, before any step."""
+        self._check_not_held("reset")
+        self._shapes = None
+        b = self._bullet
+        b.resetSimulation()
+        b.setGravity(0, 0, -self.params.gravity_mps2)
+        b.setPhysicsEngineParameter(
+            fixedTimeStep=self.params.time_step_s,
+            numSolverIterations=self.params.solver_iterations,
+            deterministicOverlappingPairs=1,
+        )
+        self.time_s = 0.0
+        floor_shape = b.createCollisionShape(pybullet.GEOM_PLANE)
+        self.floor_id = b.createMultiBody(0, floor_shape)
+        b.changeDynamics(self.floor_id, -1, lateralFriction=self.params.floor_friction)
+        self._build_robot()
+        self.object_ids = [self._build_object(o) for o in objects]
+        self.wall_ids = [self._build_wall(w) for w in walls]
+
+    def overlaps(
+        self, objects: list[ObjectSpec], walls: Sequence[WallSpec] = (), tolerance_m: float = 0.002
+    ) -> list[str]:
+        """What interpenetrates as given, before Bullet pushes it apart: one description
+        per pair (robot, objects, walls) deeper than ``tolerance_m``. Such a scene cannot
+        exist, and its outcomes would be the ejection's, so entry points refuse it. The
+        world is left rebuilt as given; call :meth:`reset` before acting."""
+        self._build(objects, walls)
+        named = [("the robot", self.robot_id)]
+        named += [
+            (f"objects[{i}] ({o.shape})", bid)
+            for i, (o, bid) in enumerate(zip(objects, self.object_ids, strict=True))
+        ]
+        named += [(f"walls[{i}]", bid) for i, bid in enumerate(self.wall_ids)]
+        found = []
+        for i, (name_a, a) in enumerate(named):
+            for name_b, c in named[i + 1 :]:
+                if name_a.startswith("walls") and name_b.startswith("walls"):
+                    continue  # a room's wall blocks meet by design
+                points = self._bullet.getClosestPoints(a, c, distance=0.0)
+                depth = -min((p[8] for p in points), default=0.0)
+                if depth > tolerance_m:
+                    found.append(f"{name_a} and {name_b} overlap by {depth * 100:.1f} cm")
+        return found
+
+    def _build_robot(self) -> None:
+        """One rigid body: the chassis box, the scanner head on it, four caster spheres.
+
+        The whole robot is frictionless: its drive force, not floor friction, moves and
+        holds it, and its smooth shell slides along what it touches. One rigid body (not a
+        multibody of fixed links) makes a step 20% cheaper.
+        """
+        b, r = self._bullet, self.robot_params
+        caster_r = r.ground_clearance_m / 2.0 if r.ground_clearance_m > 0 else 0.005
+        head_h = r.height_m - r.ground_clearance_m - r.body_height_m
+        base_z = r.ground_clearance_m + r.body_height_m / 2
+        corners = [
+            (sx * (r.length_m / 2 - caster_r), sy * (r.width_m / 2 - caster_r))
+            for sx in (1, -1)
+            for sy in (1, -1)
+        ]
+        shape = b.createCollisionShapeArray(
+            shapeTypes=[pybullet.GEOM_BOX, pybullet.GEOM_BOX] + [pybullet.GEOM_SPHERE] * 4,
+            halfExtents=[
+                [r.length_m / 2, r.width_m / 2, r.body_height_m / 2],
+                [0.07, 0.09, head_h / 2],
+            ]
+            + [[0.0, 0.0, 0.0]] * 4,
+            radii=[0.0, 0.0] + [caster_r] * 4,
+            collisionFramePositions=[
+                [0.0, 0.0, 0.0],
+                [r.scanner_forward_m, 0.0, r.body_height_m / 2 + head_h / 2],
+            ]
+            + [[cx, cy, caster_r - base_z] for cx, cy in corners],
+        )
+        self.robot_id = b.createMultiBody(
+            baseMass=r.mass_kg, baseCollisionShapeIndex=shape, basePosition=[0, 0, base_z]
+        )
+        b.changeDynamics(
+            self.robot_id, -1, lateralFriction=0.0, rollingFriction=0.0, spinningFriction=0.0
+        )
+        b.setCollisionFilterGroupMask(self.robot_id, -1, _ROBOT_GROUP, 0xFFFF)
+        self._robot_mass = r.mass_kg
+        self._robot_yaw_inertia = r.mass_kg * (r.length_m**2 + r.width_m**2) / 12.0
+
+    def _build_object(self, o: ObjectSpec) -> int:
+        b, w = self._bullet, self.params
+        yaw = math.radians(o.yaw_deg)
+        quat = _yaw_quaternion(yaw)
+        inertia = None
+        if o.shape == "box" and o.extents is not None:
+            shape = b.createCollisionShape(
+                pybullet.GEOM_BOX, halfExtents=[e / 2 for e in o.extents]
+            )
+            z = o.extents[2] / 2
+        elif o.shape == "box":
+            shape = b.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[o.size / 2] * 3)
+            z = o.size / 2
+        elif o.shape in ("bin_upright", "bin_lying"):
+            shape, inertia = self._bin_shape(o)
+            z = o.cylinder_length / 2 if o.shape == "bin_upright" else o.size / 2
+            if o.shape == "bin_lying":
+                quat = b.multiplyTransforms(
+                    [0, 0, 0], quat, [0, 0, 0], b.getQuaternionFromEuler([0, math.pi / 2, 0])
+                )[1]
+        elif o.shape == "sphere":
+            shape = b.createCollisionShape(pybullet.GEOM_SPHERE, radius=o.size / 2)
+            z = o.size / 2
+        elif o.shape == "cylinder_upright":
+            shape = b.createCollisionShape(
+                pybullet.GEOM_CYLINDER, radius=o.size / 2, height=o.cylinder_length
+            )
+            z = o.cylinder_length / 2
+        else:  # cylinder_lying: Bullet's cylinder axis is z; lay it along x, then yaw.
+            shape = b.createCollisionShape(
+                pybullet.GEOM_CYLINDER, radius=o.size / 2, height=o.cylinder_length
+            )
+            z = o.size / 2
+            quat = b.multiplyTransforms(
+                [0, 0, 0], quat, [0, 0, 0], b.getQuaternionFromEuler([0, math.pi / 2, 0])
+            )[1]
+        mass = w.object_mass_kg if o.mass_kg is None else o.mass_kg
+        body = b.createMultiBody(
+            baseMass=mass,
+            baseCollisionShapeIndex=shape,
+            basePosition=[o.x, o.y, z],
+            baseOrientation=quat,
+        )
+        if inertia is not None:
+            b.changeDynamics(body, -1, localInertiaDiagonal=[mass * i for i in inertia])
+        b.changeDynamics(
+            body,
+            -1,
+            lateralFriction=w.object_friction if o.friction is None else o.friction,
+            rollingFriction=w.object_rolling_friction,
+            spinningFriction=w.object_rolling_friction,
+            restitution=0.0,
+            # Placed exactly at rest, an object starts asleep, as Bullet puts resting
+            # bodies to sleep; a touch wakes it. Ten awake objects make a step 5x dearer.
+            activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING
+            | pybullet.ACTIVATION_STATE_SLEEP,
+        )
+        return body
+
+    def _bin_shape(self, o: ObjectSpec) -> tuple[int, tuple[float, float, float]]:
+        """An open-top hollow cylinder as one compound: ``_BIN_SEGMENTS`` thin wall boxes
+        on a ring and a bottom disc, axis along local z, centred at the body's origin.
+
+        Bullet gives a compound the inertia of its bounding box; a bin's is a thin tube's
+        (plus the disc), so the per-kilogram inertia diagonal is returned to be set.
+        """
+        b = self._bullet
+        r, h, t = o.size / 2, o.cylinder_length, BIN_WALL_M
+        n = _BIN_SEGMENTS
+        # Segments touch at their outer corners: a polygon circumscribing the outer circle.
+        half_width = r * math.tan(math.pi / n)
+        angles = [2 * math.pi * k / n for k in range(n)]
+        mid = r - t / 2
+        shape = b.createCollisionShapeArray(
+            shapeTypes=[pybullet.GEOM_BOX] * n + [pybullet.GEOM_CYLINDER],
+            halfExtents=[[t / 2, half_width, h / 2]] * n + [[0.0, 0.0, 0.0]],
+            radii=[0.0] * n + [r - t],
+            lengths=[0.0] * n + [t],
+            collisionFramePositions=[[mid * math.cos(a), mid * math.sin(a), 0.0] for a in angles]
+            + [[0.0, 0.0, -h / 2 + t / 2]],
+            collisionFrameOrientations=[_yaw_quaternion(a) for a in angles]
+            + [(0.0, 0.0, 0.0, 1.0)],
+        )
+        # Per kg: the tube's I_axis = r^2, I_across = r^2 / 2 + h^2 / 12 (bottom neglected).
+        across = r * r / 2 + h * h / 12
+        return shape, (across, across, r * r)
+
+    def _build_wall(self, wall: WallSpec) -> int:
+        """A static (mass 0) box standing on the floor: it never moves; the robot's contact
+        with it is reported as ``touched_wall``, not among the touched objects."""
+        b = self._bullet
+        shape = b.createCollisionShape(
+            pybullet.GEOM_BOX, halfExtents=[wall.half_x_m, wall.half_y_m, wall.height_m / 2]
+        )
+        body = b.createMultiBody(
+            baseMass=0.0,
+            baseCollisionShapeIndex=shape,
+            basePosition=[wall.x, wall.y, wall.height_m / 2],
+        )
+        b.changeDynamics(body, -1, lateralFriction=self.params.object_friction, restitution=0.0)
+        return body
+
+    # -- look-ahead ---------------------------------------------------------------
+
+    def save_state(self) -> int:
+        """Bullet's in-memory snapshot of the whole simulation (for a look-ahead that is
+        then undone). Deterministic, but not bitwise equal to a rebuild (about 4e-7 m
+        after contacts) and it does not restore sleeping: never used for the dataset."""
+        return self._bullet.saveState()
+
+    def restore_state(self, state_id: int, time_s: float) -> None:
+        """Back to ``save_state``'s snapshot; ``time_s`` is the clock to restore with it."""
+        self._check_not_held("restore_state")
+        self._bullet.restoreState(stateId=state_id)
+        self.time_s = time_s
+
+    def remove_state(self, state_id: int) -> None:
+        self._bullet.removeState(state_id)
+
+    # -- sensing ------------------------------------------------------------------
+
+    def robot_pose(self) -> tuple[float, float, float]:
+        """(x, y, yaw) of the robot's centre on the floor."""
+        pos, quat = self._bullet.getBasePositionAndOrientation(self.robot_id)
+        return pos[0], pos[1], _yaw_of(quat)
+
+    def scanner_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Scanner origin (3,) and rotation (3, 3) in world coordinates.
+
+        The scanner frame: x forward, y left, z up, at the scanner's optical centre; it
+        follows the robot's yaw only (roll and pitch of the chassis stay ~0 on a flat floor).
+        """
+        x, y, yaw = self.robot_pose()
+        r = self.robot_params
+        c, s = math.cos(yaw), math.sin(yaw)
+        origin = np.array(
+            [x + c * r.scanner_forward_m, y + s * r.scanner_forward_m, r.scanner_height_m]
+        )
+        rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return origin, rotation
+
+    def cast_rays(
+        self, starts: np.ndarray, ends: np.ndarray, near: raycast.NearRays | None = None
+    ) -> np.ndarray:
+        """Hit fraction along each ray (1.0: nothing hit); the robot itself is invisible.
+
+        Cast analytically by ``traversa.world.raycast`` against the shapes Bullet really holds
+        (read back with getCollisionShapeData, posed by getBasePositionAndOrientation):
+        a 360 x 360 scan of 10 objects takes about 10 ms instead of 130-350 ms in
+        ``rayTestBatch`` (its per-ray, per-object GJK). The caster is exact; Bullet's GJK
+        stops within 1 mm of a shape, so it reads up to 1 mm / cos(incidence) short:
+        about 98.4% of pixels agree to 1 mm, 99.9% lie on the same surface, the rest on
+        silhouettes (tests/test_raycast.py). If any body is not a primitive the caster
+        knows (a mesh, a compound, a body with links), every ray goes to Bullet, so one
+        scan never mixes the two sources. ``near``: see ``raycast.cast`` (a speed hint
+        only; Bullet needs none).
+        """
+        scene = self._analytic_scene()
+        if scene is None:
+            return self.cast_rays_bullet(starts, ends)
+        floor, primitives = scene
+        return raycast.cast(starts, ends, primitives, floor=floor, near=near)
+
+    @contextlib.contextmanager
+    def still(self):
+        """Inside, nothing moves: the bodies' shapes and poses are read once for every
+        ``cast_rays`` (a decision's requests cast several times at one state; the read
+        costs as much as a small cast), and acting or resetting raises. Nests."""
+        self._held += 1
+        try:
+            yield self
+        finally:
+            self._held -= 1
+            if not self._held:
+                self._held_scene = _NOT_READ
+
+    def _check_not_held(self, what: str) -> None:
+        if self._held:
+            raise RuntimeError(f"World.{what} inside World.still(): the world must not move there")
+
+    def _analytic_scene(self) -> tuple[bool, list[raycast.Primitive]] | None:
+        """(has floor, primitives) of every body but the robot, or None if some body's
+        shape is unknown to ``traversa.world.raycast``; read once while held ``still``."""
+        if not self._held:
+            return self._read_analytic_scene()
+        if self._held_scene is _NOT_READ:
+            self._held_scene = self._read_analytic_scene()
+        return self._held_scene
+
+    def _read_analytic_scene(self) -> tuple[bool, list[raycast.Primitive]] | None:
+        # pybullet's functions called directly, as in run_action: the client wrapper's
+        # lookup per call would cost as much as the reads.
+        cid = self._bullet._client
+        n_bodies = pybullet.getNumBodies(physicsClientId=cid)
+        if self._shapes is None or self._shapes[0] != n_bodies:
+            self._shapes = (n_bodies, self._read_shapes(cid, n_bodies))
+        shapes = self._shapes[1]
+        if shapes is None:
+            return None
+        floor, bodies = shapes
+        get_pose, matrix = pybullet.getBasePositionAndOrientation, raycast.quaternion_matrix
+        primitives = []
+        for body, kind, size, fixed in bodies:
+            if fixed is not None:
+                primitives.append(fixed)
+                continue
+            position, orientation = get_pose(body, physicsClientId=cid)
+            primitives.append(
+                raycast.Primitive(kind, np.array(position), matrix(orientation), size)
+            )
+        return floor, primitives
+
+    def _read_shapes(self, cid: int, n_bodies: int):
+        """(has floor, [(body, kind, dims, fixed)]) of every body but the robot, or None if
+        some shape is unknown to ``traversa.world.raycast``. Shapes never change once built, so
+        they are read once per set of bodies (``reset`` forgets them), and so are the
+        static bodies' (mass 0: the walls) whole primitives, ``fixed``: Bullet never moves
+        them and no World method does. Other bodies' poses are read at every read."""
+        floor, bodies = False, []
+        for i in range(n_bodies):
+            body = pybullet.getBodyUniqueId(i, physicsClientId=cid)
+            if body == self.robot_id:
+                continue
+            shapes = pybullet.getCollisionShapeData(body, -1, physicsClientId=cid)
+            if pybullet.getNumJoints(body, physicsClientId=cid) != 0 or len(shapes) != 1:
+                return None
+            _, _, geometry, dims, _, local_pos, local_orn = shapes[0]
+            if tuple(local_pos) != (0.0, 0.0, 0.0) or tuple(local_orn) != (0.0, 0.0, 0.0, 1.0):
+                return None
+            if geometry == pybullet.GEOM_PLANE:
+                position, orientation = pybullet.getBasePositionAndOrientation(
+                    body, physicsClientId=cid
+                )
+                if tuple(dims) != (0.0, 0.0, 1.0) or position != (0.0, 0.0, 0.0):
+                    return None
+                if orientation != (0.0, 0.0, 0.0, 1.0):
+                    return None
+                floor = True
+                continue
+            if geometry == pybullet.GEOM_BOX:
+                kind, size = "box", (dims[0] / 2, dims[1] / 2, dims[2] / 2)
+            elif geometry == pybullet.GEOM_SPHERE:
+                kind, size = "sphere", (dims[0],)
+            elif geometry == pybullet.GEOM_CYLINDER:
+                kind, size = "cylinder", (dims[1], dims[0] / 2)  # dims: height, radius
+            else:
+                return None
+            fixed = None
+            if pybullet.getDynamicsInfo(body, -1, physicsClientId=cid)[0] == 0.0:
+                position, orientation = pybullet.getBasePositionAndOrientation(
+                    body, physicsClientId=cid
+                )
+                rotation = raycast.quaternion_matrix(orientation)
+                fixed = raycast.Primitive(kind, np.array(position), rotation, size)
+            bodies.append((body, kind, size, fixed))
+        return floor, bodies
+
+    def cast_rays_bullet(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """``cast_rays`` through Bullet's rayTestBatch: the reference, and the fallback
+        for shapes the analytic caster does not know."""
+        starts = np.ascontiguousarray(starts, dtype=np.float64)
+        ends = np.ascontiguousarray(ends, dtype=np.float64)
+        n = len(starts)
+        out = np.ones(n)
+        was_enabled = gc.isenabled()
+        gc.disable()  # building the result tuples is cheaper without collector passes
+        try:
+            for lo in range(0, n, RAY_BATCH):
+                hi = min(lo + RAY_BATCH, n)
+                hits = self._bullet.rayTestBatch(
+                    starts[lo:hi], ends[lo:hi], collisionFilterMask=_RAY_MASK
+                )
+                if len(hits) != hi - lo:
+                    raise RuntimeError(
+                        f"pybullet returned {len(hits)} ray results for {hi - lo} rays"
+                    )
+                out[lo:hi] = [h[2] if h[0] >= 0 else 1.0 for h in hits]
+        finally:
+            if was_enabled:
+                gc.enable()
+        return out
+
+    def object_states(self) -> np.ndarray:
+        """(objects, 7): position and quaternion of each object."""
+        b = self._bullet
+        rows = [sum(b.getBasePositionAndOrientation(i), ()) for i in self.object_ids]
+        return np.array(rows, dtype=np.float64).reshape(len(self.object_ids), 7)
+
+    def object_dynamics(self, index: int) -> dict:
+        """Mass, friction and inertia Bullet holds for scene object ``index`` (for checks)."""
+        info = self._bullet.getDynamicsInfo(self.object_ids[index], -1)
+        return {
+            "mass_kg": info[0],
+            "friction": info[1],
+            "inertia": tuple(info[2]),
+            "rolling_friction": info[6],
+        }
+
+    def _touching(self) -> set[int]:
+        found = set()
+        for contact in self._bullet.getContactPoints(bodyA=self.robot_id):
+            other = contact[2]
+            if other != self.floor_id:
+                found.add(other)
+        return found
+
+    # -- acting -------------------------------------------------------------------
+
+    def run_action(
+        self, action: Action, success_fraction: float = 1.0, record_every: int = 0
+    ) -> ActionOutcome:
+        """Drive the action's arc with force-limited tracking, from the current state.
+
+        The run ends after ``duration_s``, or as soon as the outcome is settled: once the
+        progress reaches ``success_fraction`` of the expected chord (success), or once it
+        cannot reach it any more even at top speed (failure).
+        """
+        self._check_not_held("run_action")
+        r, dt = self.robot_params, self.params.time_step_s
+        # pybullet's functions called directly: the client wrapper's attribute lookup
+        # would cost a fifth of the step time.
+        cid, robot = self._bullet._client, self.robot_id
+        get_pose, get_velocity = pybullet.getBasePositionAndOrientation, pybullet.getBaseVelocity
+        apply_force, apply_torque = pybullet.applyExternalForce, pybullet.applyExternalTorque
+        step_simulation, frame = pybullet.stepSimulation, pybullet.WORLD_FRAME
+        x0, y0, yaw0 = self.robot_pose()
+        c0, s0 = math.cos(yaw0), math.sin(yaw0)
+        # Plain floats and locals in the step loop: numpy scalars and attribute lookups
+        # there cost more than the arithmetic (same IEEE operations, same bits).
+        dir_x, dir_y = (float(v) for v in action.expected_direction)
+        speed_ff, yaw_rate_ff, reference = action.speed_mps, action.yaw_rate_radps, action.reference
+        max_speed, max_force = r.max_speed_mps, r.max_drive_force_n
+        max_lateral, max_torque = r.max_lateral_force_n, r.max_drive_torque_nm
+        cos, sin, hypot = math.cos, math.sin, math.hypot
+        time_s = self.time_s
+        goal = success_fraction * action.expected_m
+        start_objects = self.object_states()
+        n_steps = int(round(action.duration_s / dt))
+        m, inertia = self._robot_mass, self._robot_yaw_inertia
+        id_to_index = {body: i for i, body in enumerate(self.object_ids)}
+        touched: set[int] = set()
+        walls, touched_wall = set(self.wall_ids), False
+        samples, object_samples = [], []
+        progress = 0.0
+        step = 0
+        pos, quat = get_pose(robot, physicsClientId=cid)
+        lin, ang = get_velocity(robot, physicsClientId=cid)
+        for step in range(1, n_steps + 1):
+            t = step * dt
+            xr, yr, yawr = reference(t)
+            # Reference in world frame, and its feed-forward velocity.
+            ref_x, ref_y = x0 + c0 * xr - s0 * yr, y0 + s0 * xr + c0 * yr
+            ref_yaw = yaw0 + yawr
+            yaw = _yaw_of(quat)
+            ff_x, ff_y = speed_ff * cos(ref_yaw), speed_ff * sin(ref_yaw)
+            vx = ff_x + _POSITION_GAIN * (ref_x - pos[0])
+            vy = ff_y + _POSITION_GAIN * (ref_y - pos[1])
+            speed = hypot(vx, vy)
+            if speed > max_speed:
+                vx, vy = vx * max_speed / speed, vy * max_speed / speed
+            w_cmd = yaw_rate_ff + _YAW_GAIN * _wrap(ref_yaw - yaw)
+            w_cmd = max(-_MAX_YAW_RATE, min(_MAX_YAW_RATE, w_cmd))
+            fx, fy = m * (vx - lin[0]) / _VELOCITY_TAU, m * (vy - lin[1]) / _VELOCITY_TAU
+            cy, sy = cos(yaw), sin(yaw)
+            f_long = max(-max_force, min(max_force, cy * fx + sy * fy))
+            f_lat = max(-max_lateral, min(max_lateral, -sy * fx + cy * fy))
+            force = (cy * f_long - sy * f_lat, sy * f_long + cy * f_lat, 0.0)
+            torque = inertia * (w_cmd - ang[2]) / _VELOCITY_TAU
+            torque = max(-max_torque, min(max_torque, torque))
+            apply_force(robot, -1, force, pos, frame, physicsClientId=cid)
+            apply_torque(robot, -1, (0.0, 0.0, torque), frame, physicsClientId=cid)
+            step_simulation(physicsClientId=cid)
+            time_s += dt
+            pos, quat = get_pose(robot, physicsClientId=cid)
+            lin, ang = get_velocity(robot, physicsClientId=cid)
+            if step % _CONTACT_EVERY == 0 or step == n_steps:
+                touching = self._touching()
+                touched |= {id_to_index[i] for i in touching if i in id_to_index}
+                if walls and not walls.isdisjoint(touching):
+                    touched_wall = True
+            dx, dy = pos[0] - x0, pos[1] - y0
+            # Progress in the start frame, along the expected chord.
+            progress = (c0 * dx + s0 * dy) * dir_x + (-s0 * dx + c0 * dy) * dir_y
+            remaining = (n_steps - step) * dt
+            settled = progress >= goal or progress + 1.1 * max_speed * remaining < goal
+            if record_every and (step % record_every == 0 or step == 1 or settled):
+                samples.append((t, pos[0], pos[1], _yaw_of(quat)))
+                object_samples.append(self.object_states())
+            if settled:
+                break
+        self.time_s = time_s
+        shift = np.linalg.norm(self.object_states()[:, :2] - start_objects[:, :2], axis=1)
+        return ActionOutcome(
+            success=bool(progress >= goal),
+            progress_m=float(progress),
+            end_pose=self.robot_pose(),
+            touched=tuple(sorted(touched)),
+            object_shift_m=shift,
+            steps=step,
+            trajectory=np.array(samples).reshape(-1, 4),
+            object_trajectory=np.array(object_samples).reshape(
+                len(samples), len(self.object_ids), 7
+            ),
+            touched_wall=touched_wall,
+        )
+
+    def close(self) -> None:
+        if self._bullet is not None:
+            self._bullet.disconnect()
+            self._bullet = None
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
