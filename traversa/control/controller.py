@@ -18,6 +18,7 @@ import pandas as pd
 from traversa.config import FeatureParams, ScannerParams
 from traversa.perception import scanner
 from traversa.perception.features import (
+    GridSubset,
     compute_features,
     feature_indices_of_grids,
     feature_layout,
@@ -78,6 +79,7 @@ class RelevantPerception:
             # each wanted feature's place among them is a binary search.
             self._positions = np.searchsorted(computed, self.feature_indices)
             assert np.array_equal(computed[self._positions], self.feature_indices)
+            self._subset = GridSubset(self.grids, scanner_params, feature_params)
         else:
             self.pixels = np.zeros(0, dtype=np.intp)
             self._positions = np.zeros(0, dtype=np.intp)
@@ -109,8 +111,7 @@ class RelevantPerception:
         """The model's features, in its order, from an image holding at least our pixels."""
         if not self.n_grids:
             return np.zeros(0, dtype=np.float32)
-        values = compute_features(image, self.scanner_params, self.feature_params, self.grids)
-        return values[self._positions]
+        return self._subset.compute(image)[self._positions]
 
     def perceive(self, world, rng=None) -> np.ndarray:
         """The values of ``feature_indices``, in that order; no ray for a featureless model.
@@ -500,40 +501,48 @@ def wander(
 
 def economy_table(world, controller: Controller, repeats: int = 10) -> pd.DataFrame:
     """Per action, median times of its relevant-only perception and prediction against a
-    full scan and all features, in ``world`` as it stands (nothing is moved)."""
+    full scan and all features, in ``world`` as it stands (nothing is moved).
+
+    Every repeat times each of them once, in turn, so that the machine's changing speed
+    hits the full and the relevant-only perception alike: the savings are ratios measured
+    side by side."""
     sp = next(iter(controller.perceptions.values())).scanner_params
     fp = next(iter(controller.perceptions.values())).feature_params
-
-    def median_s(fn) -> float:
-        times = []
-        for _ in range(repeats):
-            start = time.perf_counter()
-            fn()
-            times.append(time.perf_counter() - start)
-        return float(np.median(times))
-
     image_holder = {}
 
     def full_scan():
         image_holder["image"] = scanner.scan(world, sp, rng=controller.scan_rng)
 
-    full_scan_s = median_s(full_scan)
-    full_features_s = median_s(lambda: compute_features(image_holder["image"], sp, fp))
-    rows = []
+    timed = {"full_scan": full_scan}
+    timed["full_features"] = lambda: compute_features(image_holder["image"], sp, fp)
     for name, p in controller.perceptions.items():
         model = controller.models[name]
         x = p.perceive(world, controller.scan_rng)
-        scan_s = median_s(lambda p=p: p.scan(world, controller.scan_rng))
-        features_s = median_s(lambda p=p: p.features(p._image))
-        predict_s = median_s(lambda m=model, x=x: m.decision(x))
-        total_s = median_s(lambda p=p, m=model: m.decision(p.perceive(world, controller.scan_rng)))
+        timed[(name, "scan")] = lambda p=p: p.scan(world, controller.scan_rng)
+        timed[(name, "features")] = lambda p=p: p.features(p._image)
+        timed[(name, "predict")] = lambda m=model, x=x: m.decision(x)
+        timed[(name, "total")] = lambda p=p, m=model: m.decision(
+            p.perceive(world, controller.scan_rng)
+        )
+    times = {key: [] for key in timed}
+    for _ in range(repeats):
+        for key, fn in timed.items():
+            start = time.perf_counter()
+            fn()
+            times[key].append(time.perf_counter() - start)
+    median_s = {key: float(np.median(t)) for key, t in times.items()}
+    full_scan_s, full_features_s = median_s["full_scan"], median_s["full_features"]
+    rows = []
+    for name, p in controller.perceptions.items():
+        scan_s, features_s = median_s[(name, "scan")], median_s[(name, "features")]
+        total_s = median_s[(name, "total")]
         rows.append(
             {
                 **{"action": name},
                 **p.economy(),
                 "scan_ms": scan_s * 1e3,
                 "features_ms": features_s * 1e3,
-                "predict_ms": predict_s * 1e3,
+                "predict_ms": median_s[(name, "predict")] * 1e3,
                 "relevant_total_ms": total_s * 1e3,
                 "full_scan_ms": full_scan_s * 1e3,
                 "full_features_ms": full_features_s * 1e3,

@@ -187,17 +187,23 @@ def _padded_directions_last(params: ScannerParams, halo: int) -> np.ndarray:
 
 
 def _window_bins(
-    ranges: np.ndarray, dirs: np.ndarray, params: ScannerParams, fp: FeatureParams, wanted
+    ranges: np.ndarray,
+    dirs: np.ndarray,
+    params: ScannerParams,
+    fp: FeatureParams,
+    wanted,
+    with_normals: bool = True,
 ):
     """(phi_bin, theta_bin, unit normals), each the window's shape, of its ``wanted`` pixels
     (at least ``normal_halo_px`` inside it): the least-squares tangents of each pixel's
-    edge-free window (module docstring), compiled in ``traversa.perception.plane_fit``, run on the
-    rows and columns around the wanted hits. ``dirs`` is the window's (R, C, 3) beams.
-    A pixel's bins depend only on the pixels within its window."""
+    edge-free window (module docstring), compiled in ``traversa.perception.plane_fit``, run
+    on the rows and columns around the wanted hits. ``dirs`` is the window's (R, C, 3)
+    beams. A pixel's bins depend only on the pixels within its window. Without
+    ``with_normals`` the normals are None (the features need only the bins)."""
     halo = normal_halo_px(fp)
     phi_bin = np.full(ranges.shape, fp.bins, dtype=np.intp)
     theta_bin = np.full(ranges.shape, fp.bins, dtype=np.intp)
-    normals = np.full((*ranges.shape, 3), np.nan)
+    normals = np.full((*ranges.shape, 3), np.nan) if with_normals else None
     hit = ~miss_mask(ranges, params)
     near = hit & wanted
     hit_rows = np.flatnonzero(near.any(axis=1))
@@ -209,7 +215,7 @@ def _window_bins(
         slice(hit_cols[0] - halo, hit_cols[-1] + halo + 1),
     )
     sin_phi_edges, theta_edges, pole = _bin_edges(fp.bins)
-    phi_bin[crop], theta_bin[crop], normals[crop] = plane_fit.window_bins(
+    phi_bin[crop], theta_bin[crop], crop_normals = plane_fit.window_bins(
         np.ascontiguousarray(ranges[crop], dtype=np.float64),
         np.ascontiguousarray(hit[crop]),
         np.ascontiguousarray(near[crop]),
@@ -225,7 +231,10 @@ def _window_bins(
         theta_edges,
         pole,
         fp.bins,
+        with_normals,
     )
+    if with_normals:
+        normals[crop] = crop_normals
     return phi_bin, theta_bin, normals
 
 
@@ -306,38 +315,127 @@ def compute_features(
     their features concatenated in that order, equal to the full vector's there).
 
     A subset reads only the grids' pixels and the ring of ``normal_halo_px`` around them
-    (``pixels_for_grids``), so the rest of the image may be left at max_range_m.
+    (``pixels_for_grids``), so the rest of the image may be left at max_range_m. A caller
+    that computes the same grids again and again (a model's) holds a :class:`GridSubset`.
     """
+    if grids is not None:
+        return GridSubset(grids, scanner_params, feature_params).compute(range_image)
     layout = feature_layout(scanner_params, feature_params)
-    g, bins = layout.grid_px, layout.bins
-    halo = normal_halo_px(feature_params)
-    if grids is None:
-        image = check_range_image(range_image, scanner_params)
-        phi_bin, theta_bin = _image_bins(image, scanner_params, feature_params)
-        per_grid = [_blocks(a, layout) for a in (image, phi_bin, theta_bin)]
-    elif feature_params.normals == "plane":
-        index = check_grid_indices(grids, layout.n_grids)
-        image = check_range_image_shape(range_image, scanner_params)
-        per_grid = _plane_subset(image, index, layout, scanner_params, feature_params)
-    else:
-        index = check_grid_indices(grids, layout.n_grids)
-        image = check_range_image_shape(range_image, scanner_params).ravel()
-        every = _all_windows(scanner_params, g, halo)
+    image = check_range_image(range_image, scanner_params)
+    phi_bin, theta_bin = _image_bins(image, scanner_params, feature_params)
+    ranges, phi_bin, theta_bin = [_blocks(a, layout) for a in (image, phi_bin, theta_bin)]
+    return _grid_features(np.ascontiguousarray(ranges), phi_bin, theta_bin, layout.bins).ravel()
+
+
+class GridSubset:
+    """The features of a fixed set of grids, planned once.
+
+    Where the grids' pixels and halo lie, the windows that hold them and the beams there
+    depend on the grids only, so a model's relevant-only perception, which computes the
+    same grids at every request, builds them once; ``compute`` then reads the image, fits
+    the planes and counts. Equal to the full computation's features of those grids, bit
+    for bit.
+    """
+
+    def __init__(self, grids, scanner_params: ScannerParams, feature_params: FeatureParams):
+        self.scanner_params = scanner_params
+        self.feature_params = feature_params
+        self.layout = layout = feature_layout(scanner_params, feature_params)
+        self.index = index = check_grid_indices(grids, layout.n_grids)
+        self._halo = normal_halo_px(feature_params)
+        self._windows: list[tuple[_PlaneWindow, np.ndarray]] = []
+        if len(index) == 0 or feature_params.normals != "plane":
+            return
+        # One window per run of consecutive grid rows: a gap between the runs of a
+        # model's grids (the horizon's, say) is then never fitted.
+        grid_row = index // layout.grid_cols
+        rows = np.unique(grid_row)
+        starts = np.flatnonzero(np.diff(rows, prepend=rows[0] - 2) > 1)
+        for run in np.split(rows, starts[1:]):
+            positions = np.flatnonzero(np.isin(grid_row, run))
+            window = _PlaneWindow(index[positions], layout, scanner_params, feature_params)
+            self._windows.append((window, positions))
+
+    def compute(self, range_image) -> np.ndarray:
+        """The grids' features, in the order of ``grids``, from an image holding at least
+        their pixels and halo (``pixels_for_grids``)."""
+        sp, fp, g = self.scanner_params, self.feature_params, self.layout.grid_px
+        image = check_range_image_shape(range_image, sp)
+        n = len(self.index)
+        if fp.normals == "plane":
+            ranges = np.empty((n, g * g))
+            phi_bin = np.empty((n, g * g), dtype=np.intp)
+            theta_bin = np.empty((n, g * g), dtype=np.intp)
+            for window, positions in self._windows:
+                ranges[positions], phi_bin[positions], theta_bin[positions] = window.bins(image)
+        else:
+            ranges, phi_bin, theta_bin = self._central(image)
+        return _grid_features(ranges, phi_bin, theta_bin, fp.bins).ravel()
+
+    def _central(self, image: np.ndarray):
+        """Per grid its (n, pixels) ranges and central-difference bins: every grid's padded
+        window at once."""
+        sp, fp, g, halo = self.scanner_params, self.feature_params, self.layout.grid_px, self._halo
+        index = self.index
+        flat_image = image.ravel()
+        every = _all_windows(sp, g, halo)
         flat = every.flat[index]
-        read = image.take(flat)
+        read = flat_image.take(flat)
         try:  # only the pixels read (a frame entry clips to one of them)
-            check_range_values(read, scanner_params)
+            check_range_values(read, sp)
         except ValueError:  # windows overlap: count each bad pixel once
-            check_range_values(image.take(np.unique(flat)), scanner_params)
+            check_range_values(flat_image.take(np.unique(flat)), sp)
         windows = read.astype(np.float64)
-        windows[every.frame[index]] = scanner_params.max_range_m
-        phi_bin, theta_bin = _normal_bins(
-            windows, every.dirs[:, index], scanner_params, feature_params
+        windows[every.frame[index]] = sp.max_range_m
+        phi_bin, theta_bin = _normal_bins(windows, every.dirs[:, index], sp, fp)
+        inner = np.ascontiguousarray(windows[:, halo:-halo, halo:-halo])
+        return [a.reshape(len(index), g * g) for a in (inner, phi_bin, theta_bin)]
+
+
+class _PlaneWindow:
+    """One window over some grids' bounding box and their halo, holding only the pixels
+    those grids read (the rest misses): the plane sums of a wanted pixel's window read no
+    other pixel, and neighbouring grids share the window."""
+
+    def __init__(self, index, layout: FeatureLayout, sp: ScannerParams, fp: FeatureParams):
+        self.sp, self.fp = sp, fp
+        g, halo = layout.grid_px, normal_halo_px(fp)
+        grid_row, grid_col = np.divmod(index, layout.grid_cols)
+        top, left = grid_row.min() * g, grid_col.min() * g
+        bottom, right = (grid_row.max() + 1) * g, (grid_col.max() + 1) * g
+        wanted, read = _grid_masks(index, layout, halo)
+        # The window in the coordinates of the image padded by the halo: [top, bottom + 2 halo).
+        self.box = (
+            slice(max(top - halo, 0), min(bottom + halo, sp.rows)),
+            slice(max(left - halo, 0), min(right + halo, sp.cols)),
         )
-        inner = windows[:, halo:-halo, halo:-halo]
-        per_grid = [a.reshape(len(index), g * g) for a in (inner, phi_bin, theta_bin)]
-    ranges, phi_bin, theta_bin = per_grid
-    return _grid_features(np.ascontiguousarray(ranges), phi_bin, theta_bin, bins).ravel()
+        self.read = read[self.box]
+        self.shape = (bottom - top + 2 * halo, right - left + 2 * halo)
+        self.at = (
+            slice(self.box[0].start - top + halo, self.box[0].stop - top + halo),
+            slice(self.box[1].start - left + halo, self.box[1].stop - left + halo),
+        )
+        self.inner = np.zeros(self.shape, dtype=bool)
+        self.inner[halo:-halo, halo:-halo] = wanted[top:bottom, left:right]
+        padded_dirs = _padded_directions_last(sp, halo)
+        self.dirs = np.ascontiguousarray(
+            padded_dirs[top : bottom + 2 * halo, left : right + 2 * halo]
+        )
+        # Each grid's pixels, as flat indices into the window.
+        at_rows = (halo + grid_row * g - top)[:, None, None] + np.arange(g)[:, None]
+        at_cols = (halo + grid_col * g - left)[:, None, None] + np.arange(g)[None, :]
+        self.gather = (at_rows * self.shape[1] + at_cols).reshape(len(index), g * g)
+
+    def bins(self, image: np.ndarray):
+        """(ranges, phi bins, theta bins) of the window's grids, (grids, pixels) each."""
+        values = image[self.box]
+        check_range_values(values[self.read], self.sp)
+        window = np.full(self.shape, self.sp.max_range_m)
+        window[self.at] = np.where(self.read, values, self.sp.max_range_m)
+        phi_bin, theta_bin, _ = _window_bins(
+            window, self.dirs, self.sp, self.fp, self.inner, with_normals=False
+        )
+        return [a.ravel()[self.gather] for a in (window, phi_bin, theta_bin)]
 
 
 def _grid_masks(index: np.ndarray, layout: FeatureLayout, halo: int):
@@ -355,41 +453,6 @@ def _grid_masks(index: np.ndarray, layout: FeatureLayout, halo: int):
     low_c, high_c = np.maximum(cols - halo, 0) // g, np.minimum(cols + halo, cols[-1]) // g
     by_row = chosen[low_r] | chosen[own_r] | chosen[high_r]
     return wanted, by_row[:, low_c] | by_row[:, own_c] | by_row[:, high_c]
-
-
-def _plane_subset(image, index, layout: FeatureLayout, params: ScannerParams, fp: FeatureParams):
-    """Per grid of ``index`` its (n, pixels) ranges and normal bins, from a window over the
-    grids' bounding box and their halo that holds only the pixels read (the rest misses):
-    the plane sums of a wanted pixel's window read no other pixel, and neighbouring grids
-    share the window."""
-    g, halo = layout.grid_px, normal_halo_px(fp)
-    if len(index) == 0:
-        return [np.zeros((0, g * g)), np.zeros((0, g * g), np.intp), np.zeros((0, g * g), np.intp)]
-    grid_row, grid_col = np.divmod(index, layout.grid_cols)
-    top, left = grid_row.min() * g, grid_col.min() * g
-    bottom, right = (grid_row.max() + 1) * g, (grid_col.max() + 1) * g
-    wanted, read = _grid_masks(index, layout, halo)
-    # The window in the coordinates of the image padded by the halo: [top, bottom + 2 halo).
-    rows, cols = image.shape
-    box = (
-        slice(max(top - halo, 0), min(bottom + halo, rows)),
-        slice(max(left - halo, 0), min(right + halo, cols)),
-    )
-    values = image[box].astype(np.float64)
-    check_range_values(values[read[box]], params)
-    window = np.full((bottom - top + 2 * halo, right - left + 2 * halo), params.max_range_m)
-    at = (
-        slice(box[0].start - top + halo, box[0].stop - top + halo),
-        slice(box[1].start - left + halo, box[1].stop - left + halo),
-    )
-    window[at] = np.where(read[box], values, params.max_range_m)
-    inner = np.zeros(window.shape, dtype=bool)
-    inner[halo:-halo, halo:-halo] = wanted[top:bottom, left:right]
-    dirs = _padded_directions_last(params, halo)[top : bottom + 2 * halo, left : right + 2 * halo]
-    phi_bin, theta_bin, _ = _window_bins(window, dirs, params, fp, inner)
-    rows = (halo + grid_row * g - top)[:, None, None] + np.arange(g)[:, None]
-    cols = (halo + grid_col * g - left)[:, None, None] + np.arange(g)[None, :]
-    return [a[rows, cols].reshape(len(index), g * g) for a in (window, phi_bin, theta_bin)]
 
 
 class _Windows(NamedTuple):

@@ -67,18 +67,20 @@ def window_bins(
     theta_edges,
     pole,
     bins,
+    with_normals,
 ):
     """Latitude and longitude bins, and unit normals, of the ``wanted`` pixels of a window.
 
     ``r`` (R, C) ranges, ``hit`` (R, C) not misses, ``wanted`` (R, C) the pixels to bin
     (at least ``halo`` inside), ``dirs`` (R, C, 3) beam directions. Returns two (R, C)
     int64 arrays, ``bins`` where a pixel has no normal (or is not wanted), and the
-    (R, C, 3) unit normals, NaN there.
+    (R, C, 3) unit normals, NaN there (a (1, 1, 3) placeholder without ``with_normals``:
+    the features need only the bins).
     """
     rows, cols = r.shape
     phi_bin = np.full((rows, cols), bins, dtype=np.int64)
     theta_bin = np.full((rows, cols), bins, dtype=np.int64)
-    normals = np.full((rows, cols, 3), np.nan)
+    normals = np.full((rows, cols, 3) if with_normals else (1, 1, 3), np.nan)
     # Edge pixels: misses, and hits on a depth jump to a 4-neighbouring hit.
     values = np.zeros((10, rows, cols), dtype=np.int64)
     for i in range(rows):
@@ -99,9 +101,12 @@ def window_bins(
                     values[9, a_i, a_j] = 1
     edge = values[9].copy()
     # Moments: the points rounded to integers q, q times the column, q times the row.
+    # A miss is an edge pixel, which no window sums over, so its moments stay zero.
     for k in range(3):
         for i in range(rows):
             for j in range(cols):
+                if not hit[i, j]:
+                    continue
                 q = np.int64(np.rint((r[i, j] * dirs[i, j, k]) * inverse_step))
                 values[k, i, j] = q
                 values[3 + k, i, j] = q * j
@@ -137,9 +142,10 @@ def window_bins(
             norm = np.sqrt(nx * nx + ny * ny + nz * nz)
             if not norm > 0:
                 continue
-            normals[i, j, 0] = nx / norm
-            normals[i, j, 1] = ny / norm
-            normals[i, j, 2] = nz / norm
+            if with_normals:
+                normals[i, j, 0] = nx / norm
+                normals[i, j, 1] = ny / norm
+                normals[i, j, 2] = nz / norm
             sin_phi = nz / norm
             phi_bin[i, j] = _count_le(sin_phi_edges, sin_phi)
             if abs(sin_phi) >= pole:
