@@ -1,41 +1,72 @@
-"""Shared fixtures: default and tiny parameters, one reusable world, a hand-made model file."""
+"""Shared fixtures: the committed and the tiny parameters, one reusable world, a hand-made
+model file.
 
+The tests read the committed params.yaml, whatever it holds, and compute what they expect
+from it; params_tiny.yaml is an overlay on it that makes every stage run in seconds.
+"""
+
+import atexit
+import functools
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
-from traversa.config import Params, load_params
+from traversa.config import Params, load_params, merge, read_yaml
 from traversa.learning.models import AffordanceModel, ModelSet, params_fingerprint, save_models
 from traversa.perception import features
 from traversa.world.sim import World
 
-TINY_PARAMS = Path(__file__).parent / "params_tiny.yaml"
+PARAMS_YAML = Path(__file__).parent.parent / "params.yaml"
+TINY_OVERLAY = Path(__file__).parent / "params_tiny.yaml"
+
+
+@functools.cache
+def committed_params() -> Params:
+    """params.yaml, for module-level constants (fixtures take ``params``)."""
+    return load_params(PARAMS_YAML)
+
+
+def write_params(path: Path, overlay_text: str) -> Path:
+    """A complete params file at ``path``: params.yaml with the YAML ``overlay_text`` merged
+    over it, for the command line and the notebooks, which read one file."""
+    merged = merge(read_yaml(PARAMS_YAML), yaml.safe_load(overlay_text) or {})
+    path.write_text(yaml.safe_dump(merged, sort_keys=False))
+    return path
+
+
+_TINY_DIR = Path(tempfile.mkdtemp(prefix="traversa-tiny-"))
+atexit.register(shutil.rmtree, _TINY_DIR, ignore_errors=True)
+#: The tiny parameters as one complete file (params.yaml + params_tiny.yaml).
+TINY_PARAMS = write_params(_TINY_DIR / "params.yaml", TINY_OVERLAY.read_text())
 
 
 @pytest.fixture(scope="session")
 def params() -> Params:
-    return Params()
+    return committed_params()
 
 
 @pytest.fixture(scope="session")
 def tiny_params() -> Params:
-    return load_params(TINY_PARAMS)
+    return load_params(PARAMS_YAML, overlay=TINY_OVERLAY)
 
 
 @pytest.fixture(scope="module")
 def world(params):
-    """A Bullet world with the default parameters, one per test module."""
+    """A Bullet world with the committed parameters, one per test module."""
     w = World(params.world, params.robot)
     yield w
     w.close()
 
 
 @pytest.fixture(scope="session")
-def model_file(tmp_path_factory):
+def model_file(tmp_path_factory, params):
     """Two hand-made models on the mean range of the central grid ahead: 'forward' is
     afforded when that grid is far (>1.5 m), 'never' never is."""
-    p = Params()
+    p = params
     table = features.feature_index_table(p.scanner, p.features)
     # The grid straight ahead and a little below the horizon: where a box 0.8 m ahead is.
     row, col = 17, 14

@@ -1,4 +1,5 @@
-# Tiny parameters: every stage runs in seconds. 60 x 60 range images, 5 x 5 grids.
+# Tiny parameters, an overlay on params.yaml (tests/conftest.py merges the two): every stage
+# runs in seconds. 60 x 60 range images, 5 x 5 grids; the keys the tests rely on are pinned.
 scanner:
   rows: 60
   cols: 60

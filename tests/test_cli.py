@@ -78,10 +78,11 @@ def test_malformed_scene_is_one_line_and_exit_2(tmp_path):
     ],
 )
 @pytest.mark.parametrize("command", [("scene", "run"), ("predict",)])
-def test_scenes_that_cannot_exist_are_refused(tmp_path, objects, named, command):
+def test_scenes_that_cannot_exist_are_refused(tmp_path, model_file, objects, named, command):
     path = tmp_path / "impossible.json"
     path.write_text(json.dumps({"objects": objects}))
-    proc = run_cli(*command, str(path))  # predict: the committed models
+    models = ("--models", str(model_file)) if command == ("predict",) else ()
+    proc = run_cli(*command, str(path), *models)
     assert proc.returncode == 2, proc.stderr
     (line,) = proc.stderr.strip().splitlines()
     assert line.startswith(f"traversa: error: {path}: ") and named in line
@@ -111,8 +112,9 @@ def test_objects_that_only_touch_are_a_scene(tmp_path):
     ],
 )
 def test_generate_with_bad_params_writes_nothing(tmp_path, params_text, message):
-    params = tmp_path / "params.yaml"
-    params.write_text(params_text)
+    from tests.conftest import write_params
+
+    params = write_params(tmp_path / "params.yaml", params_text)
     out = tmp_path / "episodes"
     proc = run_cli("generate", "--params", str(params), "--out", str(out), "--quiet")
     assert proc.returncode == 2
@@ -151,8 +153,9 @@ def test_generate_the_generalization_datasets(tmp_path, tiny_params):
 
 
 def test_generalization_with_bad_params_writes_nothing(tmp_path):
-    params = tmp_path / "params.yaml"
-    params.write_text("generalization:\n  action: jump\n")
+    from tests.conftest import write_params
+
+    params = write_params(tmp_path / "params.yaml", "generalization:\n  action: jump\n")
     out = tmp_path / "generalization"
     proc = run_cli(
         "generate", "--params", str(params), "--section", "generalization", "--out", str(out)

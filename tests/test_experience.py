@@ -8,8 +8,9 @@ import json
 import numpy as np
 import pytest
 
+from tests.conftest import PARAMS_YAML
 from tests.test_cli import run_cli
-from traversa.config import ConfigError, params_from_dict
+from traversa.config import ConfigError, load_params
 from traversa.experiments import experience
 from traversa.experiments.episodes import generate
 from traversa.learning.models import ModelError
@@ -146,8 +147,8 @@ def test_experienced_models_learn_and_are_checked_against_their_params(tmp_path,
         experience.load_walks(
             dataclasses.replace(tiny, room=dataclasses.replace(tiny.room, n_objects=5))
         )
-    defaults = params_from_dict({})
-    assert defaults.experience.models_path != defaults.learning.models_path
+    committed = load_params(PARAMS_YAML)
+    assert committed.experience.models_path != committed.learning.models_path
     capped = dataclasses.replace(
         tiny, experience=dataclasses.replace(tiny.experience, max_features=2)
     )
@@ -181,4 +182,4 @@ def test_accuracy_table_scores_each_model_set_on_each_part():
 )
 def test_bad_experience_params_are_named(section, message):
     with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace(")", r"\)")):
-        params_from_dict({"experience": section})
+        load_params(PARAMS_YAML, overlay={"experience": section})

@@ -2,16 +2,19 @@
 bins, distances are the grid's, names and index map point at the right numbers, and a
 subset of grids equals the full computation bit for bit."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
-from traversa.config import FeatureParams, ScannerParams
+from tests.conftest import committed_params
+from traversa.config import FeatureParams
 from traversa.perception import features
 from traversa.perception.scanner import pixels_of_grids, ray_directions
 
-SP = ScannerParams()
-FP = FeatureParams()
-CENTRAL = FeatureParams(normals="central")
+SP = committed_params().scanner
+FP = committed_params().features
+CENTRAL = dataclasses.replace(FP, normals="central")
 ESTIMATORS = pytest.mark.parametrize("fp", [FP, CENTRAL], ids=["plane", "central"])
 TABLE = features.feature_index_table(SP, FP)
 LAYOUT = features.feature_layout(SP, FP)

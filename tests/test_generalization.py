@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from traversa.config import SHAPES, ConfigError, params_from_dict
+from tests.conftest import PARAMS_YAML
+from traversa.config import SHAPES, ConfigError, load_params
 from traversa.experiments import generalization, single_object
 from traversa.learning.training import Split, run_on_split
 from traversa.storage.dataset import DatasetError
@@ -196,7 +197,7 @@ def test_table_is_deterministic_and_shaped_like_the_papers(data, tiny_params):
 )
 def test_bad_generalization_params_name_the_field(section, message):
     with pytest.raises(ConfigError, match=message):
-        params_from_dict({"generalization": section})
+        load_params(PARAMS_YAML, overlay={"generalization": section})
 
 
 def test_split_of_the_wrong_kind_is_refused(data, tiny_params):

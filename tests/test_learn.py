@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from sklearn.svm import SVC
 
-from traversa.config import ConfigError, LearningParams, params_from_dict
+from tests.conftest import PARAMS_YAML, committed_params
+from traversa.config import ConfigError, load_params
 from traversa.learning.models import AffordanceModel, ConstantModel
 from traversa.learning.training import (
     Split,
@@ -23,7 +24,8 @@ from traversa.learning.training import (
 N_ACTIONS = 7
 NAMES = [f"action_{a}" for a in range(N_ACTIONS)]
 PLANTED = [3 + 17 * a for a in range(N_ACTIONS)]
-SMALL = LearningParams(
+SMALL = dataclasses.replace(
+    committed_params().learning,
     n_test=100,
     n_relief=150,
     candidate_counts=(1, 2, 5, 10, 20, 50),
@@ -277,4 +279,4 @@ def test_split_keeps_its_parts_named():
 )
 def test_bad_learning_params_name_the_field(section, message):
     with pytest.raises(ConfigError, match=message):
-        params_from_dict({"learning": section})
+        load_params(PARAMS_YAML, overlay={"learning": section})

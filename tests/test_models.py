@@ -1,12 +1,13 @@
 """Saved models: JSON round trip keeps every decision; bad files are one-line ModelErrors."""
 
+import dataclasses
 import json
 
 import numpy as np
 import pytest
 from sklearn.svm import SVC
 
-from traversa.config import LearningParams, Params
+from tests.conftest import committed_params
 from traversa.learning.models import FORMAT_VERSION as MODEL_FORMAT_VERSION
 from traversa.learning.models import (
     AffordanceModel,
@@ -21,7 +22,9 @@ from traversa.learning.training import fit_min_max, run_protocol
 
 NAMES = ["forward", "left_20", "right_20"]
 HEADINGS = [0.0, 20.0, -20.0]
-PARAMS = LearningParams(n_test=100, n_relief=150, candidate_counts=(1, 3, 10, 30))
+PARAMS = dataclasses.replace(
+    committed_params().learning, n_test=100, n_relief=150, candidate_counts=(1, 3, 10, 30)
+)
 
 
 @pytest.fixture(scope="module")
@@ -142,13 +145,13 @@ def test_truncated_file_is_one_line(tmp_path, model_set):
     assert "\n" not in str(info.value)
 
 
-def test_fingerprint_is_checked_when_params_are_given(tmp_path, model_set):
-    params = Params()
+def test_fingerprint_is_checked_when_params_are_given(tmp_path, model_set, params):
     models, _ = model_set
     path = tmp_path / "m.json"
     save_models(path, ModelSet(models.models, models.n_features, params_fingerprint(params)))
     assert load_models(path, params).fingerprint == params_fingerprint(params)
-    other = Params(learning=LearningParams(svm_c=2.0))
+    learning = dataclasses.replace(params.learning, svm_c=params.learning.svm_c * 2)
+    other = dataclasses.replace(params, learning=learning)
     assert params_fingerprint(other) != params_fingerprint(params)
     with pytest.raises(ModelError, match="other parameters"):
         load_models(path, other)

@@ -10,7 +10,6 @@ import pytest
 
 from tests.conftest import TINY_PARAMS
 from traversa.cli import main
-from traversa.config import FeatureParams
 from traversa.experiments import perception_study
 from traversa.experiments.episodes import generate
 from traversa.storage import dataset
@@ -31,7 +30,7 @@ def test_floor_bin_share_under_a_centimetre_of_noise(params):
     1 cm of range noise with the default estimator; the central differences scatter."""
     plane = perception_study.floor_bin_share(params, params.features, 0.01, draws=2)
     central = perception_study.floor_bin_share(
-        params, FeatureParams(normals="central"), 0.01, draws=2
+        params, dataclasses.replace(params.features, normals="central"), 0.01, draws=2
     )
     noiseless = perception_study.floor_bin_share(params, params.features, 0.0, draws=1)
     assert plane >= 0.8 > 0.3 > central

@@ -9,6 +9,7 @@ import time
 import numpy as np
 import pytest
 
+from tests.conftest import committed_params
 from traversa.cli import main
 from traversa.config import Params, ScannerParams
 from traversa.experiments import episodes
@@ -54,7 +55,7 @@ def test_projecting_a_scans_points_gives_the_scan_back(world, request, which, se
 
 
 def test_the_nearest_point_in_a_pixel_wins():
-    sp = ScannerParams(rows=6, cols=8)
+    sp = dataclasses.replace(committed_params().scanner, rows=6, cols=8)
     points = [beam(sp, 2.5, 3.5, r) for r in (2.0, 0.7, 3.0)]
     points.append(beam(sp, 2.9, 3.1, 1.5))  # off-centre, still in pixel (2, 3)
     points.append(beam(sp, 4.5, 0.5, 1.25))
@@ -65,7 +66,9 @@ def test_the_nearest_point_in_a_pixel_wins():
 
 
 def test_points_go_to_the_pixel_whose_centre_angles_are_nearest():
-    sp = ScannerParams(rows=7, cols=9, fan_deg=150.0, pitch_deg=60.0, max_range_m=5.0)
+    sp = dataclasses.replace(
+        committed_params().scanner, rows=7, cols=9, fan_deg=150.0, pitch_deg=60.0, max_range_m=5.0
+    )
     rng = np.random.default_rng(0)
     directions = rng.normal(size=(400, 3))
     directions[:, 0] = np.abs(directions[:, 0])
@@ -97,7 +100,7 @@ def test_points_go_to_the_pixel_whose_centre_angles_are_nearest():
 
 
 def test_points_outside_the_span_behind_or_beyond_range_are_dropped():
-    sp = ScannerParams(rows=10, cols=10, fan_deg=120.0)
+    sp = dataclasses.replace(committed_params().scanner, rows=10, cols=10, fan_deg=120.0)
     dropped = [
         beam(sp, 5.5, 5.5, 4.01),  # beyond max_range_m
         beam(sp, -0.01, 5.5, 1.0),  # above the highest pitch
@@ -137,7 +140,7 @@ def _timed(f, *args) -> float:
 
 def test_project_points_rejects_a_non_cloud():
     with pytest.raises(ValueError, match=r"\(N, 3\)"):
-        project_points(np.zeros((4, 2)), ScannerParams())
+        project_points(np.zeros((4, 2)), committed_params().scanner)
 
 
 # -- files ----------------------------------------------------------------------------
@@ -154,7 +157,7 @@ WRITERS = {
 
 @pytest.fixture(scope="module")
 def scan_and_points(world):
-    params = Params()
+    params = committed_params()
     image = simulated_scan(world, params, 5)
     return params, image, scanner.scan_points(image, params.scanner)
 
@@ -337,7 +340,7 @@ def predict_json(capsys, path, model_file):
 
 @pytest.mark.parametrize("distance_m", [0.8, 3.0])
 def test_predict_a_point_cloud(world, model_file, tmp_path, capsys, distance_m):
-    p = Params()
+    p = committed_params()
     x = p.robot.scanner_forward_m + distance_m + 1.0
     world.reset([ObjectSpec("box", size=2.0, x=x, y=0.0)])
     image = scanner.scan(world, p.scanner)
@@ -359,7 +362,7 @@ def test_predict_a_bad_cloud_is_one_line(model_file, tmp_path, capsys):
 
 
 def test_a_supersampled_noisy_scan_round_trips_too(world):
-    p = Params()
+    p = committed_params()
     sp = dataclasses.replace(p.scanner, rows=60, cols=60, supersample=2, noise_std_m=0.01)
     world.reset(episodes.sample_scene(np.random.default_rng(9), p.scenes, p.robot))
     image = scanner.scan(world, sp, rng=np.random.default_rng(0))

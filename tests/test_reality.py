@@ -7,16 +7,19 @@ import math
 import numpy as np
 import pytest
 
-from traversa.config import ConfigError, RealityParams, ScannerParams, params_from_dict
+from tests.conftest import PARAMS_YAML, committed_params
+from traversa.config import ConfigError, RealityParams, load_params
 from traversa.experiments import reality
 from traversa.experiments.sim_to_real import OFFICE_OBJECTS, office_object
 from traversa.perception import scanner
 from traversa.world.robot import make_actions
 from traversa.world.scene import ObjectSpec, SceneError, scene_from_dict, scene_to_dict
 
-SCAN = ScannerParams(rows=60, cols=61)  # an odd width: column 30 looks straight ahead
+SCAN = dataclasses.replace(
+    committed_params().scanner, rows=60, cols=61
+)  # an odd width: column 30 looks straight ahead
 #: More pixels for measuring the noise's statistics.
-FINE = ScannerParams(rows=120, cols=120)
+FINE = dataclasses.replace(committed_params().scanner, rows=120, cols=120)
 SCENE = [
     ObjectSpec("box", 0.3, 0.9, 0.2, 30.0),
     ObjectSpec("cylinder_upright", 0.25, 1.1, -0.5),
@@ -133,8 +136,9 @@ def test_pose_error_moves_the_scene_by_the_inverse_transform():
     assert (moved.x, moved.y, moved.yaw_deg) == pytest.approx((0.9, 0.0, 10.0))
     (turned,) = reality.displace(o, (0.0, 0.0, 90.0))  # robot turned left: object on its right
     assert (turned.x, turned.y, turned.yaw_deg) == pytest.approx((0.0, -1.0, -80.0))
+    profile = only(pose_std_m=0.02, pose_std_deg=2.0)
     draws = np.array(
-        [reality.draw_pose_error(RealityParams(), np.random.default_rng(s)) for s in range(400)]
+        [reality.draw_pose_error(profile, np.random.default_rng(s)) for s in range(400)]
     )
     assert draws[:, :2].std() == pytest.approx(0.02, rel=0.15)
     assert draws[:, 2].std() == pytest.approx(2.0, rel=0.15)
@@ -151,7 +155,7 @@ def test_pose_error_moves_the_scene_by_the_inverse_transform():
 )
 def test_bad_profile_values_name_the_field(section, message):
     with pytest.raises(ConfigError, match=re_escape(message)):
-        params_from_dict({"reality": section})
+        load_params(PARAMS_YAML, overlay={"reality": section})
 
 
 def re_escape(text):

@@ -1,5 +1,7 @@
-"""Episode recordings: a real two-action episode is written, read back and compared with
-the simulator's outcomes; failed writes leave nothing behind."""
+"""Recordings: a real two-action episode (notebook 01's), two sim-to-real placements (06's)
+and a three-decision wander (04's) are written, read back and compared with the
+simulator's outcomes and the scenes; every file holds its blueprint and is compacted;
+failed writes leave nothing behind."""
 
 from __future__ import annotations
 
@@ -8,22 +10,32 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from traversa.config import Params
+from tests.conftest import committed_params
+from traversa.experiments.sim_to_real import Placement, PlacementResult
 from traversa.storage import recordings
 from traversa.world.robot import make_actions
 from traversa.world.scene import ObjectSpec
 from traversa.world.sim import World
 
-PARAMS = Params()
+PARAMS = committed_params()
 OBJECTS = [
     ObjectSpec("box", 0.3, 0.8, 0.0),
     ObjectSpec("sphere", 0.25, 0.7, 0.5),
 ]
 N_POINTS = 30_000  # above MAX_CLOUD_POINTS, so the cloud must be strided down
+MAX_RANGE_M = PARAMS.scanner.max_range_m
+
+
+def range_image(shape=(360, 360)) -> np.ndarray:
+    """No returns (the scanner's range) in the upper half, returns at 1.5 m below."""
+    image = np.full(shape, MAX_RANGE_M, np.float32)
+    image[shape[0] // 2 :] = 1.5
+    return image
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +53,7 @@ def episode():
     points = rng.uniform(-4.0, 4.0, (N_POINTS, 3))
     return {
         "objects": OBJECTS,
-        "range_image": np.full((360, 360), 4.0, np.float32),
+        "range_image": range_image(),
         "points_world": points,
         "actions": actions,
         "outcomes": outcomes,
@@ -62,16 +74,21 @@ def test_episode_has_both_outcomes(episode):
     assert [o.success for o in episode["outcomes"]] == [False, True]
 
 
-def test_file_verifies_and_leaves_no_temp_file(rrd):
-    assert sorted(p.name for p in rrd.parent.iterdir()) == ["episode.rrd"]
+def _rerun_verify(path: Path) -> subprocess.CompletedProcess:
     rerun_cli = Path(sys.executable).with_name("rerun")
     if not rerun_cli.exists() and shutil.which("rerun") is None:
         pytest.skip("no rerun CLI")
     cli = str(rerun_cli) if rerun_cli.exists() else "rerun"
     done = subprocess.run(
-        [cli, "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=60
+        [cli, "rrd", "verify", str(path)], capture_output=True, text=True, timeout=60
     )
     assert done.returncode == 0, done.stderr
+    return done
+
+
+def test_file_verifies_and_leaves_no_temp_file(rrd):
+    assert sorted(p.name for p in rrd.parent.iterdir()) == ["episode.rrd"]
+    _rerun_verify(rrd)
 
 
 def test_file_is_small(rrd):
@@ -132,27 +149,31 @@ def test_object_poses_match_outcome_and_reset_per_action(rrd, episode):
     np.testing.assert_allclose(logged[3 + n :], left.object_trajectory[:, 0, :3], atol=1e-6)
 
 
-def _strip_rgb(path: Path, action_name: str) -> tuple[int, int, int]:
-    (rgba,) = recordings.read_column(
-        path, f"/world/trajectories/{action_name}", "LineStrips3D:colors"
-    )[-1]
+def _rgb(rgba: int) -> tuple[int, int, int]:
     return rgba >> 24, (rgba >> 16) & 0xFF, (rgba >> 8) & 0xFF
 
 
-def test_trajectory_strips_end_at_end_pose_and_show_outcome(rrd, episode):
+def _strip(path: Path, action_name: str, component: str, root=recordings.TRAJECTORIES):
+    return recordings.read_column(path, f"{root}/{action_name}", f"LineStrips3D:{component}")[-1]
+
+
+def test_trajectory_strips_end_at_end_pose_in_the_actions_colour(rrd, episode):
     for action, outcome in zip(episode["actions"], episode["outcomes"], strict=True):
-        entity = f"/world/trajectories/{action.name}"
-        (strip,) = recordings.read_column(rrd, entity, "LineStrips3D:strips")[-1]
+        (strip,) = _strip(rrd, action.name, "strips")
         strip = np.array(strip)
         assert len(strip) == len(outcome.trajectory) + 2  # start + samples + end pose
         np.testing.assert_allclose(strip[-1, :2], outcome.end_pose[:2], atol=1e-6)
-        want = recordings._SUCCESS_COLOR if outcome.success else recordings._FAILURE_COLOR
-        assert _strip_rgb(rrd, action.name) == want
+        (rgba,) = _strip(rrd, action.name, "colors")
+        assert _rgb(rgba) == recordings.ACTION_COLORS[action.name]
+        verdict = "success" if outcome.success else "stopped"
+        assert _strip(rrd, action.name, "labels") == [f"{action.name}: {verdict}"]
+        want = recordings._SUCCESS_RADIUS_M if outcome.success else recordings._FAILURE_RADIUS_M
+        assert _strip(rrd, action.name, "radii") == [pytest.approx(want)]
 
 
 def test_given_success_labels_override_the_outcomes(episode, tmp_path):
     path = recordings.record_episode(tmp_path / "relabelled.rrd", **episode, success=[True, True])
-    assert _strip_rgb(path, "forward") == recordings._SUCCESS_COLOR
+    assert _strip(path, "forward", "labels") == ["forward: success"]
 
 
 def test_cloud_is_strided_float32(rrd, episode):
@@ -163,12 +184,99 @@ def test_cloud_is_strided_float32(rrd, episode):
     np.testing.assert_array_equal(np.array(points, dtype=np.float32), want)
 
 
-def test_range_image_is_stored_in_metres(rrd):
-    ((buffer,),) = recordings.read_column(rrd, recordings.RANGE_IMAGE, "DepthImage:buffer")
-    image = np.frombuffer(bytes(buffer), dtype=np.float32)
-    assert image.size == 360 * 360
-    np.testing.assert_array_equal(image, 4.0)
+def _stored_image(path: Path, shape) -> np.ndarray:
+    ((buffer,),) = recordings.read_column(path, recordings.RANGE_IMAGE, "DepthImage:buffer")[-1:]
+    return np.frombuffer(bytes(buffer), dtype=np.float32).reshape(shape)
+
+
+def test_range_image_is_in_metres_with_no_returns_as_no_data(rrd, episode):
+    image = _stored_image(rrd, (360, 360))
+    misses = episode["range_image"] >= MAX_RANGE_M
+    assert misses.any() and (~misses).any()
+    assert np.isnan(image[misses]).all()  # not stored as 4 m returns
+    np.testing.assert_array_equal(image[~misses], episode["range_image"][~misses])
     assert recordings.read_column(rrd, recordings.RANGE_IMAGE, "DepthImage:meter") == [[1.0]]
+    # A fixed colour scale: the same colour is the same range in every scan.
+    depth_range = recordings.read_column(rrd, recordings.RANGE_IMAGE, "DepthImage:depth_range")
+    assert depth_range == [[[0.0, MAX_RANGE_M]]]
+
+
+def test_default_range_is_the_committed_scanners():
+    # Notebook 01 records without passing the scanner's range: the default must be it.
+    assert recordings.DEFAULT_MAX_RANGE_M == MAX_RANGE_M
+
+
+def test_action_colours_are_distinct_and_colour_blind_safe():
+    names = PARAMS.actions.names
+    colours = [recordings.action_color(n, i) for i, n in enumerate(names)]
+    assert set(names) <= set(recordings.ACTION_COLORS)
+    assert len(set(colours)) == len(names)
+    assert set(colours) <= set(recordings.OKABE_ITO.values())
+
+
+def test_episode_opens_with_its_layout(rrd):
+    blueprint = recordings.read_blueprint(rrd)
+    assert blueprint["auto_layout"] is False and blueprint["auto_views"] is False
+    assert blueprint["timeline"] == recordings.SIM_TIME
+    assert {(v["class"], v["origin"]) for v in blueprint["views"]} == {
+        ("3D", recordings.WORLD),
+        ("2D", recordings.RANGE_IMAGE),
+        ("TimeSeries", recordings.PROGRESS),
+        ("TextLog", recordings.LOG),
+    }
+
+
+def test_episode_objects_stand_where_the_scene_puts_them(rrd, episode):
+    states = episode["initial_states"]
+    n_rows = 1 + sum(1 + len(o.trajectory) for o in episode["outcomes"])
+    for i, spec in enumerate(OBJECTS):
+        entity = recordings.object_entity(i, spec)
+        xyz = np.array(recordings.read_column(rrd, entity, "Transform3D:translation"))[:, 0]
+        quat = np.array(recordings.read_column(rrd, entity, "Transform3D:quaternion"))[:, 0]
+        assert len(xyz) == n_rows
+        np.testing.assert_allclose(xyz[0], states[i, :3], atol=1e-6)  # the scan's row
+        np.testing.assert_allclose(quat[0], states[i, 3:], atol=1e-6)
+
+
+def test_progress_plot_has_action_colours_and_a_zero_line(rrd, episode):
+    for action in episode["actions"]:
+        entity = f"{recordings.PROGRESS}/{action.name}"
+        ((rgba,),) = recordings.read_column(rrd, entity, "SeriesLines:colors")
+        assert _rgb(rgba) == recordings.ACTION_COLORS[action.name]
+    zero = f"{recordings.PROGRESS}/{recordings.ZERO}"
+    assert recordings.read_column(rrd, zero, "Scalars:scalars") == [[0.0], [0.0]]
+
+
+def _chunks_per_entity(path: Path) -> dict[str, int]:
+    """Chunks holding each (entity, timelines, component): 1 in a compacted file (rerun
+    keeps rows on different timelines, and may keep an entity's archetypes, in separate
+    chunks; never one component's rows on the same timelines)."""
+    counts: dict[str, int] = {}
+    for chunk in recordings.RrdReader(path).stream():
+        kind = ",".join(sorted(chunk.timeline_names)) or "static"
+        for name in chunk.to_record_batch().schema.names:
+            if ":" in name:  # a component column, not a row id or a timeline
+                key = f"{chunk.entity_path} {kind} {name}"
+                counts[key] = counts.get(key, 0) + 1
+    return counts
+
+
+def test_files_are_compacted(tmp_path):
+    # Flushing after every row writes one chunk per row; the file must hold one.
+    target = tmp_path / "many.rrd"
+    with recordings.open_recording(target) as rec:
+        for i in range(200):
+            recordings.set_time(rec, 0.01 * i)
+            rec.log("/series", recordings.rr.Scalars(float(i)))
+            rec.flush()
+    assert _chunks_per_entity(target)["/series sim_time Scalars:scalars"] == 1
+    assert recordings.read_column(target, "/series", "Scalars:scalars") == [
+        [float(i)] for i in range(200)
+    ]
+
+
+def test_episode_file_is_compacted(rrd):
+    assert max(_chunks_per_entity(rrd).values()) == 1
 
 
 def test_downsample_drops_non_finite_points():
@@ -213,7 +321,7 @@ def test_crash_mid_write_keeps_the_previous_file(tmp_path):
     target = tmp_path / "keep.rrd"
     target.write_bytes(b"previous")
     with pytest.raises(RuntimeError, match="boom"), recordings.open_recording(target) as rec:
-        recordings.set_time(rec, 0, 0.0)
+        recordings.set_time(rec, 0.0)
         recordings.log_robot_pose(rec, (1.0, 2.0, 0.5))
         raise RuntimeError("boom")
     assert target.read_bytes() == b"previous"
@@ -226,7 +334,7 @@ def test_lower_layer_writes_a_readable_recording(tmp_path):
     with recordings.open_recording(target, recording_id="wander") as rec:
         recordings.log_object_shapes(rec, OBJECTS)
         for i in range(3):
-            recordings.set_time(rec, i, 0.5 * i)
+            recordings.set_time(rec, 0.5 * i)
             recordings.log_robot_pose(rec, (0.1 * i, 0.0, 0.0))
             recordings.log_object_poses(rec, OBJECTS, recordings.rest_states(OBJECTS))
             recordings.log_scan(rec, np.full((4, 6), 2.0), np.zeros((10, 3)))
@@ -237,3 +345,269 @@ def test_lower_layer_writes_a_readable_recording(tmp_path):
         for row in recordings.read_column(target, recordings.ROBOT, "Transform3D:translation")
     ]
     np.testing.assert_allclose(xs, [0.0, 0.1, 0.2], atol=1e-7)
+
+
+# -- sim-to-real placements (notebook 06) ------------------------------------------------
+
+PLACEMENTS = [
+    [ObjectSpec("box", 0.3, 0.8, 0.0, yaw_deg=20)],
+    [
+        ObjectSpec("cylinder_upright", 0.2, 0.7, 0.3, length=0.4),
+        ObjectSpec("sphere", 0.25, 1.1, -0.4),
+    ],
+    [ObjectSpec("cylinder_lying", 0.2, 0.9, -0.2, yaw_deg=60, length=0.5)],
+]
+
+
+@pytest.fixture(scope="module")
+def placements(tmp_path_factory):
+    """Three placements of different objects, two actions run in each; the models'
+    decision values are made up (one wrong on purpose)."""
+    by_name = {a.name: a for a in make_actions(PARAMS.actions)}
+    actions = [by_name["forward"], by_name["left_40"]]
+    results, clouds = [], []
+    rng = np.random.default_rng(1)
+    with World(PARAMS.world, PARAMS.robot) as world:
+        for k, objects in enumerate(PLACEMENTS):
+            outcomes = []
+            for action in actions:
+                world.reset(objects)
+                outcomes.append(world.run_action(action, PARAMS.actions.success_fraction, 8))
+            placement = Placement("fig6", objects[0].shape, 0.8, 10.0 * k, tuple(objects))
+            results.append(
+                PlacementResult(
+                    placement=placement,
+                    world="reality",
+                    repeat=0,
+                    image=range_image(),
+                    decisions=np.array([0.5 - k, -0.3 + 0.4 * k]),
+                    outcomes=outcomes,
+                    scan_objects=list(objects),
+                )
+            )
+            clouds.append(rng.uniform(-3.0, 3.0, (500, 3)))
+    path = tmp_path_factory.mktemp("rec06") / "placements.rrd"
+    recordings.record_placements(
+        path, results, clouds, actions, PARAMS.robot, max_range_m=MAX_RANGE_M
+    )
+    return {"path": path, "results": results, "actions": actions}
+
+
+def test_placements_verify_and_open_with_their_layout(placements):
+    path = placements["path"]
+    assert _rerun_verify(path).returncode == 0
+    blueprint = recordings.read_blueprint(path)
+    assert blueprint["timeline"] == recordings.PLACEMENT
+    assert {(v["class"], v["origin"]) for v in blueprint["views"]} == {
+        ("3D", recordings.WORLD),
+        ("2D", recordings.RANGE_IMAGE),
+        ("TimeSeries", recordings.VALUES),
+        ("TextLog", recordings.LOG),
+    }
+    assert max(_chunks_per_entity(path).values()) == 1
+
+
+def test_each_placements_objects_stand_where_its_scene_puts_them(placements):
+    # The bug this guards against: each placement's objects were cleared and re-logged
+    # at one timestamp, the Clear won, and every object was drawn at the origin.
+    path, results = placements["path"], placements["results"]
+    for k, result in enumerate(results):
+        root = recordings.placement_root(recordings.OBJECTS, k)
+        want = recordings.rest_states(result.scan_objects)
+        for i, spec in enumerate(result.scan_objects):
+            entity = recordings.object_entity(i, spec, root)
+            ((t, (xyz,)),) = recordings.read_rows(
+                path, entity, "Transform3D:translation", recordings.PLACEMENT
+            )
+            ((_, (quat,)),) = recordings.read_rows(
+                path, entity, "Transform3D:quaternion", recordings.PLACEMENT
+            )
+            assert t == k
+            np.testing.assert_allclose(xyz, want[i, :3], atol=1e-6)
+            np.testing.assert_allclose(quat, want[i, 3:], atol=1e-6)
+            # The geometry is logged at the same placement, not static.
+            assert recordings.read_rows(path, entity, "Transform3D:translation", None)
+        # Placement k's objects and runs are cleared when placement k + 1 begins.
+        clears = recordings.read_rows(path, root, "Clear:is_recursive", recordings.PLACEMENT)
+        assert clears == ([(k + 1, [True])] if k + 1 < len(results) else [])
+
+
+def _clears_hiding_data(path: Path, timeline: str) -> list[tuple[str, int]]:
+    """(entity, time) of each row of data logged at the time of a Clear of it (or, if
+    recursive, of a parent): the viewer shows the Clear, not the data."""
+    clears, data = set(), set()
+    for chunk in recordings.RrdReader(path).stream():
+        batch = chunk.to_record_batch()
+        if timeline not in batch.schema.names:
+            continue
+        times = batch.column(timeline).to_pylist()
+        names = [n for n in batch.schema.names if ":" in n]
+        for j, t in enumerate(times):
+            for name in names:
+                if batch.column(name)[j].is_valid:
+                    (clears if name.startswith("Clear:") else data).add((chunk.entity_path, t))
+    return sorted(
+        (entity, t)
+        for entity, t in data
+        for cleared, tc in clears
+        if t == tc and (entity == cleared or entity.startswith(cleared + "/"))
+    )
+
+
+def test_no_clear_hides_a_placements_data(placements, tmp_path):
+    assert _clears_hiding_data(placements["path"], recordings.PLACEMENT) == []
+    # The check sees the old bug: a placement's objects cleared and re-logged at once.
+    old = tmp_path / "old.rrd"
+    with recordings.open_recording(old) as rec:
+        rec.set_time(recordings.PLACEMENT, sequence=1)
+        rec.log(recordings.OBJECTS, recordings.rr.Clear(recursive=True))
+        recordings.log_object_poses(rec, OBJECTS, recordings.rest_states(OBJECTS))
+    assert _clears_hiding_data(old, recordings.PLACEMENT) == [
+        ("/world/objects/0_box", 1),
+        ("/world/objects/1_sphere", 1),
+    ]
+
+
+def test_prediction_arrows_in_action_colours_outside_the_robot(placements):
+    path, actions = placements["path"], placements["actions"]
+    rows = recordings.read_rows(
+        path, recordings.PREDICTIONS, "Arrows3D:origins", recordings.PLACEMENT
+    )
+    assert [t for t, _ in rows] == list(range(len(PLACEMENTS)))
+    footprint = math.hypot(PARAMS.robot.length_m / 2, PARAMS.robot.width_m / 2)
+    for _, origins in rows:
+        assert np.hypot(*np.array(origins)[:, :2].T).min() > footprint
+    colours = recordings.read_column(path, recordings.PREDICTIONS, "Arrows3D:colors")
+    for row in colours:
+        assert [_rgb(c) for c in row] == [recordings.ACTION_COLORS[a.name] for a in actions]
+    labels = recordings.read_column(path, recordings.PREDICTIONS, "Arrows3D:labels")
+    result = placements["results"][1]
+    assert labels[1] == [
+        f"{a.name}: {'right' if p == t else 'WRONG'}"
+        for a, p, t in zip(actions, result.predicted, result.truth, strict=True)
+    ]
+
+
+def test_decision_values_per_placement(placements):
+    path, results = placements["path"], placements["results"]
+    for j, action in enumerate(placements["actions"]):
+        rows = recordings.read_rows(
+            path, f"{recordings.VALUES}/{action.name}", "Scalars:scalars", recordings.PLACEMENT
+        )
+        assert rows == [(k, [pytest.approx(r.decisions[j])]) for k, r in enumerate(results)]
+    zero = recordings.read_column(path, f"{recordings.VALUES}/{recordings.ZERO}", "Scalars:scalars")
+    assert zero == [[0.0]] * len(results)
+
+
+def test_placement_range_images_keep_no_returns_as_no_data(placements):
+    image = _stored_image(placements["path"], (360, 360))
+    assert np.isnan(image[:180]).all() and (image[180:] == 1.5).all()
+
+
+# -- wandering (notebook 04) -------------------------------------------------------------
+
+#: Three decisions: forward asked and afforded; forward refused, then left_20 afforded;
+#: nothing afforded (a random turn to right_60).
+DECISIONS = [
+    (["forward"], [0.8], "forward", False),
+    (["forward", "left_20"], [-0.4, 0.3], "left_20", False),
+    (["forward", "left_20", "right_20"], [-0.2, -0.1, -0.6], "right_60", True),
+]
+
+
+@pytest.fixture(scope="module")
+def wander(tmp_path_factory):
+    actions = make_actions(PARAMS.actions)
+    by_name = {a.name: a for a in actions}
+    path = tmp_path_factory.mktemp("rec04") / "wander.rrd"
+    outcomes = []
+    with (
+        World(PARAMS.world, PARAMS.robot) as world,
+        recordings.open_wander_recording(path, "wander_test", 6.0) as rec,
+    ):
+        world.reset(OBJECTS)
+        recorder = recordings.WanderRecorder(
+            rec, OBJECTS, [], PARAMS.robot, PARAMS.scanner, actions=actions
+        )
+        for step, (requested, values, executed, random_turn) in enumerate(DECISIONS):
+            decision = SimpleNamespace(
+                requested=requested,
+                values=values,
+                executed=executed,
+                random_turn=random_turn,
+                rays=0,
+                time_s=0.0,
+            )
+            recorder.before_action(world, step, decision)
+            outcome = world.run_action(by_name[executed], PARAMS.actions.success_fraction, 8)
+            recorder.after_action(world, step, decision, outcome)
+            outcomes.append(outcome)
+    return {"path": path, "outcomes": outcomes, "actions": actions}
+
+
+def test_wander_verifies_and_opens_on_the_decision_timeline(wander):
+    path = wander["path"]
+    assert _rerun_verify(path).returncode == 0
+    blueprint = recordings.read_blueprint(path)
+    assert blueprint["timeline"] == recordings.DECISION
+    assert ("TimeSeries", recordings.VALUES) in {
+        (v["class"], v["origin"]) for v in blueprint["views"]
+    }
+    assert max(_chunks_per_entity(path).values()) == 1
+
+
+def test_decision_timeline_is_the_controllers_step(wander):
+    path = wander["path"]
+    rows = recordings.read_rows(path, recordings.DECISION_LOG, "TextLog:text", recordings.DECISION)
+    assert [t for t, _ in rows] == list(range(len(DECISIONS)))
+    assert all(text.startswith(f"decision {t}: ") for t, (text,) in rows)
+    # The robot's samples during a motion are on SIM_TIME only; at each decision, its pose.
+    poses = recordings.read_rows(
+        path, recordings.ROBOT, "Transform3D:translation", recordings.DECISION
+    )
+    assert [t for t, _ in poses if t is not None] == list(range(len(DECISIONS)))
+    assert sum(t is None for t, _ in poses) == sum(
+        len(o.trajectory) + 1 for o in wander["outcomes"]
+    )
+
+
+def test_value_plots_leave_gaps_where_an_action_was_not_asked(wander):
+    path = wander["path"]
+    for name in ("forward", "left_20", "right_20", "right_60"):
+        rows = recordings.read_rows(
+            path, f"{recordings.VALUES}/{name}", "Scalars:scalars", recordings.DECISION
+        )
+        want = []
+        for t, (requested, values, _, _) in enumerate(DECISIONS):
+            asked = dict(zip(requested, values, strict=True))
+            want.append((t, [pytest.approx(asked[name])] if name in asked else []))
+        assert rows == want
+    ((rgba,),) = recordings.read_column(path, f"{recordings.VALUES}/left_20", "SeriesPoints:colors")
+    assert _rgb(rgba) == recordings.ACTION_COLORS["left_20"]
+
+
+def test_requested_and_executed_actions_are_drawn(wander):
+    path = wander["path"]
+    labels = recordings.read_column(path, recordings.REQUESTED, "Arrows3D:labels")
+    assert labels[1] == ["forward -0.40", "left_20 +0.30"]
+    executed = recordings.read_column(path, recordings.EXECUTED, "Arrows3D:labels")
+    assert executed == [["executed: forward"], ["executed: left_20"], ["random turn: right_60"]]
+    colours = recordings.read_column(path, recordings.EXECUTED, "Arrows3D:colors")
+    assert [_rgb(c) for (c,) in colours] == [
+        recordings.ACTION_COLORS[n] for n in ("forward", "left_20", "right_60")
+    ]
+
+
+def test_trail_grows_along_the_path_in_action_colours(wander):
+    path, outcomes = wander["path"], wander["outcomes"]
+    trails = recordings.read_column(path, recordings.TRAIL, "LineStrips3D:strips")
+    assert [len(t) for t in trails] == [1, 2, 3]
+    for strip, outcome in zip(trails[-1], outcomes, strict=True):
+        assert len(strip) <= recordings.TRAIL_POINTS_PER_ACTION
+        np.testing.assert_allclose(np.array(strip)[-1, :2], outcome.end_pose[:2], atol=1e-6)
+    for a, b in zip(trails[-1][:-1], trails[-1][1:], strict=True):
+        np.testing.assert_allclose(a[-1], b[0], atol=1e-6)  # each stretch starts at the last's end
+    colours = recordings.read_column(path, recordings.TRAIL, "LineStrips3D:colors")[-1]
+    assert [_rgb(c) for c in colours] == [
+        recordings.ACTION_COLORS[n] for n in ("forward", "left_20", "right_60")
+    ]

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from tests.test_raycast import scan_rays, silhouette, surface_ids
-from traversa.config import RoomParams
 from traversa.perception import scanner
 from traversa.world.robot import make_actions
 from traversa.world.room import RoomError, objects_at, room_walls, sample_room
@@ -45,8 +44,8 @@ def test_impossible_room_is_a_one_line_error(params):
         sample_room(0, crowded, params.robot)
 
 
-def test_walls_close_the_room():
-    walls = room_walls(RoomParams(size_m=4.0))
+def test_walls_close_the_room(params):
+    walls = room_walls(dataclasses.replace(params.room, size_m=4.0))
     # Every point of the inner boundary lies on some wall block's face.
     for t in np.linspace(-2.0, 2.0, 41):
         for x, y in ((2.0, t), (-2.0, t), (t, 2.0), (t, -2.0)):
@@ -58,7 +57,7 @@ def test_walls_close_the_room():
 
 
 def test_walls_block_the_robot_and_are_seen(params, world):
-    walls = room_walls(RoomParams(size_m=2.0))
+    walls = room_walls(dataclasses.replace(params.room, size_m=2.0))
     world.reset([], walls)
     forward = make_actions(params.actions)[0]
     first = world.run_action(forward, params.actions.success_fraction)
@@ -102,7 +101,7 @@ def test_casters_agree_on_walls_and_rolled_objects(params, world):
         ObjectSpec("cylinder_lying", 0.3, 1.4, -0.1, yaw_deg=90.0),
         ObjectSpec("box", 0.3, 1.0, 0.9, yaw_deg=30.0),
     ]
-    world.reset(objects, room_walls(RoomParams(size_m=4.0)))
+    world.reset(objects, room_walls(dataclasses.replace(params.room, size_m=4.0)))
     ids = assert_casters_agree(world, params)
     assert len(set(ids.tolist()) - {-1, 0, 1, 2, 3}) >= 3  # some wall blocks in view
     forward = make_actions(params.actions)[0]

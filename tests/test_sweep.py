@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from tests.conftest import PARAMS_YAML
 from traversa.config import ConfigError, load_params
 from traversa.experiments import sweep
 from traversa.storage import dataset
@@ -69,4 +70,4 @@ def test_a_reach_inside_the_inner_radius_is_refused(tmp_path):
     bad = tmp_path / "params.yaml"
     bad.write_text("scene_sweep:\n  distance_max_m: [0.2, 1.0]\n")
     with pytest.raises(ConfigError, match="scene_sweep.distance_max_m"):
-        load_params(bad)
+        load_params(PARAMS_YAML, overlay=bad)

@@ -11,20 +11,19 @@ import json
 import sys
 from pathlib import Path
 
-from traversa.config import Params, load_params
+from traversa.config import ConfigError, load_params
 from traversa.errors import TraversaError
 
 EXIT_USAGE = 2
-PARAMS_HELP = "parameter file (default: ./params.yaml, else built-in defaults)"
+PARAMS_HELP = "parameter file (default: ./params.yaml; without one, an error)"
 
 
 def _params(path: str | None):
-    """The given params file; without one, ./params.yaml if present, else the defaults."""
-    if path is None:
-        if not Path("params.yaml").exists():
-            return Params()
-        path = "params.yaml"
-    return load_params(path)
+    """The given params file, else ./params.yaml; there are no built-in defaults, so a
+    missing file is an error, never a silent fallback."""
+    if path is None and not Path("params.yaml").exists():
+        raise ConfigError(f"no --params given and no params.yaml in {Path.cwd()}")
+    return load_params(path or "params.yaml")
 
 
 def _cmd_generate(args) -> int:

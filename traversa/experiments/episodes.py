@@ -313,7 +313,14 @@ def run_scene(
 
         points = scanner.scan_points(image, params.scanner) @ rotation.T + origin
         recordings.record_episode(
-            record_path, objects, image, points, runner.actions, outcomes, params.robot
+            record_path,
+            objects,
+            image,
+            points,
+            runner.actions,
+            outcomes,
+            params.robot,
+            max_range_m=params.scanner.max_range_m,
         )
     return [
         {

@@ -421,7 +421,9 @@ def record_reality(
             clouds.append(points_in_world(result, params, world))
     finally:
         world.close()
-    recordings.record_placements(path, results, clouds, actions, params.robot)
+    recordings.record_placements(
+        path, results, clouds, actions, params.robot, max_range_m=params.scanner.max_range_m
+    )
     return results
 
 

@@ -1,19 +1,29 @@
 """Rerun recordings (.rrd) of episodes, written without a viewer, for looking at what happened.
 
 A small layer logs one thing each (scene objects, robot, scan, trajectory) at the stream's
-current time; ``record_episode`` composes it into one file per episode, written atomically.
+current time; ``record_episode`` (notebook 01), ``WanderRecorder`` (04) and
+``record_placements`` (06) compose it into one file each. Every file opens ready: it
+carries its blueprint (a large 3D view, the range image on a fixed 0 to max-range colour
+scale with no-return pixels as no data, one plot of a value per action with a zero line,
+the text log; the layout fixed, not left to the viewer's heuristics), one colour per
+action (``ACTION_COLORS``) shared by plots, paths and arrows, and is compacted (few, large
+chunks) after it is written. Files are written atomically; they are not byte-for-byte
+reproducible (rerun stamps chunk and row ids, and the recording's start time).
 """
 
 from __future__ import annotations
 
 import math
+import tempfile
+import types
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 import rerun as rr
-from rerun.chunk import RrdReader
+import rerun.blueprint as rrb
+from rerun.chunk import OptimizationProfile, RrdReader
 
 from traversa.config import RobotParams
 from traversa.perception import scanner
@@ -23,9 +33,12 @@ from traversa.world.scene import ObjectSpec
 from traversa.world.sim import ActionOutcome
 
 APPLICATION_ID = "traversa"
-#: Timelines: a global sample counter, and simulated time with the actions laid end to end.
-STEP = "step"
+#: Timelines, each named for what it counts: simulated time (an episode's actions laid end
+#: to end, or a wander's clock), the controller's decisions (its ``step``, as in the
+#: wandering log), the sim-to-real placements.
 SIM_TIME = "sim_time"
+DECISION = "decision"
+PLACEMENT = "placement"
 #: Entity paths; everything 3-D lives under WORLD, which is z-up.
 WORLD = "/world"
 OBJECTS = "/world/objects"
@@ -33,49 +46,168 @@ ROBOT = "/world/robot"
 ROBOT_BODY = "/world/robot/body"
 CLOUD = "/world/cloud"
 TRAJECTORIES = "/world/trajectories"
+PREDICTIONS = "/world/predictions"
 RANGE_IMAGE = "/range_image"
 LOG = "/log"
 PROGRESS = "/progress_m"
+VALUES = "/values"
+#: The series under a plot's origin drawn as the zero line.
+ZERO = "zero"
 
 #: Clouds are strided down to at most this many points (a 360x360 scan is 129,600).
 MAX_CLOUD_POINTS = 20_000
+#: The range image's colour scale ends here unless a caller passes its scanner's range:
+#: the paper's (and params.yaml's) 4 m. Pixels at the scanner's range are no-returns.
+DEFAULT_MAX_RANGE_M = 4.0
 #: Simulated time between one action's end and the next one's reset, so that the two
 #: states never share a timestamp on SIM_TIME.
 _RESET_GAP_S = 0.25
 #: Trajectories float slightly above the floor, so the floor grid does not hide them.
 _TRAJECTORY_Z_M = 0.01
+#: Arrows start this far outside the robot's footprint, so the body never hides them.
+_ARROW_CLEARANCE_M = 0.05
+_ARROW_Z_M = 0.03
 
+#: Okabe & Ito's colour-blind-safe palette, without its black (invisible on the viewer's
+#: dark background).
+OKABE_ITO = {
+    "orange": (230, 159, 0),
+    "sky_blue": (86, 180, 233),
+    "bluish_green": (0, 158, 115),
+    "yellow": (240, 228, 66),
+    "blue": (0, 114, 178),
+    "vermillion": (213, 94, 0),
+    "reddish_purple": (204, 121, 167),
+}
+#: One colour per action, for its value plot, its paths and its arrows: warm to the
+#: left, cool to the right.
+ACTION_COLORS = {
+    "left_60": OKABE_ITO["vermillion"],
+    "left_40": OKABE_ITO["orange"],
+    "left_20": OKABE_ITO["yellow"],
+    "forward": OKABE_ITO["bluish_green"],
+    "right_20": OKABE_ITO["sky_blue"],
+    "right_40": OKABE_ITO["blue"],
+    "right_60": OKABE_ITO["reddish_purple"],
+}
+_PALETTE = list(OKABE_ITO.values())
 _OBJECT_COLOR = (160, 130, 90)
-_ROBOT_COLOR = (60, 110, 200)
-_SUCCESS_COLOR = (40, 170, 60)
-_FAILURE_COLOR = (210, 50, 40)
+_ROBOT_COLOR = (215, 215, 215)
+_CLOUD_COLOR = (150, 150, 150)
+_CLOUD_RADIUS = rr.Radius.ui_points(1.5)
+_ZERO_COLOR = (128, 128, 128)
+#: Paths of runs the physics let through are drawn thicker than those it stopped.
+_SUCCESS_RADIUS_M = 0.012
+_FAILURE_RADIUS_M = 0.005
+#: The range image's colour map (perceptually uniform and colour-blind-safe).
+_RANGE_COLORMAP = "viridis"
+
+
+def action_color(name: str, index: int = 0) -> tuple[int, int, int]:
+    """The colour of action ``name`` (an action outside ACTION_COLORS gets the palette's
+    ``index``-th colour: pass its place in the action list)."""
+    return ACTION_COLORS.get(name, _PALETTE[index % len(_PALETTE)])
 
 
 # -- writing --------------------------------------------------------------------------
 
 
+def make_blueprint(
+    *,
+    values: str,
+    values_name: str,
+    timeline: str,
+    eye: tuple[Sequence[float], Sequence[float]],
+) -> rrb.Blueprint:
+    """The layout every recording opens with: the 3D world on three fifths of the width
+    (its eye at ``eye`` = (position, look target), z up); beside it the range image, the
+    plot of the series under ``values`` and the text log; the time panel on ``timeline``.
+    ``auto_layout`` and ``auto_views`` are off, so the viewer adds and rearranges nothing."""
+    position, target = eye
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(
+                name="world (z up, m)",
+                origin=WORLD,
+                eye_controls=rrb.EyeControls3D(
+                    position=position, look_target=target, eye_up=(0.0, 0.0, 1.0)
+                ),
+            ),
+            rrb.Vertical(
+                rrb.Spatial2DView(name="range image (m)", origin=RANGE_IMAGE),
+                rrb.TimeSeriesView(
+                    name=values_name, origin=values, plot_legend=rrb.PlotLegend(visible=True)
+                ),
+                rrb.TextLogView(name="log", origin=LOG),
+                row_shares=[2.0, 2.0, 1.5],
+            ),
+            column_shares=[3.0, 2.0],
+        ),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(state="expanded", timeline=timeline),
+        auto_layout=False,
+        auto_views=False,
+    )
+
+
+#: Chunk thresholds of the compaction after writing: rerun's object-store profile, the one
+#: ``rerun rrd stats`` checks files against.
+COMPACTION = OptimizationProfile.OBJECT_STORE
+
+
+def _write_compacted(
+    raw: Path, target: Path, application_id: str, recording_id: str, blueprint
+) -> None:
+    """``raw``'s recording, compacted (COMPACTION), with ``blueprint``, written to ``target``.
+
+    The SDK's own optimiser (``LazyChunkStream.collect(optimize=...)``, what ``rerun rrd
+    optimize`` runs) merges the stream's many small chunks; a fresh stream then saves them
+    as they are, after the blueprint (sent active and default, so the viewer shows it
+    even where it remembers another layout for the application)."""
+    store = RrdReader(raw).stream().drop(content="/__properties/**").collect(optimize=COMPACTION)
+    out = rr.RecordingStream(application_id=application_id, recording_id=recording_id)
+    try:
+        out.set_log_time_enabled(False)
+        out.save(target)
+        if blueprint is not None:
+            out.send_blueprint(blueprint, make_active=True, make_default=True)
+        out.send_chunks(store)
+        out.flush()
+    finally:
+        out.disconnect()
+
+
 @contextmanager
 def open_recording(
-    path: str | Path, recording_id: str | None = None
+    path: str | Path,
+    recording_id: str | None = None,
+    *,
+    blueprint: rrb.Blueprint | None = None,
+    application_id: str = APPLICATION_ID,
 ) -> Iterator[rr.RecordingStream]:
     """A stream saving to ``path``, which appears only if the ``with`` block completes.
 
-    The data goes to a temporary file next to ``path``, renamed once the stream is closed
-    (the footer is written on disconnect), so a crash never leaves a half-written file.
+    The data goes to a scratch file first; once the block completes it is compacted and
+    written with ``blueprint`` to a temporary file next to ``path``, renamed onto it, so
+    a crash never leaves a half-written file.
     """
-    with replacing(path) as tmp:
-        rec = rr.RecordingStream(
-            application_id=APPLICATION_ID, recording_id=recording_id or Path(path).stem
-        )
+    recording_id = recording_id or Path(path).stem
+    with (
+        tempfile.TemporaryDirectory(prefix="traversa-rrd-") as scratch,
+        replacing(path) as tmp,
+    ):
+        raw = Path(scratch) / "raw.rrd"
+        rec = rr.RecordingStream(application_id=application_id, recording_id=recording_id)
         done = False
         try:
             if not rec.is_enabled():
                 raise RuntimeError(
                     "rerun logging is disabled (is RERUN=off set?); nothing to record"
                 )
-            # Wall-clock log times carry no information here, and make files differ run to run.
+            # Wall-clock log times carry no information here.
             rec.set_log_time_enabled(False)
-            rec.save(tmp)
+            rec.save(raw)
             rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
             yield rec
             rec.flush()
@@ -84,17 +216,21 @@ def open_recording(
         finally:
             if not done:
                 rec.disconnect()
+        _write_compacted(raw, tmp, application_id, recording_id, blueprint)
 
 
-def set_time(rec: rr.RecordingStream, step: int, sim_time_s: float) -> None:
-    """Put the stream at one sample of both timelines."""
-    rec.set_time(STEP, sequence=step)
+def set_time(rec: rr.RecordingStream, sim_time_s: float, **sequences: int) -> None:
+    """Put the stream at one instant of SIM_TIME and of the sequence timelines named in
+    ``sequences`` (e.g. ``decision=3``); the row is on no other timeline."""
+    rec.reset_time()
     rec.set_time(SIM_TIME, duration=sim_time_s)
+    for name, value in sequences.items():
+        rec.set_time(name, sequence=int(value))
 
 
-def object_entity(index: int, spec: ObjectSpec) -> str:
+def object_entity(index: int, spec: ObjectSpec, root: str = OBJECTS) -> str:
     """Entity path of a scene object: its index keeps names unique, its shape makes them legible."""
-    return f"{OBJECTS}/{index}_{spec.shape}"
+    return f"{root}/{index}_{spec.shape}"
 
 
 def _yaw_quaternion(yaw_rad: float) -> np.ndarray:
@@ -148,14 +284,24 @@ def _object_shape(spec: ObjectSpec) -> rr.AsComponents:
     raise ValueError(f"object shape {spec.shape!r} has no rerun geometry")
 
 
-def log_object_shapes(rec: rr.RecordingStream, objects: Sequence[ObjectSpec]) -> None:
-    """Each object's geometry, static and in its own frame; poses come from log_object_poses."""
+def log_object_shapes(
+    rec: rr.RecordingStream,
+    objects: Sequence[ObjectSpec],
+    root: str = OBJECTS,
+    *,
+    static: bool = True,
+) -> None:
+    """Each object's geometry in its own frame (static by default); poses come from
+    log_object_poses."""
     for i, spec in enumerate(objects):
-        rec.log(object_entity(i, spec), _object_shape(spec), static=True)
+        rec.log(object_entity(i, spec, root), _object_shape(spec), static=static)
 
 
 def log_object_poses(
-    rec: rr.RecordingStream, objects: Sequence[ObjectSpec], states: np.ndarray
+    rec: rr.RecordingStream,
+    objects: Sequence[ObjectSpec],
+    states: np.ndarray,
+    root: str = OBJECTS,
 ) -> None:
     """Every object's pose at the current time; ``states`` is (objects, 7), xyz + xyzw."""
     states = np.asarray(states, dtype=np.float64)
@@ -163,7 +309,7 @@ def log_object_poses(
         raise ValueError(f"object states: expected shape ({len(objects)}, 7), got {states.shape}")
     for i, (spec, state) in enumerate(zip(objects, states, strict=True)):
         rec.log(
-            object_entity(i, spec),
+            object_entity(i, spec, root),
             rr.Transform3D(translation=state[:3], quaternion=rr.Quaternion(xyzw=state[3:])),
         )
 
@@ -227,29 +373,115 @@ def downsample(points: np.ndarray, max_points: int = MAX_CLOUD_POINTS) -> np.nda
     return points[::stride]
 
 
+def range_image_for_display(image: np.ndarray, max_range_m: float) -> np.ndarray:
+    """float32 ranges in metres with the no-returns (``scanner.miss_mask``: pixels at the
+    scanner's range) as NaN, which the viewer shows as no data, not as a return at 4 m."""
+    image = np.array(image, dtype=np.float32)
+    image[scanner.miss_mask(image, types.SimpleNamespace(max_range_m=max_range_m))] = np.nan
+    return image
+
+
+def log_range_image(
+    rec: rr.RecordingStream, range_image: np.ndarray, max_range_m: float = DEFAULT_MAX_RANGE_M
+) -> None:
+    """The range image at the current time, in metres, no-returns as NaN, coloured on a
+    fixed 0 to ``max_range_m`` scale (the same colour is the same range in every scan)."""
+    rec.log(
+        RANGE_IMAGE,
+        rr.DepthImage(
+            range_image_for_display(range_image, max_range_m),
+            meter=1.0,
+            colormap=_RANGE_COLORMAP,
+            depth_range=(0.0, float(max_range_m)),
+        ),
+    )
+
+
+def log_cloud(rec: rr.RecordingStream, points_world: np.ndarray) -> None:
+    """A point cloud (world frame) in small grey points, so that it does not bury the
+    objects' geometry."""
+    rec.log(CLOUD, rr.Points3D(points_world, radii=_CLOUD_RADIUS, colors=[_CLOUD_COLOR]))
+
+
 def log_scan(
     rec: rr.RecordingStream,
     range_image: np.ndarray,
     points_world: np.ndarray,
     max_points: int = MAX_CLOUD_POINTS,
+    max_range_m: float = DEFAULT_MAX_RANGE_M,
 ) -> None:
     """One scan at the current time: the range image (metres) and its cloud (world frame)."""
     image = _check_range_image(range_image)
-    cloud = downsample(_check_points(points_world), max_points)
-    rec.log(RANGE_IMAGE, rr.DepthImage(image, meter=1.0))
-    rec.log(CLOUD, rr.Points3D(cloud, radii=0.01))
+    log_range_image(rec, image, max_range_m)
+    log_cloud(rec, downsample(_check_points(points_world), max_points))
 
 
-def log_trajectory(rec: rr.RecordingStream, name: str, poses: np.ndarray, success: bool) -> None:
-    """The floor path of one run, rows (x, y, ...), coloured by its outcome."""
+def log_trajectory(
+    rec: rr.RecordingStream,
+    name: str,
+    poses: np.ndarray,
+    success: bool,
+    *,
+    root: str = TRAJECTORIES,
+    color: Sequence[int] | None = None,
+) -> None:
+    """The floor path of one run of action ``name``, rows (x, y, ...), in the action's
+    colour, labelled with its outcome and drawn thick if it succeeded, thin if stopped."""
     poses = np.asarray(poses, dtype=np.float32)
     strip = np.column_stack([poses[:, 0], poses[:, 1], np.full(len(poses), _TRAJECTORY_Z_M)])
     rec.log(
-        f"{TRAJECTORIES}/{name}",
+        f"{root}/{name}",
         rr.LineStrips3D(
-            [strip], colors=[_SUCCESS_COLOR if success else _FAILURE_COLOR], radii=0.01
+            [strip],
+            colors=[color if color is not None else action_color(name)],
+            radii=_SUCCESS_RADIUS_M if success else _FAILURE_RADIUS_M,
+            labels=[f"{name}: {'success' if success else 'stopped'}"],
         ),
     )
+
+
+def log_value_styles(
+    rec: rr.RecordingStream,
+    origin: str,
+    names: Sequence[str],
+    *,
+    lines: bool = True,
+    points: bool = True,
+) -> None:
+    """Static plot styles of the series ``origin``/name (one colour per action) and of
+    the zero line ``origin``/ZERO. Points as well as lines: a value logged between two
+    gaps is a lone point, which a line alone does not draw."""
+    for i, name in enumerate(names):
+        color = [action_color(name, i)]
+        if lines:
+            rec.log(f"{origin}/{name}", rr.SeriesLines(colors=color, names=[name]), static=True)
+        if points:
+            rec.log(
+                f"{origin}/{name}",
+                rr.SeriesPoints(colors=color, names=[name], marker_sizes=[3.0]),
+                static=True,
+            )
+    rec.log(
+        f"{origin}/{ZERO}",
+        rr.SeriesLines(colors=[_ZERO_COLOR], names=["0"], widths=[1.0]),
+        static=True,
+    )
+
+
+def _arrows(
+    robot: RobotParams,
+    headings_deg: Sequence[float],
+    lengths_m: Sequence[float],
+) -> tuple[list[list[float]], list[list[float]]]:
+    """Origins and vectors of arrows along the headings (robot frame), each starting just
+    outside the robot's footprint so that the body hides none of them."""
+    start = math.hypot(robot.length_m / 2, robot.width_m / 2) + _ARROW_CLEARANCE_M
+    origins, vectors = [], []
+    for heading, length in zip(headings_deg, lengths_m, strict=True):
+        c, s = math.cos(math.radians(heading)), math.sin(math.radians(heading))
+        origins.append([start * c, start * s, _ARROW_Z_M])
+        vectors.append([length * c, length * s, 0.0])
+    return origins, vectors
 
 
 def _progress(action: Action, start: Sequence[float], xy: np.ndarray) -> np.ndarray:
@@ -274,6 +506,21 @@ def _outcome_text(action: Action, outcome: ActionOutcome, success: bool) -> str:
     return text
 
 
+#: Where the 3D views of an episode and of a placement look from: behind and above the
+#: robot at the origin, at the scene ahead.
+_SCENE_EYE = ((-1.6, -1.3, 1.7), (1.0, 0.0, 0.0))
+
+
+def episode_blueprint() -> rrb.Blueprint:
+    """Notebook 01's layout: the scene, the range image, each action's progress, the log."""
+    return make_blueprint(
+        values=PROGRESS,
+        values_name="progress along each action's chord (m)",
+        timeline=SIM_TIME,
+        eye=_SCENE_EYE,
+    )
+
+
 def record_episode(
     path: str | Path,
     objects: Sequence[ObjectSpec],
@@ -288,14 +535,17 @@ def record_episode(
     initial_states: np.ndarray | None = None,
     recording_id: str | None = None,
     max_points: int = MAX_CLOUD_POINTS,
+    max_range_m: float = DEFAULT_MAX_RANGE_M,
 ) -> Path:
-    """Write one episode: the scene and its scan at step 0, then each action in turn.
+    """Write one episode: the scene and its scan at time 0, then each action in turn.
 
-    Every action starts from the same state, so each action's segment of the timelines
+    Every action starts from the same state, so each action's segment of SIM_TIME
     begins with the robot and objects reset to ``start_pose`` and ``initial_states``
-    (default: as placed), follows the outcome's recorded samples, and ends with a text
-    line on the outcome. Outcomes need ``run_action(..., record_every=N)`` with N > 0.
-    ``success`` overrides the outcomes' own verdicts (e.g. labels under another rule).
+    (default: as placed), follows the outcome's recorded samples, and ends with its path
+    (in the action's colour, thick if it succeeded) and a text line on the outcome.
+    Outcomes need ``run_action(..., record_every=N)`` with N > 0. ``success`` overrides
+    the outcomes' own verdicts (e.g. labels under another rule). ``max_range_m`` is the
+    scanner's range: pixels there are no-returns.
     """
     image = _check_range_image(range_image)
     points = _check_points(points_world)
@@ -323,13 +573,20 @@ def record_episode(
             )
 
     path = Path(path)
-    with open_recording(path, recording_id) as rec:
+    with open_recording(
+        path,
+        recording_id,
+        blueprint=episode_blueprint(),
+        application_id=f"{APPLICATION_ID}_episode",
+    ) as rec:
         log_object_shapes(rec, objects)
         log_robot_shape(rec, robot_params)
-        set_time(rec, 0, 0.0)
-        log_scan(rec, image, points, max_points)
+        log_value_styles(rec, PROGRESS, [a.name for a in actions], points=False)
+        set_time(rec, 0.0)
+        log_scan(rec, image, points, max_points, max_range_m)
         log_object_poses(rec, objects, states0)
         log_robot_pose(rec, start)
+        rec.log(f"{PROGRESS}/{ZERO}", rr.Scalars(0.0))
         rec.log(
             LOG,
             rr.TextLog(
@@ -338,11 +595,10 @@ def record_episode(
             ),
         )
 
-        step, t0 = 0, _RESET_GAP_S
+        t0 = _RESET_GAP_S
         for k, (action, outcome) in enumerate(zip(actions, outcomes, strict=True)):
             label = bool(outcome.success if success is None else success[k])
-            step += 1
-            set_time(rec, step, t0)
+            set_time(rec, t0)
             log_object_poses(rec, objects, states0)
             log_robot_pose(rec, start)
             rec.log(f"{PROGRESS}/{action.name}", rr.Scalars(0.0))
@@ -357,8 +613,7 @@ def record_episode(
             traj = outcome.trajectory
             progress = _progress(action, start, traj[:, 1:3])
             for row, states, p in zip(traj, outcome.object_trajectory, progress, strict=True):
-                step += 1
-                set_time(rec, step, t0 + float(row[0]))
+                set_time(rec, t0 + float(row[0]))
                 log_object_poses(rec, objects, states)
                 log_robot_pose(rec, row[1:4])
                 rec.log(f"{PROGRESS}/{action.name}", rr.Scalars(float(p)))
@@ -366,11 +621,29 @@ def record_episode(
             # with the true end pose.
             end_xy = [outcome.end_pose[0], outcome.end_pose[1]]
             path_xy = np.vstack([[start[0], start[1]], traj[:, 1:3], end_xy])
-            log_trajectory(rec, action.name, path_xy, label)
+            log_trajectory(rec, action.name, path_xy, label, color=action_color(action.name, k))
             level = rr.TextLogLevel.INFO if label else rr.TextLogLevel.WARN
             rec.log(LOG, rr.TextLog(_outcome_text(action, outcome, label), level=level))
             t0 += max(action.duration_s, float(traj[-1, 0])) + _RESET_GAP_S
+        set_time(rec, t0 - _RESET_GAP_S)
+        rec.log(f"{PROGRESS}/{ZERO}", rr.Scalars(0.0))
     return path
+
+
+def placements_blueprint() -> rrb.Blueprint:
+    """Notebook 06's layout: the placement, its scan, each model's decision value, the log."""
+    return make_blueprint(
+        values=VALUES,
+        values_name="decision value per action (> 0: afforded)",
+        timeline=PLACEMENT,
+        eye=_SCENE_EYE,
+    )
+
+
+def placement_root(root: str, k: int) -> str:
+    """The subtree of placement ``k`` under ``root`` (its objects, its runs): cleared when
+    the next placement begins, so no placement's data shares a timestamp with a Clear."""
+    return f"{root}/placement_{k}"
 
 
 def record_placements(
@@ -382,57 +655,75 @@ def record_placements(
     *,
     ray_m: float = 0.6,
     max_points: int = MAX_CLOUD_POINTS,
+    max_range_m: float = DEFAULT_MAX_RANGE_M,
 ) -> Path:
-    """Sim-to-real placements (``sim_to_real.PlacementResult``), one per step: the objects
-    as scanned, the scan, an arrow per action the models afford (green if the physics
-    agrees, red if not; eliminated actions as short grey arrows, red if the physics
-    afforded them), each action's run coloured by its outcome, and a text line of all."""
+    """Sim-to-real placements (``sim_to_real.PlacementResult``), placement k at k on the
+    PLACEMENT timeline: the objects as scanned (under ``placement_root(OBJECTS, k)``, where
+    the scene puts them), the scan, an arrow per action in its colour (long where the
+    models afford it, short where they eliminate it; labelled with whether the physics
+    agrees), each action's run (thick if it succeeded), each decision value in the plot,
+    and a text line of all. Placement k's objects and runs are cleared at k + 1."""
     if len(results) != len(clouds):
         raise ValueError(f"got {len(results)} placements but {len(clouds)} clouds")
-    with open_recording(path) as rec:
+    names = [a.name for a in actions]
+    with open_recording(
+        path, blueprint=placements_blueprint(), application_id=f"{APPLICATION_ID}_sim_to_real"
+    ) as rec:
         log_robot_shape(rec, robot_params)
+        log_value_styles(rec, VALUES, names, lines=False)
         for k, (result, cloud) in enumerate(zip(results, clouds, strict=True)):
-            set_time(rec, k, float(k))
-            rec.log(OBJECTS, rr.Clear(recursive=True))
-            rec.log(TRAJECTORIES, rr.Clear(recursive=True))
-            for i, spec in enumerate(result.scan_objects):
-                rec.log(object_entity(i, spec), _object_shape(spec))
-            log_object_poses(rec, result.scan_objects, rest_states(result.scan_objects))
+            rec.reset_time()
+            rec.set_time(PLACEMENT, sequence=k)
+            if k > 0:
+                rec.log(placement_root(OBJECTS, k - 1), rr.Clear(recursive=True))
+                rec.log(placement_root(TRAJECTORIES, k - 1), rr.Clear(recursive=True))
+            objects_root = placement_root(OBJECTS, k)
+            log_object_shapes(rec, result.scan_objects, objects_root, static=False)
+            log_object_poses(
+                rec, result.scan_objects, rest_states(result.scan_objects), objects_root
+            )
             log_robot_pose(rec, (0.0, 0.0, 0.0))
-            log_scan(rec, result.image, cloud, max_points)
-            vectors, colours, lines = [], [], []
+            log_scan(rec, result.image, cloud, max_points, max_range_m)
+            lengths, labels, lines = [], [], []
             for a, predicted, truth, value in zip(
                 actions, result.predicted, result.truth, result.decisions, strict=True
             ):
-                h = math.radians(a.heading_deg)
-                length = ray_m if predicted else 0.3 * ray_m
-                vectors.append([length * math.cos(h), length * math.sin(h), 0.0])
-                if predicted == truth:
-                    colours.append(_SUCCESS_COLOR if predicted else (150, 150, 150))
-                else:
-                    colours.append(_FAILURE_COLOR)
+                lengths.append(ray_m if predicted else 0.3 * ray_m)
+                labels.append(f"{a.name}: {'right' if predicted == truth else 'WRONG'}")
                 lines.append(
                     f"{a.name}: model {'affords' if predicted else 'eliminates'} "
                     f"({value:+.2f}), physics {'success' if truth else 'failure'}"
                 )
+                rec.log(f"{VALUES}/{a.name}", rr.Scalars(float(value)))
+            rec.log(f"{VALUES}/{ZERO}", rr.Scalars(0.0))
+            origins, vectors = _arrows(robot_params, [a.heading_deg for a in actions], lengths)
             rec.log(
-                f"{WORLD}/predictions",
+                PREDICTIONS,
                 rr.Arrows3D(
-                    origins=[[0.0, 0.0, _TRAJECTORY_Z_M]] * len(vectors),
+                    origins=origins,
                     vectors=vectors,
-                    colors=colours,
-                    labels=[a.name for a in actions],
+                    colors=[action_color(n, i) for i, n in enumerate(names)],
+                    labels=labels,
+                    radii=0.012,
                 ),
             )
-            for a, outcome in zip(actions, result.outcomes, strict=True):
+            runs_root = placement_root(TRAJECTORIES, k)
+            for i, (a, outcome) in enumerate(zip(actions, result.outcomes, strict=True)):
                 if len(outcome.trajectory):
                     poses = np.vstack([[0.0, 0.0], outcome.trajectory[:, 1:3]])
-                    log_trajectory(rec, a.name, poses, outcome.success)
+                    log_trajectory(
+                        rec,
+                        a.name,
+                        poses,
+                        outcome.success,
+                        root=runs_root,
+                        color=action_color(a.name, i),
+                    )
             p = result.placement
             rec.log(
                 LOG,
                 rr.TextLog(
-                    f"{result.world} world, {p.kind} at {p.distance_m:.2f} m, "
+                    f"placement {k}: {result.world} world, {p.kind} at {p.distance_m:.2f} m, "
                     f"{p.bearing_deg:+.0f} deg, tilt {result.tilt_deg[0]:+.2f}/"
                     f"{result.tilt_deg[1]:+.2f} deg: " + "; ".join(lines),
                     level=rr.TextLogLevel.INFO,
@@ -456,8 +747,10 @@ def read_entity_paths(path: str | Path) -> dict[str, int]:
     return rows
 
 
-def read_column(path: str | Path, entity: str, component: str) -> list:
-    """One component's values on one entity, in STEP order (static rows first).
+def read_rows(path: str | Path, entity: str, component: str, timeline: str | None = None) -> list:
+    """One component's rows on one entity, in the order they were logged (row ids), as
+    (time on ``timeline``, value) pairs, the time None for a static row or one not on
+    that timeline; or the values alone if ``timeline`` is None.
 
     ``component`` is the column name rerun stores, e.g. "Transform3D:translation". Each
     row's value is the list of that row's instances.
@@ -470,20 +763,65 @@ def read_column(path: str | Path, entity: str, component: str) -> list:
         if component not in batch.schema.names:
             continue
         values = batch.column(component).to_pylist()
-        steps = batch.column(STEP).to_pylist() if STEP in batch.schema.names else [-1] * len(values)
-        rows.extend(zip(steps, values, strict=True))
-    rows.sort(key=lambda r: r[0])
-    return [value for _, value in rows]
+        ids = batch.column("rerun.controls.RowId").to_pylist()
+        if timeline is not None and timeline in batch.schema.names:
+            times = batch.column(timeline).to_pylist()
+        else:
+            times = [None] * len(values)
+        rows.extend(zip(ids, times, values, strict=True))
+    rows.sort(key=lambda r: r[0])  # row ids grow in logging order
+    if timeline is None:
+        return [value for _, _, value in rows]
+    return [(time, value) for _, time, value in rows]
+
+
+def read_column(path: str | Path, entity: str, component: str) -> list:
+    """One component's values on one entity, in logging order (static rows first)."""
+    return read_rows(path, entity, component)
+
+
+def read_blueprint(path: str | Path) -> dict:
+    """The recording's blueprint: its views (``class``: "3D", "2D", "TimeSeries",
+    "TextLog", ...; ``name``; ``origin``), the time panel's timeline, and the viewport's
+    auto_layout / auto_views flags. Empty if the file holds no blueprint."""
+    reader = RrdReader(path)
+    stores = reader.blueprints()
+    if not stores:
+        return {}
+    out: dict = {"views": []}
+    fields = {
+        "ViewBlueprint:class_identifier": "class",
+        "ViewBlueprint:display_name": "name",
+        "ViewBlueprint:space_origin": "origin",
+    }
+    for chunk in reader.stream(store=stores[0]):
+        row = {k: v[-1] for k, v in chunk.to_record_batch().to_pydict().items() if v}
+        if "ViewBlueprint:class_identifier" in row:
+            out["views"].append({fields[k]: row[k][0] for k in fields if row.get(k)})
+        if row.get("TimePanelBlueprint:timeline"):
+            out["timeline"] = row["TimePanelBlueprint:timeline"][0]
+        for flag in ("auto_layout", "auto_views"):
+            if row.get(f"ViewportBlueprint:{flag}"):
+                out[flag] = row[f"ViewportBlueprint:{flag}"][0]
+    out["views"].sort(key=lambda v: (v.get("class", ""), v.get("origin", "")))
+    return out
 
 
 # -- wandering ------------------------------------------------------------------------
 
 WALLS = "/world/walls"
-DECISION = "/decision"
+TRAIL = "/world/trail"
+REQUESTED = "/world/robot/requested"
+EXECUTED = "/world/robot/executed"
+DECISION_LOG = "/log/decision"
 #: A wander's scans are logged small: every k-th pixel of the range image, few points.
 WANDER_IMAGE_STRIDE = 4
 WANDER_CLOUD_POINTS = 3000
-_WALL_COLOR = (120, 120, 120)
+#: Each action's stretch of the trail keeps at most this many points (its end included).
+TRAIL_POINTS_PER_ACTION = 8
+_WALL_COLOR = (95, 95, 95)
+_REQUESTED_M = 0.25
+_EXECUTED_M = 0.6
 
 
 def log_walls(rec: rr.RecordingStream, walls) -> None:
@@ -502,31 +840,93 @@ def log_walls(rec: rr.RecordingStream, walls) -> None:
     )
 
 
-class WanderRecorder:
-    """An observer for ``control.wander`` writing to an open stream: before each action
-    a full scan (downsampled: every WANDER_IMAGE_STRIDE-th pixel, WANDER_CLOUD_POINTS
-    points), the decision (requests, decision values, executed action); then the robot's
-    and the objects' recorded samples, and the outcome. The extra scan casts rays only;
-    it changes neither the world nor any random stream, so the run is the same."""
+def wander_blueprint(room_size_m: float) -> rrb.Blueprint:
+    """Notebook 04's layout: the room seen from above its south side, the range image,
+    each requested action's decision value per decision, the log; on the DECISION
+    timeline (SIM_TIME plays the motion)."""
+    half = room_size_m / 2.0
+    return make_blueprint(
+        values=VALUES,
+        values_name="decision value per requested action (> 0: afforded)",
+        timeline=DECISION,
+        eye=((0.0, -2.2 * half, 2.4 * half), (0.0, 0.0, 0.0)),
+    )
 
-    def __init__(self, rec: rr.RecordingStream, objects, walls, robot_params, scanner_params):
+
+@contextmanager
+def open_wander_recording(
+    path: str | Path, recording_id: str, room_size_m: float
+) -> Iterator[rr.RecordingStream]:
+    """``open_recording`` with the wander's blueprint, for a ``WanderRecorder``."""
+    with open_recording(
+        path,
+        recording_id,
+        blueprint=wander_blueprint(room_size_m),
+        application_id=f"{APPLICATION_ID}_wander",
+    ) as rec:
+        yield rec
+
+
+def _decimate(points: np.ndarray, n: int) -> np.ndarray:
+    """At most ``n`` rows of ``points``, evenly spread, the first and last kept."""
+    if len(points) <= n:
+        return points
+    return points[np.unique(np.linspace(0, len(points) - 1, n).round().astype(int))]
+
+
+class WanderRecorder:
+    """An observer for ``control.wander`` writing to an open stream.
+
+    Before each action, on the DECISION timeline (the controller's ``step``, as in the
+    log) and on SIM_TIME: a full scan (downsampled: every WANDER_IMAGE_STRIDE-th pixel,
+    WANDER_CLOUD_POINTS points), the robot and the objects that moved, the requested
+    actions as short arrows and the executed one as a long arrow (each in its action's
+    colour), each action's decision value (a gap where it was not requested, so the plot
+    never joins decisions far apart; a zero line) and a text line. Then, on SIM_TIME
+    only, the robot's and the objects' recorded samples; at the action's end, on both,
+    the trail of the path so far (each action's stretch in its colour) and the outcome.
+    The extra scan casts rays only; it changes neither the world nor any random stream,
+    so the run is the same."""
+
+    def __init__(
+        self,
+        rec: rr.RecordingStream,
+        objects,
+        walls,
+        robot_params,
+        scanner_params,
+        actions: Sequence[Action] = (),
+    ):
         self.rec, self.objects = rec, list(objects)
         self.scanner_params = scanner_params
-        self._sample = 0
+        self.robot_params = robot_params
+        self.actions = {a.name: a for a in actions}
+        self._colors = {a.name: action_color(a.name, i) for i, a in enumerate(actions)}
         self._logged = np.full((len(self.objects), 7), np.inf)
+        self._at_decision = self._logged.copy()
+        self._trail: list[np.ndarray] = []
+        self._trail_colors: list[tuple[int, int, int]] = []
+        self._start = (0.0, 0.0, 0.0)
         log_object_shapes(rec, self.objects)
         log_walls(rec, walls)
         log_robot_shape(rec, robot_params)
+        log_value_styles(rec, VALUES, list(self.actions))
+
+    def _color(self, name: str) -> tuple[int, int, int]:
+        return self._colors.get(name) or action_color(name)
 
     def _points_world(self, world, image) -> np.ndarray:
         origin, rotation = world.scanner_pose()
         points = scanner.scan_points(image, self.scanner_params)
         return points @ rotation.T + origin
 
-    def _log_moved(self, states: np.ndarray) -> None:
+    def _log_moved(self, states: np.ndarray, *, decision: bool = False) -> None:
         """Poses of the objects that moved since last logged: most never move, and 40
-        objects' poses at every sample would make the file several times larger."""
-        moved = np.flatnonzero(np.abs(states - self._logged).max(axis=1) > 1e-4)
+        objects' poses at every sample would make the file several times larger.
+        ``decision``: the row is also on the DECISION timeline, whose own last poses
+        (those of the previous decision) are the reference."""
+        logged = self._at_decision if decision else self._logged
+        moved = np.flatnonzero(np.abs(states - logged).max(axis=1) > 1e-4)
         for i in moved:
             self.rec.log(
                 object_entity(int(i), self.objects[i]),
@@ -535,44 +935,98 @@ class WanderRecorder:
                 ),
             )
         self._logged[moved] = states[moved]
+        if decision:
+            self._at_decision[moved] = states[moved]
+
+    def _log_arrows(self, decision) -> None:
+        known = [n for n in decision.requested if n in self.actions]
+        if known:
+            values = dict(zip(decision.requested, decision.values, strict=True))
+            origins, vectors = _arrows(
+                self.robot_params,
+                [self.actions[n].heading_deg for n in known],
+                [_REQUESTED_M] * len(known),
+            )
+            self.rec.log(
+                REQUESTED,
+                rr.Arrows3D(
+                    origins=origins,
+                    vectors=vectors,
+                    colors=[self._color(n) for n in known],
+                    labels=[f"{n} {values[n]:+.2f}" for n in known],
+                    radii=0.008,
+                ),
+            )
+        else:
+            self.rec.log(REQUESTED, rr.Clear(recursive=False))
+        name = decision.executed
+        if name in self.actions:
+            origins, vectors = _arrows(
+                self.robot_params, [self.actions[name].heading_deg], [_EXECUTED_M]
+            )
+            how = "random turn" if decision.random_turn else "executed"
+            self.rec.log(
+                EXECUTED,
+                rr.Arrows3D(
+                    origins=origins,
+                    vectors=vectors,
+                    colors=[self._color(name)],
+                    labels=[f"{how}: {name}"],
+                    radii=0.02,
+                ),
+            )
+        else:
+            self.rec.log(EXECUTED, rr.Clear(recursive=False))
 
     def before_action(self, world, step: int, decision) -> None:
         rec = self.rec
-        set_time(rec, self._sample, world.time_s)
+        set_time(rec, world.time_s, **{DECISION: step})
         image = scanner.scan(world, self.scanner_params)
         s = WANDER_IMAGE_STRIDE
         cloud = downsample(self._points_world(world, image).astype(np.float32), WANDER_CLOUD_POINTS)
-        rec.log(RANGE_IMAGE, rr.DepthImage(image[::s, ::s], meter=1.0))
-        rec.log(CLOUD, rr.Points3D(cloud, radii=0.01))
-        log_robot_pose(rec, world.robot_pose())
-        self._log_moved(world.object_states())
-        asked = ", ".join(
-            f"{n} {v:+.2f}" for n, v in zip(decision.requested, decision.values, strict=True)
-        )
+        log_range_image(rec, image[::s, ::s], self.scanner_params.max_range_m)
+        log_cloud(rec, cloud)
+        self._start = world.robot_pose()
+        log_robot_pose(rec, self._start)
+        self._log_moved(world.object_states(), decision=True)
+        self._log_arrows(decision)
+        values = dict(zip(decision.requested, decision.values, strict=True))
+        for name in self.actions:
+            value = values.get(name)
+            # An empty row is a gap in the plot: this action was not asked this time.
+            rec.log(f"{VALUES}/{name}", rr.Scalars([] if value is None else [float(value)]))
+        rec.log(f"{VALUES}/{ZERO}", rr.Scalars(0.0))
+        asked = ", ".join(f"{n} {v:+.2f}" for n, v in values.items())
         verdict = "random turn" if decision.random_turn else "afforded"
         rec.log(
-            DECISION,
+            DECISION_LOG,
             rr.TextLog(
-                f"step {step}: asked [{asked}] -> {decision.executed} ({verdict}), "
+                f"decision {step}: asked [{asked}] -> {decision.executed} ({verdict}), "
                 f"{decision.rays} rays, {decision.time_s * 1e3:.1f} ms",
                 level=rr.TextLogLevel.WARN if decision.random_turn else rr.TextLogLevel.INFO,
             ),
         )
-        for name, value in zip(decision.requested, decision.values, strict=True):
-            rec.log(f"{DECISION}/value/{name}", rr.Scalars(float(value)))
 
     def after_action(self, world, step: int, decision, outcome) -> None:
         rec, t0 = self.rec, world.time_s - outcome.steps * world.params.time_step_s
         for row, states in zip(outcome.trajectory, outcome.object_trajectory, strict=True):
-            self._sample += 1
-            set_time(rec, self._sample, t0 + float(row[0]))
+            set_time(rec, t0 + float(row[0]))
             log_robot_pose(rec, row[1:4])
             self._log_moved(states)
-        self._sample += 1
-        set_time(rec, self._sample, world.time_s)
-        log_robot_pose(rec, world.robot_pose())
+        set_time(rec, world.time_s)
+        end = world.robot_pose()
+        log_robot_pose(rec, end)
+        self._log_moved(world.object_states())
+        xy = np.vstack([self._start[:2], outcome.trajectory[:, 1:3].reshape(-1, 2), end[:2]])
+        xy = _decimate(xy, TRAIL_POINTS_PER_ACTION)
+        self._trail.append(np.column_stack([xy, np.full(len(xy), _TRAJECTORY_Z_M)]))
+        self._trail_colors.append(self._color(decision.executed))
+        set_time(rec, world.time_s, **{DECISION: step})
+        rec.log(TRAIL, rr.LineStrips3D(self._trail, colors=self._trail_colors, radii=0.01))
         verdict = "success" if outcome.success else "stopped"
-        text = f"step {step}: {decision.executed} {verdict}, progress {outcome.progress_m:.3f} m"
+        text = (
+            f"decision {step}: {decision.executed} {verdict}, progress {outcome.progress_m:.3f} m"
+        )
         if outcome.touched:
             text += f", touched {list(outcome.touched)}"
         level = rr.TextLogLevel.INFO if outcome.success else rr.TextLogLevel.WARN
