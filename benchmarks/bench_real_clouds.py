@@ -1,10 +1,10 @@
 """Real scanners' clouds, measured: reading 80,000-point files of each format, `traversa
 predict` end to end, levelling a raised tilted scan (noise-free and with 1 cm of noise),
 the image's coverage of sparser scans before and after filling their gaps, and the
-decisions of seven small trained models (the recipe of tests/test_inputs_real.py) on
-sparser and on levelled scans against the full level scan. Prints; asserts nothing.
+decisions of seven small trained models (``traversa.scans.synthetic.small_trained_models``)
+on sparser and on levelled scans against the full level scan. Prints; asserts nothing.
 
-    PYTHONPATH=. .venv/bin/python benchmarks/bench_real_clouds.py [--scenes 40]
+    .venv/bin/python benchmarks/bench_real_clouds.py [--scenes 40]
 """
 
 from __future__ import annotations
@@ -19,32 +19,26 @@ from pathlib import Path
 
 import numpy as np
 
-from tests.test_inputs_real import (
-    RAISE_M,
-    SP,
-    TILTS_DEG,
-    P,
-    RaisedTiltedScanner,
-    decisions,
-    scene,
-    small_trained_models,
-    sparse_scan_images,
-)
+from traversa.config import load_params
 from traversa.experiments import episodes, reality
 from traversa.learning.models import save_models
 from traversa.perception import scanner
-from traversa.scans import levelling, pointcloud
-from traversa.scans.cloud_formats import read_point_cloud, write_pcd, write_ply, write_uos
+from traversa.scans import levelling, pointcloud, synthetic
+from traversa.scans.cloud_formats import read_point_cloud, write_uos
+from traversa.scans.synthetic import FORMATS, RAISE_M, TILTS_DEG, RaisedTiltedScanner
 from traversa.world.sim import World
 
-WRITERS = {
-    "uos .3d": ("scan.3d", write_uos),
-    "PCD ascii": ("scan.pcd", lambda p, x: write_pcd(p, x, binary=False)),
-    "PCD binary": ("scan.pcd", write_pcd),
-    "PCD binary_compressed": ("scan.pcd", lambda p, x: write_pcd(p, x, compressed=True)),
-    "PLY ascii": ("scan.ply", lambda p, x: write_ply(p, x, binary=False)),
-    "PLY binary": ("scan.ply", write_ply),
-}
+PARAMS_YAML = Path(__file__).resolve().parent.parent / "params.yaml"
+P = load_params(PARAMS_YAML)
+SP = P.scanner
+
+
+def scene(seed: int):
+    return synthetic.training_scene(P, seed)
+
+
+def decisions(models, images):
+    return synthetic.decisions(models, images, P)
 
 
 def best_of(fn, repeats: int = 5) -> float:
@@ -59,7 +53,9 @@ def best_of(fn, repeats: int = 5) -> float:
 def read_times(folder: Path) -> None:
     points = np.random.default_rng(0).uniform([0.1, -3.0, -0.42], [4.0, 3.0, 1.0], (80_000, 3))
     print("reading 80,000 points (best of 5)")
-    for label, (name, write) in WRITERS.items():
+    for label, (name, write) in FORMATS.items():
+        if label == ".npy":
+            continue  # not a file format to parse
         path = folder / name
         write(path, points)
         print(f"  {label:<24}{best_of(lambda p=path: read_point_cloud(p)) * 1e3:>8.1f} ms")
@@ -72,7 +68,7 @@ def predict_time(world, models_path: Path, folder: Path) -> None:
     path = folder / "scan.3d"
     write_uos(path, points)
     command = [sys.executable, "-m", "traversa.cli", "predict", str(path)]
-    command += ["--models", str(models_path), "--level"]
+    command += ["--params", str(PARAMS_YAML), "--models", str(models_path), "--level"]
     elapsed = best_of(
         lambda: subprocess.run(command, check=True, capture_output=True, cwd=folder), 3
     )
@@ -101,7 +97,7 @@ def levelling_errors(world, seeds) -> None:
 def sparse_scans(world, models, seeds) -> None:
     print("sparser scans over the same span (full: 360 rows x 360 columns)")
     for rows in (331, 226):
-        full, filled, unfilled = sparse_scan_images(world, rows, seeds)
+        full, filled, unfilled = synthetic.sparse_scan_images(world, P, rows, seeds)
         hit = ~scanner.miss_mask(np.stack(full), SP)
         empty_before = scanner.miss_mask(np.stack(unfilled), SP)[hit].mean()
         empty_after = scanner.miss_mask(np.stack(filled), SP)[hit].mean()
@@ -144,7 +140,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         read_times(folder)
-        models = small_trained_models()
+        models = synthetic.small_trained_models(P)
         save_models(folder / "models.json", models)
         with World(P.world, P.robot) as world:
             predict_time(world, folder / "models.json", folder)

@@ -12,40 +12,25 @@ import lzf
 import numpy as np
 import pytest
 
+from tests.conftest import PARAMS_YAML, committed_params
 from traversa.cli import main
-from traversa.config import LearningParams, Params, ScannerParams
+from traversa.config import ScannerParams
 from traversa.experiments import episodes, reality
-from traversa.learning import training
-from traversa.learning.models import params_fingerprint, save_models
-from traversa.perception import features, scanner
-from traversa.scans import levelling, pointcloud
+from traversa.learning.models import save_models
+from traversa.perception import scanner
+from traversa.scans import levelling, pointcloud, synthetic
 from traversa.scans.cloud_formats import read_point_cloud, write_pcd, write_uos
 from traversa.scans.inputs import InputError, read_input
 from traversa.scans.levelling import ScannerPose
+from traversa.scans.synthetic import RAISE_M, TILTS_DEG, RaisedTiltedScanner
 from traversa.world.scene import ObjectSpec
 
-P = Params()
+P = committed_params()
 SP = P.scanner
-
-#: The real scanner of the levelling tests: 10 cm higher than the model's, tilted.
-RAISE_M = 0.1
-TILTS_DEG = [(5.0, 0.0), (0.0, 5.0), (3.0, -4.0), (-5.0, 2.0)]
-
-
-class RaisedTiltedScanner(reality.TiltedScanner):
-    """The world seen by a scanner ``raise_m`` above the model's and tilted by ``tilt``."""
-
-    def __init__(self, world, raise_m: float, tilt: np.ndarray):
-        super().__init__(world, tilt)
-        self.raise_m = raise_m
-
-    def scanner_pose(self):
-        origin, rotation = super().scanner_pose()
-        return origin + [0.0, 0.0, self.raise_m], rotation
 
 
 def scene(seed: int) -> list[ObjectSpec]:
-    return episodes.sample_scene(np.random.default_rng(seed), P.scenes, P.robot)
+    return synthetic.training_scene(P, seed)
 
 
 @pytest.fixture(scope="module")
@@ -210,7 +195,7 @@ def filled_image(sp: ScannerParams, pixel_ranges: dict):
 
 
 def test_a_gap_between_two_points_of_one_surface_is_filled_with_their_mean():
-    sp = ScannerParams(rows=5, cols=5)
+    sp = dataclasses.replace(SP, rows=5, cols=5)
     image, coverage = filled_image(sp, {(1, 2): 2.0, (3, 2): 2.1, (2, 0): 1.0})
     assert image[2, 2] == pytest.approx(2.05)
     assert coverage.sampled_share == pytest.approx(3 / 25)
@@ -221,7 +206,7 @@ def test_a_gap_between_two_points_of_one_surface_is_filled_with_their_mean():
 
 
 def test_no_gap_is_filled_across_a_depth_jump_and_the_nearer_surface_wins():
-    sp = ScannerParams(rows=5, cols=5)
+    sp = dataclasses.replace(SP, rows=5, cols=5)
     # Above and below: 1 m and 3 m, two surfaces; left and right: one at 2.9 and 3.0 m.
     image, _ = filled_image(sp, {(1, 2): 1.0, (3, 2): 3.0})
     assert image[2, 2] == sp.max_range_m  # no point at 2 m, which is on neither
@@ -268,53 +253,13 @@ def test_a_dense_clouds_image_is_not_changed_by_filling(level_scan):
     )
 
 
-def small_trained_models(n_episodes: int = 100):
-    """Seven linear SVMs of the paper's protocol, learned on n simulated episodes."""
-    runner = episodes.EpisodeRunner(P)
-    try:
-        results = [runner.run(int(s)) for s in episodes.episode_seeds(11, n_episodes)]
-    finally:
-        runner.close()
-    small = LearningParams(
-        n_test=10,
-        n_relief=45,
-        relieff_neighbors=5,
-        candidate_counts=(5, 10, 20, 50, 100),
-        spread_seeds=(1, 2),
-        curve_sizes=(50,),
-    )
-    protocol = training.run_protocol(
-        np.stack([e.features for e in results]),
-        np.stack([e.success for e in results]),
-        list(P.actions.names),
-        small,
-        seed=0,
-    )
-    return protocol.model_set(P.actions.headings_deg, params_fingerprint(P))
-
-
 @pytest.fixture(scope="module")
 def trained_models():
-    return small_trained_models()
-
-
-def sparse_scan_images(world, rows: int, seeds):
-    """Per scene: the full scan, and a scan of ``rows`` rows over the same span as a cloud
-    projected with its gaps filled and without."""
-    sparse = dataclasses.replace(SP, rows=rows)
-    full, filled, unfilled = [], [], []
-    for seed in seeds:
-        world.reset(scene(int(seed)))
-        full.append(scanner.scan(world, SP))
-        points = scanner.scan_points(scanner.scan(world, sparse), sparse)
-        filled.append(pointcloud.cloud_image(points, SP, P.features)[0])
-        unfilled.append(pointcloud.project_points(points, SP))
-    return full, filled, unfilled
+    return synthetic.small_trained_models(P)
 
 
 def decisions(models, images) -> np.ndarray:
-    vectors = np.stack([features.compute_features(im, SP, P.features) for im in images])
-    return models.decisions(vectors) > 0
+    return synthetic.decisions(models, images, P)
 
 
 @pytest.mark.parametrize(("rows", "min_agreement"), [(331, 0.99), (226, 0.98)])
@@ -324,7 +269,8 @@ def test_a_sparser_scan_filled_gets_the_full_scans_decisions(
     """0.5 deg pitch steps over the same span are 331 rows; 226 (0.73 deg) is sparser.
     Filled: all 280 decisions agree at 331 rows, all but one at 226 (measured); without
     filling, 97.9% and 92.1%. One decision flips at 226 rows, so the bound is not 1."""
-    full, filled, unfilled = sparse_scan_images(world, rows, episodes.episode_seeds(99, 40))
+    seeds = episodes.episode_seeds(99, 40)
+    full, filled, unfilled = synthetic.sparse_scan_images(world, P, rows, seeds)
     hit = ~scanner.miss_mask(np.stack(full), SP)
     before = scanner.miss_mask(np.stack(unfilled), SP)[hit].mean()
     after = scanner.miss_mask(np.stack(filled), SP)[hit].mean()
@@ -379,6 +325,7 @@ def test_predict_end_to_end_in_a_new_process(level_scan, model_file, trained_mod
     save_models(models, trained_models)
     write_pcd(tmp_path / "scan.pcd", points, compressed=True)
     command = [sys.executable, "-m", "traversa.cli", "predict", str(tmp_path / "scan.pcd")]
+    command += ["--params", str(PARAMS_YAML)]  # run elsewhere: no ./params.yaml
     done = subprocess.run(
         [*command, "--models", str(models), "--level"], capture_output=True, text=True, cwd=tmp_path
     )
