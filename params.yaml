@@ -143,6 +143,7 @@ wandering:                    # the room runs: every controller in the same room
   seed: 2007
   obstacle_margin_m: 0.05     # obstacle avoidance: clearance around the swept footprint
   obstacle_floor_m: 0.03      # obstacle avoidance: points above this are obstacles
+  decision_margin: 0.5        # act on a model's decision value above this, not above 0 (a deviation, docs/wandering.md)
   variants_run: true          # also run the learned controllers without the veto and/or the walks (reported apart)
   record_every: 8
   economy_repeats: 15
@@ -168,3 +169,14 @@ perception_study:             # normal estimator x training noise, measured side
   harsh_range_noise_std_m: 0.02   # a second reality profile: 2 cm per reading, 1 cm per averaged pixel
   workers: 2
   out_dir: data/perception_study
+
+curiosity:                    # beyond the paper: curiosity-driven learning (ICDL 2007; notebook 07, docs/curiosity.md)
+  seeds: [1, 2, 3, 4, 5]      # one split (learning's sizes) and stream order each
+  bootstrap_sizes: [50, 100]  # random interactions before curiosity starts
+  band_widths: [1.0, 0.5]     # |w.x + b| < width x margin: interact; the first is the headline (2.0: ~1500 interactions, 4x the time)
+  n_features: 100             # top ReliefF features per action (the paper's models: 100-400)
+  retrain_every: 20           # an action's SVM refitted after every 20 of its new interactions
+  refresh_every: 0            # ReliefF re-run every n interactions; 0: the bootstrap's features kept
+  budgets: [50, 100, 150, 200, 300, 400, 600, 800, 1000, 1500, 2000]   # interactions per action scored
+  live_scenes: 60             # the live demo against traversa/Scene-v0: scenes of the stream ...
+  live_bootstrap: 10          # ... the first 10 with every action tried

@@ -95,6 +95,18 @@ def test_falls_back_to_the_next_afforded_action(small, world):
     assert d.values == [-0.5, 0.3] and d.afforded == [False, True] and not d.random_turn
 
 
+def test_a_decision_margin_skips_the_unsure(small, world):
+    """Above 0 but below the margin is not afforded: the next sure action is taken."""
+    models = stubs({"forward": 0.3, "left_20": 0.8})
+    sure = Controller(
+        models, make_actions(small.actions), small.scanner, small.features, decision_margin=0.5
+    )
+    d = sure.decide(world)
+    assert d.requested == ["forward", "left_20"] and d.afforded == [False, True]
+    assert d.executed == "left_20"
+    assert controller(models, small).decide(world).executed == "forward"  # the paper's sign
+
+
 def test_configured_priorities_are_followed(small, world):
     world.reset([])
     models = stubs(dict.fromkeys(ORDER, 1.0))

@@ -485,6 +485,10 @@ class WanderingParams:
     """Obstacle avoidance: clearance added around the robot's swept footprint."""
     obstacle_floor_m: Positive
     """Obstacle avoidance: scan points higher than this above the floor are obstacles."""
+    decision_margin: NonNegative
+    """The learned controller takes an action only if its model's decision value exceeds
+    this (the paper: 0, the sign): a false "afforded" costs a stop, a false "not
+    afforded" only the ask of the next action (docs/wandering.md)."""
     variants_run: Bool
     """Also run the other learned controllers of ``wandering.LEARNED`` (each takes a
     deviation away: no veto, the episodes' models alone, or both); reported apart."""
@@ -551,6 +555,42 @@ class PerceptionStudyParams:
 
 
 @_section
+class CuriosityParams:
+    """Curiosity-driven learning (beyond the paper: Ugur et al., ICDL 2007): a bootstrap of
+    random interactions picks each action's features (ReliefF) and trains its SVM; then
+    each new percept is interacted with only when the SVM's output lies in a band around
+    the hyperplane (docs/curiosity.md)."""
+
+    seeds: Seeds
+    """One random split (``learning``'s sizes) and stream order per seed: mean +- std."""
+    bootstrap_sizes: _increasing(Int, 2)
+    """Random interactions before curiosity starts, one run each (the figure's panels)."""
+    band_widths: Annotated[
+        tuple[Float, ...], _NOT_EMPTY, _each(lambda v: v > 0, "must be > 0"), _UNIQUE
+    ]
+    """Half-widths of the curiosity band in units of the SVM's margin: a percept is
+    interacted with when |w.x + b| < width (1: inside the margin). The first is the
+    headline one (``budget_within_1pt``)."""
+    n_features: Count
+    """Features kept per action: the top ReliefF weights of the labelled interactions."""
+    retrain_every: Count
+    """An action's SVM is refitted after every this-many of its new interactions."""
+    refresh_every: Natural
+    """ReliefF is run again on an action's labelled interactions after every this-many of
+    them (0: never; the bootstrap's features are kept)."""
+    budgets: _increasing(Int, 1)
+    """Interactions per action at which both learners are scored on the test episodes."""
+    live_scenes: Annotated[Int, _ge(3)]
+    """Scenes of the short live demo against the Gymnasium scene environment (the first
+    of the first seed's stream, rebuilt from their seeds), the bootstrap's included."""
+    live_bootstrap: Annotated[Int, _ge(2)]
+    """Scenes that bootstrap the live demo (every action tried on each)."""
+
+    def __post_init__(self):
+        _require(self.live_bootstrap < self.live_scenes, "live_bootstrap", "must be < live_scenes")
+
+
+@_section
 class Params:
     """All of ``params.yaml``; the checks here are the ones across sections."""
 
@@ -570,6 +610,7 @@ class Params:
     wandering: WanderingParams
     experience: ExperienceParams
     perception_study: PerceptionStudyParams
+    curiosity: CuriosityParams
 
     def __post_init__(self):
         img, f = self.scanner, self.features

@@ -270,8 +270,12 @@ class Controller:
         rng: np.random.Generator | int | None = None,
         scan_rng: np.random.Generator | None = None,
         veto_stopped: bool = False,
+        decision_margin: float = 0.0,
     ):
         self.models = models
+        self.decision_margin = float(decision_margin)
+        """An action is afforded when its model's decision value exceeds this; the paper's
+        robot (0) acts on the sign."""
         self.veto_stopped = veto_stopped
         """An option, off by default: every action stopped since the robot last completed
         one is not asked (nor drawn as the random turn) until an action succeeds. A
@@ -320,10 +324,10 @@ class Controller:
                 value = float(self.models[name].decision(x))
                 requested.append(name)
                 values.append(value)
-                afforded.append(value > 0)
+                afforded.append(value > self.decision_margin)
                 rays.append(n_rays)
                 grids.append(n_grids)
-                if value > 0:
+                if value > self.decision_margin:
                     executed = name
                     break
         elapsed = time.perf_counter() - start
