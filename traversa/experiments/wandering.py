@@ -33,18 +33,22 @@ from traversa.world.room import Room, objects_at, room_seeds, sample_room
 from traversa.world.sim import World
 
 CONTROLLERS = ("affordance", "oracle", "obstacle_avoidance", "random")
-#: The learned controllers: Fig. 3's loop with a model set and with or without the veto
+#: The learned controllers: Fig. 3's loop with a model set, with or without the veto
 #: (``Controller.veto_stopped``: no action stopped since the robot last completed one is
-#: asked again until one succeeds). ``experienced``: models learned from the episodes and
-#: the robot's walks through training rooms (``traversa.experiments.experience``); ``scenes_only``:
-#: notebook 02's, from the episodes alone. ``affordance`` is the robot as deployed; the
-#: other three take one deviation away each (README, Deviations), ``affordance_as_paper``
-#: both: the paper's training and controller.
+#: asked again until one succeeds), acting on decision values above
+#: ``wandering.decision_margin`` or on their sign. ``experienced``: models learned from
+#: the episodes and the robot's walks through training rooms
+#: (``traversa.experiments.experience``); ``scenes_only``: notebook 02's, from the
+#: episodes alone. ``affordance`` is the robot as deployed; ``affordance_sign``,
+#: ``affordance_memoryless`` and ``affordance_scenes_only`` take one deviation away each
+#: (docs/deviations.md), ``affordance_as_paper`` all three: the paper's training and
+#: controller.
 LEARNED = {
-    "affordance": ("experienced", True),
-    "affordance_memoryless": ("experienced", False),
-    "affordance_scenes_only": ("scenes_only", True),
-    "affordance_as_paper": ("scenes_only", False),
+    "affordance": ("experienced", True, True),
+    "affordance_sign": ("experienced", True, False),
+    "affordance_memoryless": ("experienced", False, True),
+    "affordance_scenes_only": ("scenes_only", True, True),
+    "affordance_as_paper": ("scenes_only", False, False),
 }
 #: Per-run quantities reported as mean and std over rooms.
 METRICS = (
@@ -95,6 +99,7 @@ def make_controller(name: str, params: Params, models, seed):
             params.features,
             rng=rng,
             veto_stopped=LEARNED[name][1],
+            decision_margin=w.decision_margin if LEARNED[name][2] else 0.0,
         )
     if name == "oracle":
         return OracleController(actions, params.actions.success_fraction, w.record_every, rng=rng)
@@ -156,7 +161,7 @@ def run_rooms(
     if controllers is None:
         variants = [
             name
-            for name, (model_set, _) in LEARNED.items()
+            for name, (model_set, _, _) in LEARNED.items()
             if name != "affordance"
             and (model_set in models if isinstance(models, Mapping) else model_set == "experienced")
         ]
@@ -414,9 +419,17 @@ def stuck_summary(runs: Iterable[Run], controller: str = "affordance") -> dict:
 def record_run(path, params: Params, models, room: Room, run_seed, name: str = "affordance"):
     """Run one controller again with a ``WanderRecorder`` and write its rerun recording;
     the log is the same as without recording (the recorder only casts rays)."""
-    with blas.one_thread(), recordings.open_recording(path, recording_id=f"wander_{name}") as rec:
+    with (
+        blas.one_thread(),
+        recordings.open_wander_recording(path, f"wander_{name}", params.room.size_m) as rec,
+    ):
         observer = recordings.WanderRecorder(
-            rec, room.objects, room.walls, params.robot, params.scanner
+            rec,
+            room.objects,
+            room.walls,
+            params.robot,
+            params.scanner,
+            actions=make_actions(params.actions),
         )
         log, _ = run_room(params, models, room, run_seed, name, observer=observer)
     return log
@@ -453,12 +466,162 @@ def wandering_metrics(params: Params, runs: Sequence[Run]) -> dict:
             "repeat_stops": "stops right after a stop",
             "std": "sample standard deviation over rooms (ddof=1)",
             "affordance": "Fig. 3's controller with the veto (no action stopped since the "
-            "last success is asked again until one succeeds) and the models learned from "
-            "the episodes and the robot's walks through training rooms (README, Deviations)",
-            "affordance_memoryless": "the same models, Fig. 3's controller without the veto",
-            "affordance_scenes_only": "with the veto; models learned from the episodes alone "
-            "(notebook 02)",
-            "affordance_as_paper": "Fig. 3's controller without the veto, models learned from "
-            "the episodes alone: the paper's training and controller",
+            "last success is asked again until one succeeds), acting on decision values "
+            "above wandering.decision_margin, and the models learned from the episodes and "
+            "the robot's walks through training rooms (docs/deviations.md)",
+            "affordance_sign": "the same, acting on the decision's sign, as the paper",
+            "affordance_memoryless": "the same models and margin, without the veto",
+            "affordance_scenes_only": "with the veto and the margin; models learned from the "
+            "episodes alone (notebook 02)",
+            "affordance_as_paper": "Fig. 3's controller without the veto, on the sign, models "
+            "learned from the episodes alone: the paper's training and controller",
         },
     }
+
+
+def checked_decision_economy(params: Params, models, room_list, name: str, runs, summary: dict):
+    """Controller ``name``'s runs again, each decision timed beside the full perception of
+    its state (``decision_economy``), checked to be the runs of ``runs``; returns the table
+    and its summary against ``summary``'s full rays and grids."""
+    table, logs = decision_economy(params, models, room_list, name)
+    ran = [r.log for r in runs if r.controller == name]
+    assert all(
+        a.steps["executed"].equals(b.steps["executed"]) for a, b in zip(logs, ran, strict=True)
+    ), f"the replayed {name} runs are not the runs"
+    full = summary["rays"]["full"], summary["grids"]["full"]
+    return table, decision_economy_summary(table, *full)
+
+
+def economy_report(params: Params, models, room_list, runs, load_average: float) -> tuple:
+    """The content of ``economy.json`` (notebook 04) and the tables behind it: per request
+    and per decision, for the affordance controller and, under ``as_paper``, for the
+    paper's models and controller. Returns (economy, request table, as-paper request
+    table, decision table, as-paper decision table)."""
+    starts = [room for room, _ in room_list]
+    repeats = params.wandering.economy_repeats
+    table = economy(params, models, starts, repeats)
+    summary = economy_summary(table)
+    decisions, summary["per_decision"] = checked_decision_economy(
+        params, models, room_list, "affordance", runs, summary
+    )
+    summary["decision_time"] = {
+        **decision_times(runs),
+        "target_ms": 30.0,
+        "load_average_1min": round(load_average, 2),
+    }
+    paper_table = economy(params, models, starts, repeats, "affordance_as_paper")
+    summary["as_paper"] = economy_summary(paper_table)
+    paper_decisions, summary["as_paper"]["per_decision"] = checked_decision_economy(
+        params, models, room_list, "affordance_as_paper", runs, summary["as_paper"]
+    )
+    summary["as_paper"]["decision_time"] = decision_times(runs, "affordance_as_paper")
+    return summary, table, paper_table, decisions, paper_decisions
+
+
+def economy_view(summary: dict) -> pd.DataFrame:
+    """Notebook 04's table of the perceptual economy: the paper's savings beside ours, per
+    request and per decision, for the robot as deployed and as in the paper (%)."""
+
+    def pct(x):
+        return None if x is None else round(100 * float(x), 1)
+
+    rows = []
+    for key, label in (("scan_time_saving", "scan time"), ("feature_time_saving", "feature time")):
+        rows.append(
+            {
+                "saving": label,
+                "paper_%": pct(summary["paper"][key]),
+                "per_request_%": pct(summary[key]),
+                "per_decision_%": pct(summary["per_decision"][key]),
+                "as_paper_per_request_%": pct(summary["as_paper"][key]),
+                "as_paper_per_decision_%": pct(summary["as_paper"]["per_decision"][key]),
+            }
+        )
+    for key, label in (("ray_saving", "rays cast"), ("grid_saving", "grids computed")):
+        rows.append(
+            {
+                "saving": label,
+                "paper_%": None,
+                "per_request_%": pct(summary[key.split("_")[0] + "s"]["saving"]),
+                "per_decision_%": pct(summary["per_decision"][key]),
+                "as_paper_per_request_%": pct(
+                    summary["as_paper"][key.split("_")[0] + "s"]["saving"]
+                ),
+                "as_paper_per_decision_%": pct(summary["as_paper"]["per_decision"][key]),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def decision_time_view(summary: dict) -> pd.DataFrame:
+    """Per controller (as deployed, as in the paper; a column each), the decisions' wall
+    times in ms."""
+    rows = []
+    for name, s in (("affordance", summary), ("affordance_as_paper", summary["as_paper"])):
+        d = s["per_decision"]
+        rows.append(
+            {
+                "controller": name,
+                "decisions": d["decisions"],
+                "requests_per_decision": round(d["requests_per_decision"], 2),
+                **{
+                    f"decision_{k}_ms": round(v, 2)
+                    for k, v in d["decision_ms"].items()
+                    if k != "share_over_30"
+                },
+                "share_over_30_ms_%": round(100 * d["decision_ms"]["share_over_30"], 1),
+                "full_perception_median_ms": round(d["full_perception_ms"]["median"], 2),
+            }
+        )
+    return pd.DataFrame(rows).set_index("controller").T.rename_axis("decision time")
+
+
+def controller_view(metrics: dict, quantities=METRICS) -> pd.DataFrame:
+    """One row per controller (``wandering_metrics``' controllers and options), the mean
+    over rooms of each quantity; its std in the ``_std`` columns when asked."""
+    merged = {**metrics["controllers"], **metrics["options"]}
+    return pd.DataFrame(
+        [{"controller": n, **{q: m[q]["mean"] for q in quantities}} for n, m in merged.items()]
+    ).round(2)
+
+
+def stuck_view(metrics: dict) -> pd.DataFrame:
+    """Per learned controller, its stuck episodes (two or more stops in a row) and the
+    shapes of the objects touched in them."""
+    rows = []
+    for name, s in metrics["stuck"].items():
+        rows.append(
+            {
+                "controller": name,
+                "stuck_episodes": s["episodes"],
+                "stuck_actions": s["stuck_steps"],
+                "share_of_actions_%": round(100 * s["share_of_actions"], 1),
+                "longest": s["longest"],
+                "runs_with_one": s["runs_with_an_episode"],
+                **{
+                    f"touched {SHORT_SHAPES.get(k, k)}": v
+                    for k, v in s["objects_touched_by_shape"].items()
+                },
+            }
+        )
+    return pd.DataFrame(rows).fillna(0).convert_dtypes()
+
+
+#: Shape names short enough for a table's column.
+SHORT_SHAPES = {"cylinder_upright": "upright cyl.", "cylinder_lying": "lying cyl."}
+
+
+def stuck_shapes_sentence(metrics: dict, controller: str = "affordance_as_paper") -> str:
+    """Which shapes a controller's stuck episodes touched, most first, in a sentence."""
+    s = metrics["stuck"].get(controller)
+    if not s or not s["episodes"]:
+        return f"`{controller}` got stuck in no run."
+    touched = sorted(s["objects_touched_by_shape"].items(), key=lambda kv: -kv[1])
+    parts = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in touched)
+    most = [k.replace("_", " ") for k, v in touched if v == touched[0][1]] if touched else []
+    top = " and ".join(most) if most else "none"
+    return (
+        f"`{controller}` got stuck {s['episodes']} times ({s['stuck_steps']} actions); the"
+        f" objects touched while stuck, by shape: {parts}. Most often: {top}"
+        + (" (tied)." if len(most) > 1 else ".")
+    )
