@@ -91,7 +91,7 @@ class StateObserver:
         self.states = []
 
     def before_action(self, world, step, decision):
-        b = world._bullet
+        b = world.bullet
         pos, quat = b.getBasePositionAndOrientation(world.robot_id)
         lin, ang = b.getBaseVelocity(world.robot_id)
         roll, pitch, _ = pybullet.getEulerFromQuaternion(quat)
@@ -117,7 +117,7 @@ class StateObserver:
 
     def _contacts(self, world):
         """Per object within 0.3 m: (distance, contact point on the robot, robot frame)."""
-        b = world._bullet
+        b = world.bullet
         pos, quat = b.getBasePositionAndOrientation(world.robot_id)
         inv = b.invertTransform(pos, quat)
         out = {}
@@ -131,7 +131,7 @@ class StateObserver:
 
     def _chains(self, world):
         """Per object, the other objects (and -1 for a wall) within CONTACT_M of it."""
-        b, ids = world._bullet, world.object_ids
+        b, ids = world.bullet, world.object_ids
         out = {}
         for i, body in enumerate(ids):
             near = [
@@ -145,13 +145,13 @@ class StateObserver:
         return out
 
     def _wall_distance(self, world):
-        b = world._bullet
+        b = world.bullet
         d = [c[8] for w in world.wall_ids for c in b.getClosestPoints(world.robot_id, w, 1.0)]
         return min(d, default=math.inf)
 
     def _owners(self, world):
         """Per pixel, the index of the object it sees first (-1: floor, wall or nothing)."""
-        _, prims = world._analytic_scene()
+        prims = world.primitives()
         n = len(world.object_ids)
         sp = self.params.scanner
         full = scanner.scan(_Only(world, prims), sp)

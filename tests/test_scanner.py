@@ -201,7 +201,7 @@ def test_image_cull_changes_no_bit(world, params, monkeypatch, supersample):
     for trial in range(3):
         x, y = rng.uniform(-2.0, 2.0, 2)
         quat = pybullet.getQuaternionFromEuler([0.0, 0.0, rng.uniform(-math.pi, math.pi)])
-        world._bullet.resetBasePositionAndOrientation(world.robot_id, [x, y, 0.25], quat)
+        world.bullet.resetBasePositionAndOrientation(world.robot_id, [x, y, 0.25], quat)
         seen = TiltedScanner(world, tilt_rotation(*rng.normal(0.0, 8.0, 2))) if trial else world
         for pixels in (
             None,

@@ -397,6 +397,18 @@ class World:
         if self._held:
             raise RuntimeError(f"World.{what} inside World.still(): the world must not move there")
 
+    @property
+    def bullet(self):
+        """The pybullet client, for diagnostics that read the world beyond these methods
+        (``benchmarks/diagnose_stuck.py``); the package itself goes through World."""
+        return self._bullet
+
+    def primitives(self) -> list[raycast.Primitive] | None:
+        """The exact ray-casting primitives of every body but the robot (None if some
+        body's shape is unknown to ``traversa.world.raycast``)."""
+        scene = self._analytic_scene()
+        return None if scene is None else scene[1]
+
     def _analytic_scene(self) -> tuple[bool, list[raycast.Primitive]] | None:
         """(has floor, primitives) of every body but the robot, or None if some body's
         shape is unknown to ``traversa.world.raycast``; read once while held ``still``."""
