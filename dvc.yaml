@@ -50,6 +50,7 @@ stages:
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
       - traversa/reporting/figures.py
+      - traversa/reporting/verdicts.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/storage/recordings.py
@@ -551,10 +552,14 @@ stages:
     deps:
       - notebooks/06_sim_to_real.ipynb
       - data/models
+      - data/models_experienced/affordances.json
       - data/perception_study
       - traversa/blas.py
       - traversa/config.py
+      - traversa/control/controller.py
       - traversa/errors.py
+      - traversa/experiments/episodes.py
+      - traversa/experiments/experience.py
       - traversa/experiments/perception_study.py
       - traversa/experiments/reality.py
       - traversa/experiments/sim_to_real.py
@@ -566,11 +571,17 @@ stages:
       - traversa/perception/scanner.py
       - traversa/reporting/figures.py
       - traversa/reporting/verdicts.py
+      - traversa/scans/cloud_formats.py
+      - traversa/scans/inputs.py
+      - traversa/scans/levelling.py
+      - traversa/scans/pointcloud.py
+      - traversa/scans/synthetic.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/storage/recordings.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
+      - traversa/world/room.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:                   # the models' fingerprint covers the dataset's sections
@@ -607,8 +618,71 @@ stages:
           cache: false
       - reports/tables/perception_study.csv:
           cache: false
+      - reports/tables/real_scans.csv:
+          cache: false
+      - reports/figures/real_scans.png:
+          cache: false
       - reports/recordings/06_sim_to_real.rrd:
           cache: false
     metrics:
       - reports/metrics/sim_to_real.json:
+          cache: false
+
+  # beyond the paper: the authors' ICDL 2007 sequel, and the Gymnasium environments
+  07_curiosity:
+    cmd: >-
+      papermill -k python3 --no-progress-bar
+      notebooks/07_curiosity.ipynb reports/07_curiosity.ipynb
+      -p params_path params.yaml -p reports_dir reports
+    deps:
+      - notebooks/07_curiosity.ipynb
+      - data/episodes
+      - traversa/blas.py
+      - traversa/config.py
+      - traversa/envs/source.py
+      - traversa/envs/world_envs.py
+      - traversa/errors.py
+      - traversa/experiments/curiosity.py
+      - traversa/experiments/episodes.py
+      - traversa/learning/models.py
+      - traversa/learning/relieff.py
+      - traversa/learning/training.py
+      - traversa/perception/features.py
+      - traversa/perception/plane_fit.py
+      - traversa/perception/scanner.py
+      - traversa/reporting/curiosity_verdict.py
+      - traversa/reporting/figures.py
+      - traversa/storage/atomic.py
+      - traversa/storage/dataset.py
+      - traversa/storage/recordings.py
+      - traversa/world/raycast.py
+      - traversa/world/robot.py
+      - traversa/world/room.py
+      - traversa/world/scene.py
+      - traversa/world/sim.py
+    params:
+      - curiosity
+      - learning.n_test
+      - learning.n_relief
+      - learning.relieff_neighbors
+      - learning.svm_c
+      # load_dataset checks the dataset's fingerprint; the live demo rebuilds its scenes
+      - world
+      - robot
+      - actions
+      - scanner
+      - features
+      - scenes
+      - episodes.seed
+      - episodes.chunk_size
+      - episodes.out_dir
+    outs:
+      - reports/07_curiosity.ipynb:
+          cache: false
+      - reports/figures/curiosity_curves.png:
+          cache: false
+      - reports/tables/curiosity_curves.csv:
+          cache: false
+    metrics:
+      - reports/metrics/curiosity.json:
           cache: false

@@ -77,3 +77,14 @@ perception_study:
   floor_draws: 1
   workers: 1
   out_dir: data/perception_study
+
+curiosity:
+  seeds: [1, 2]
+  bootstrap_sizes: [2]
+  band_widths: [1.0, 3.0]
+  n_features: 5
+  retrain_every: 1
+  refresh_every: 2
+  budgets: [2, 4]
+  live_scenes: 4
+  live_bootstrap: 2

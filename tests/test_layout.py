@@ -26,6 +26,7 @@ LAYERS = (
     ("learning",),
     ("control",),
     ("experiments",),
+    ("envs",),
     ("scans",),
     ("reporting",),
     ("cli",),
@@ -97,10 +98,20 @@ def test_every_module_sits_in_a_known_layer():
     assert not unknown, f"modules outside the layers {sorted(RANK)}: {unknown}"
 
 
+#: traversa/envs/__init__.py registers the Gymnasium environments on import (Gymnasium's
+#: convention: ``import traversa.envs`` is all ``gymnasium.make`` needs). It holds one
+#: import of traversa.envs.registration and nothing else; a stage that makes an env by id
+#: must import the env modules it runs by name, so the closure sees them.
+INIT_IMPORTS = {PACKAGE / "envs" / "__init__.py": "from traversa.envs import registration"}
+
+
 def test_package_init_files_hold_only_docstrings():
     """Stages do not depend on the __init__ files, so they must not hold code."""
     for path in PACKAGE.rglob("__init__.py"):
         body = ast.parse(path.read_text()).body
+        if path in INIT_IMPORTS:
+            allowed = INIT_IMPORTS[path]
+            body = [n for n in body if not ast.unparse(n).startswith(allowed)]
         code = [
             n for n in body if not (isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant))
         ]

@@ -1,0 +1,131 @@
+"""Notebook 07 (beyond the paper: curiosity-driven learning, Ugur et al., ICDL 2007): its
+figure, and its "Result beside the paper" table written from ``curiosity.json`` in the
+style of ``traversa.reporting.verdicts``."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import pandas as pd
+
+_TABLE = "| claim (paper) | paper | here | verdict |\n|---|---|---|---|\n"
+#: Okabe-Ito colours: curiosity's bands, then random choice.
+_COLOURS = ("#0072B2", "#009E73", "#CC79A7", "#E69F00")
+_RANDOM = "#D55E00"
+
+
+def _pct(x: float | None) -> str:
+    return "-" if x is None else f"{100 * x:.1f}%"
+
+
+def _n(x) -> str:
+    return "never" if x is None else f"{x:g}"
+
+
+def plot_curves(lines: pd.DataFrame, full: dict[int, float]):
+    """Test accuracy (mean over actions, mean +- std over seeds) against the interactions
+    executed, one panel per bootstrap size; ``lines`` from ``curiosity.curves``, ``full``:
+    bootstrap size -> full-data accuracy (dashed, with its one-point band)."""
+    sizes = sorted(lines["bootstrap"].unique())
+    fig, axes = plt.subplots(1, len(sizes), figsize=(5.2 * len(sizes), 3.8), squeeze=False)
+    for ax, size in zip(axes[0], sizes, strict=True):
+        here = lines[lines["bootstrap"] == size]
+        groups = [("random", None)] + [
+            ("curiosity", b) for b in sorted(here["band"].dropna().unique())
+        ]
+        for i, (learner, band) in enumerate(groups):
+            rows = here[here["learner"] == learner]
+            if band is not None:
+                rows = rows[rows["band"] == band]
+            rows = rows.drop_duplicates("used")  # past its pass, a learner makes no more
+            colour = _RANDOM if band is None else _COLOURS[(i - 1) % len(_COLOURS)]
+            label = "random choice" if band is None else f"curiosity, band {band:g} x margin"
+            ax.plot(rows["used"], rows["mean"], "o-", ms=3, color=colour, label=label)
+            ax.fill_between(
+                rows["used"],
+                rows["mean"] - rows["std"].fillna(0),
+                rows["mean"] + rows["std"].fillna(0),
+                color=colour,
+                alpha=0.15,
+                lw=0,
+            )
+        target = full[size]
+        ax.axhline(target, color="0.3", ls="--", lw=1, label="all training episodes")
+        ax.axhspan(target - 0.01, target, color="0.5", alpha=0.12, lw=0, label="within one point")
+        ax.set_xscale("log")
+        ax.set_xlabel("interactions executed per action")
+        ax.set_title(f"bootstrap of {size} random interactions")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("test accuracy, mean over actions")
+    axes[0][-1].legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def curiosity(metrics: dict, live: dict | None = None) -> str:
+    """The claims of the ICDL paper (fewer interactions for nearly the same learning; its
+    numbers are not available), the headline run's numbers, and a verdict each."""
+    head = metrics["budget_within_1pt"]
+    c, r = head["curiosity"], head["random"]
+    config = next(
+        e
+        for e in metrics["configs"]
+        if e["bootstrap"] == metrics["headline"]["bootstrap"]
+        and e["band"] == metrics["headline"]["band"]
+    )
+    if c is None:
+        verdict = "fails: curiosity never comes within one point of the full-data accuracy"
+    elif r is None or c <= r / 2:
+        verdict = "holds: at most half the interactions random choice needs (the goal)"
+    elif c < r:
+        verdict = "holds, with a caveat: fewer interactions than random, but more than half"
+    else:
+        verdict = "fails: curiosity needs as many interactions as random choice"
+    rows = [
+        (
+            "curiosity reaches the accuracy of learning from everything with fewer"
+            " interactions (within one point)",
+            "fewer, not measured publicly",
+            f"{_n(c)} interactions per action against {_n(r)} for random choice"
+            f" (full data {_pct(metrics['full_data_accuracy'])}; bootstrap"
+            f" {config['bootstrap']}, band {config['band']:g} x margin;"
+            f" {len(metrics['seeds'])} seeds)",
+            verdict,
+        )
+    ]
+    inter, final = config["interactions"], config["final_accuracy"]
+    gain = final["mean"] - config["random_at_same_interactions"]
+    rows.append(
+        (
+            "a pass over the training percepts asks for few interactions, at nearly the"
+            " accuracy of all of them",
+            "not given",
+            f"{inter['mean']:.0f} +- {inter['std']:.0f} of {metrics['pool_size']} per action,"
+            f" {_pct(final['mean'])} +- {_pct(final['std'])} (random at as many:"
+            f" {_pct(config['random_at_same_interactions'])})",
+            ("holds" if gain > 0 else "fails")
+            + f": {100 * gain:+.1f} points over random choice at the same budget",
+        )
+    )
+    per_action = config["per_action"].values()
+    reached = sum(a["budget_within_1pt"]["curiosity"] is not None for a in per_action)
+    rows.append(
+        (
+            "every action's model learns so (one SVM per action)",
+            "not given",
+            f"{reached} of {len(config['per_action'])} actions come within one point",
+            "holds"
+            if reached == len(config["per_action"])
+            else "holds, with a caveat: not every action does",
+        )
+    )
+    if live is not None:
+        rows.append(
+            (
+                "the learner runs against the live world (Gymnasium `traversa/Scene-v0`)",
+                "the real robot",
+                f"{live['interactions']} interactions in {live['scenes']} scenes, every"
+                " outcome " + ("as recorded" if live["as_recorded"] else "NOT as recorded"),
+                "holds" if live["as_recorded"] else "fails: the live world differs",
+            )
+        )
+    return _TABLE + "".join(f"| {a} | {b} | {c_} | {d} |\n" for a, b, c_, d in rows)
