@@ -2,11 +2,13 @@
 
 import contextlib
 import json
+import re
 import shutil
 from pathlib import Path
 
 import papermill
 import pytest
+from PIL import Image
 
 from tests.conftest import TINY_PARAMS
 from traversa.cli import main
@@ -14,6 +16,54 @@ from traversa.experiments.episodes import generate
 from traversa.storage.recordings import read_entity_paths
 
 NOTEBOOKS = Path(__file__).parent.parent / "notebooks"
+MAX_WIDTH_PX = 2000
+
+#: The numbers a notebook's markdown may write by hand: references, the paper's figures and
+#: parameters. Any other number is a result, and a result is an output of code.
+ALLOWED_NUMBERS = {
+    # notebooks, sections, figures, Table I's cases
+    *("01", "02", "03", "04", "05", "06", "0", "1", "2", "3", "4", "5", "6", "7", "15"),
+    # the paper: perception (Sec. IV-A), protocol and results (Sec. V), the robot (Sec. III)
+    *("360", "720", "30", "12", "18", "39", "35100", "90", "180", "64"),
+    *("3000", "2000", "1000", "10", "40", "20", "93.0", "95.1", "100", "400", "1.1"),
+    *("76.6", "81", "33"),
+    # parameters: Table I's scenes and protocol (generalization), the push threshold (cm)
+    *("54", "500"),
+}
+
+
+def markdown_numbers(text: str) -> set[str]:
+    """The numbers in a markdown cell's text, code spans, link targets and file names left
+    out (they name things, they do not state results)."""
+    text = re.sub(r"`[^`]*`", " ", text)
+    text = re.sub(r"\]\([^)]*\)", "]", text)
+    text = re.sub(r"\b\w*\d\w*\.(?:png|csv|json|md|rrd|ipynb|py)\b", " ", text)
+    return {n.lstrip("+-±") for n in re.findall(r"(?<![\w.])[-+±]?\d+(?:\.\d+)?", text)}
+
+
+def test_markdown_states_no_results_by_hand():
+    """Markdown cells write the paper's numbers and parameters only: every result is an
+    output of code (or a markdown output written by code)."""
+    found = {}
+    for notebook in sorted(NOTEBOOKS.glob("*.ipynb")):
+        for cell in json.loads(notebook.read_text())["cells"]:
+            if cell["cell_type"] == "markdown":
+                extra = markdown_numbers("".join(cell["source"])) - ALLOWED_NUMBERS
+                if extra:
+                    found.setdefault(notebook.name, set()).update(extra)
+    assert not found, f"numbers typed by hand in markdown: {found}"
+
+
+def test_markdown_numbers_are_found():
+    text = "93.0-95.1% in `params.yaml: 0.9`, 87.3% here; see fig1_scene.png and [x](a/01.md)"
+    assert markdown_numbers(text) == {"93.0", "95.1", "87.3"}
+
+
+def assert_figures_fit(reports: Path) -> None:
+    """Every figure a notebook wrote is at most ``MAX_WIDTH_PX`` wide."""
+    for png in sorted((reports / "figures").glob("*.png")):
+        with Image.open(png) as image:
+            assert image.width <= MAX_WIDTH_PX, f"{png.name} is {image.width} px wide"
 
 
 @pytest.fixture(scope="module")
@@ -60,12 +110,28 @@ def execute(name, root, **parameters):
         cwd=str(root),
         progress_bar=False,
     )
+    assert_figures_fit(root / "reports")
+    if name != "06_sim_to_real.ipynb":  # 06 is reworked apart
+        assert_outputs_short(out)
     return out
 
 
+def assert_outputs_short(executed: Path, max_lines: int = 25) -> None:
+    """No output of an executed notebook runs longer than ``max_lines`` lines of text."""
+    for i, cell in enumerate(json.loads(executed.read_text())["cells"]):
+        for output in cell.get("outputs", []):
+            text = output.get("text") or output.get("data", {}).get("text/plain", "")
+            lines = "".join(text).splitlines()
+            assert len(lines) <= max_lines, f"{executed.name} cell {i}: {len(lines)} lines"
+
+
 def test_01_perception(workspace):
-    execute("01_perception.ipynb", workspace)
+    executed = execute("01_perception.ipynb", workspace)
+    verdict = result_beside_the_paper(executed)
     reports = workspace / "reports"
+    metrics = json.loads((reports / "metrics" / "class_balance.json").read_text())
+    assert f"| {metrics['n_features']} |" in verdict  # written from the metrics, not typed
+    assert metrics["episode"] >= 0
     for figure in ("fig1_scene.png", "fig2_perception.png", "class_balance.png"):
         assert (reports / "figures" / figure).stat().st_size > 5_000
     metrics = json.loads((reports / "metrics" / "class_balance.json").read_text())
@@ -168,13 +234,15 @@ def test_04_wandering(workspace):
     for entry in metrics["controllers"].values():
         assert entry["actions"]["mean"] == 3.0 and set(entry["distance_m"]) == {"mean", "std"}
     assert metrics["room"]["n_objects"] == 6 and metrics["wandering"]["n_rooms"] == 2
-    assert list(metrics["options"]) == [
-        "affordance_memoryless",
-        "affordance_scenes_only",
-        "affordance_as_paper",
-    ]
+    # The variants that take each deviation away (the controllers' module may run more).
+    assert {"affordance_memoryless", "affordance_scenes_only", "affordance_as_paper"} <= set(
+        metrics["options"]
+    )
     economy = json.loads((reports / "metrics" / "economy.json").read_text())
-    assert 0.0 < economy["scan_time_saving"] < 1.0 and economy["rays"]["full"] == 3600
+    # Timings of a tiny scan with one repeat on a shared machine are noise (a saving can come
+    # out negative): the rays, counted, carry the check; the timings must only be there.
+    assert economy["scan_time_saving"] < 1.0 and economy["feature_time_saving"] < 1.0
+    assert 0.0 < economy["rays"]["saving"] < 1.0 and economy["rays"]["full"] == 3600
     assert economy["decision_time"]["decisions"] == 6
     assert economy["as_paper"]["decision_time"]["decisions"] == 6
     for per_decision in (economy["per_decision"], economy["as_paper"]["per_decision"]):
@@ -192,3 +260,14 @@ def test_04_wandering(workspace):
     for figure in ("fig5_wandering.png", "wandering_comparison.png"):
         assert (reports / "figures" / figure).stat().st_size > 5_000
     assert (reports / "recordings" / "04_wandering.rrd").stat().st_size > 10_000
+
+
+def test_figures_within_2000_px(workspace):
+    """Every figure the notebooks wrote under the tiny params (after the tests above ran
+    them; on its own, notebook 01's) is at most 2000 px wide."""
+    reports = workspace / "reports"
+    if not (reports / "figures").exists():
+        execute("01_perception.ipynb", workspace)
+    written = sorted((reports / "figures").glob("*.png"))
+    assert written
+    assert_figures_fit(reports)

@@ -81,3 +81,25 @@ def test_majority_accuracy_is_the_best_constant_answer():
         }
     )
     assert abs(verdicts.majority_accuracy(table, "reality", "fig6") - 0.85) < 1e-12
+
+
+def test_perception_verdicts_move_with_the_numbers():
+    shares = {f"a{i}": 0.8 + 0.01 * i for i in range(7)}
+    metrics = {
+        "n_features": 35100,
+        "n_episodes": 3000,
+        "episode": 4,
+        "replay_exact": True,
+        "traversable_share": shares,
+    }
+    text = verdicts.perception(metrics)
+    features, actions, balance, replay = verdict_column(text)
+    assert features == actions == replay == "holds"
+    assert balance.startswith("holds, with a caveat") and "80.0%-86.0%" in balance
+    assert "80.0%-86.0% afforded over 3000 episodes" in text
+    worse = verdicts.perception(
+        {**metrics, "n_features": 3510, "replay_exact": False, "traversable_share": {"a": 0.3}}
+    )
+    features, actions, _, replay = verdict_column(worse)
+    assert features.startswith("fails") and actions.startswith("fails")
+    assert replay.startswith("fails")

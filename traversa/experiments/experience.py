@@ -289,3 +289,73 @@ def accuracy_table(model_sets: dict, parts: dict) -> pd.DataFrame:
                     }
                 )
     return pd.DataFrame(rows)
+
+
+def experience_metrics(params: Params, walks, held_out: dict, learned: dict, accuracy) -> dict:
+    """The content of ``reports/metrics/experience.json`` (notebook 04): the walks, the
+    features each model set kept and each model set's accuracy on each held-out part
+    (``accuracy``: ``accuracy_table``)."""
+    e = params.experience
+    return {
+        "walks": {
+            **{k: getattr(e, k) for k in ("n_rooms", "steps_per_room", "policy", "seed")},
+            "states": int(len(walks.features)),
+            "afforded_share": {
+                a: round(float(s), 4)
+                for a, s in zip(walks.actions, walks.labels.mean(axis=0), strict=True)
+            },
+            "held_out_states": int(held_out["walks"].size),
+        },
+        "features_selected": {
+            name: {m.name: int(m.feature_indices.size) for m in model_set.models}
+            for name, model_set in learned.items()
+        },
+        "accuracy": {
+            f"{models_name}_on_{part}": {
+                "mean": round(float(g["accuracy"].mean()), 4),
+                "min": round(float(g["accuracy"].min()), 4),
+                "max": round(float(g["accuracy"].max()), 4),
+                "balanced_mean": round(float(g["balanced_accuracy"].mean()), 4),
+                "per_action": {r.action: round(float(r.accuracy), 4) for r in g.itertuples()},
+            }
+            for (models_name, part), g in accuracy.groupby(["models", "part"], sort=False)
+        },
+    }
+
+
+def accuracy_view(accuracy: pd.DataFrame) -> pd.DataFrame:
+    """Notebook 04's table of the experience: per held-out part and model set, the mean,
+    lowest and highest accuracy over the actions and the mean balanced accuracy (%)."""
+    g = accuracy.groupby(["part", "models"], sort=False)
+    return (
+        pd.DataFrame(
+            {
+                "accuracy_mean_%": 100 * g["accuracy"].mean(),
+                "accuracy_min_%": 100 * g["accuracy"].min(),
+                "accuracy_max_%": 100 * g["accuracy"].max(),
+                "balanced_accuracy_mean_%": 100 * g["balanced_accuracy"].mean(),
+            }
+        )
+        .round(1)
+        .reset_index()
+    )
+
+
+def search_plateau(curves: pd.DataFrame, cap: int, tolerance: float = 0.005) -> pd.DataFrame:
+    """Per action of a threshold search (``load_protocol``'s curves): the best selection
+    accuracy, the fewest features within ``tolerance`` of it, and whether that is reached
+    at half the cap or less (the curve flat well before the cap) or only beyond."""
+    rows = []
+    for action, c in curves.groupby("action", sort=False):
+        best = float(c["selection_accuracy"].max())
+        enough = int(c.loc[c["selection_accuracy"] >= best - tolerance, "m"].min())
+        rows.append(
+            {
+                "action": action,
+                "best_selection_accuracy_%": round(100 * best, 1),
+                "features_within_half_a_point_of_best": enough,
+                "cap": int(cap),
+                "flat_before_half_the_cap": bool(enough <= cap / 2),
+            }
+        )
+    return pd.DataFrame(rows)

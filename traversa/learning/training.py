@@ -718,3 +718,57 @@ def load_protocol(folder) -> tuple[np.ndarray, pd.DataFrame, pd.DataFrame]:
         pd.read_csv(folder / "protocol_summary.csv"),
         pd.read_csv(folder / "search_curves.csv"),
     )
+
+
+def learning_metrics(
+    summary: pd.DataFrame,
+    headings,
+    hardness: pd.DataFrame,
+    spread: pd.DataFrame,
+    sweep_table: pd.DataFrame,
+    seeds,
+    paper: dict,
+) -> dict:
+    """The content of ``reports/metrics/learning.json`` (notebook 02): per action the test
+    accuracy, the features kept, the confusion counts, the spread over the other splits
+    (``spread``: ``split_spread(...).summary``), the label flip rate and the scene
+    classifier's accuracy (``hardness``), and the scene sweep; ``paper`` holds the paper's
+    ranges."""
+    hard = hardness.set_index("action")
+    by_action = spread.set_index("action")
+
+    def r(x, n=4):
+        return round(float(x), n)
+
+    return {
+        "learning_stage_s": r(summary["total_s"].iloc[0], 2),
+        "scene_sweep": [
+            {k: r(v) for k, v in row.items()} for row in sweep_table.to_dict("records")
+        ],
+        "paper": paper,
+        "actions": [
+            {
+                "action": row.action,
+                "heading_deg": float(h),
+                "test_accuracy": r(row.test_accuracy),
+                "balanced_accuracy": r(row.balanced_accuracy),
+                "label_flip_rate": r(hard.loc[row.action, "flip_rate"]),
+                "scene_classifier_accuracy": r(hard.loc[row.action, "scene_accuracy"]),
+                "n_selected": int(row.n_selected),
+                "share_selected": r(row.share_selected, 5),
+                "confusion": {k: int(getattr(row, k)) for k in ("tn", "fp", "fn", "tp")},
+                "spread": {
+                    "seeds": list(seeds),
+                    "test_accuracy": {
+                        "mean": r(by_action.loc[row.action, "accuracy_mean"]),
+                        "std": r(by_action.loc[row.action, "accuracy_std"]),
+                    },
+                    "n_selected": {
+                        "mean": r(by_action.loc[row.action, "n_selected_mean"], 1),
+                        "std": r(by_action.loc[row.action, "n_selected_std"], 1),
+                    },
+                },
+            }
+            for row, h in zip(summary.itertuples(), headings, strict=True)
+        ],
+    }

@@ -16,17 +16,83 @@ import pandas as pd
 from matplotlib import patches, transforms
 
 from traversa.config import RobotParams
+from traversa.perception.features import phi_bin_centres_deg, theta_bin_centres_deg
 from traversa.storage.atomic import atomic_write
 from traversa.world.scene import ObjectSpec
 
+#: Okabe-Ito: the colour-blind-safe palette every figure draws its colours from.
+OKABE_ITO = {
+    "orange": "#E69F00",
+    "sky": "#56B4E9",
+    "green": "#009E73",
+    "yellow": "#F0E442",
+    "blue": "#0072B2",
+    "vermillion": "#D55E00",
+    "purple": "#CC79A7",
+    "grey": "#7f7f7f",
+    "black": "#000000",
+}
+#: The one figure style of the project, applied when this module is imported: fonts of
+#: at least 9 pt at the saved size, a colour-blind-safe cycle and maps, light grids.
+STYLE = {
+    "font.size": 10,
+    "axes.titlesize": 10,
+    "axes.labelsize": 10,
+    "xtick.labelsize": 9,
+    "ytick.labelsize": 9,
+    "legend.fontsize": 9,
+    "legend.title_fontsize": 9,
+    "figure.titlesize": 11,
+    "axes.prop_cycle": plt.cycler(
+        color=[OKABE_ITO[k] for k in ("blue", "orange", "green", "vermillion", "purple", "sky")]
+        + ["#882255"]  # wine (Tol): a seventh colour, apart from the black of a mean
+    ),
+    "image.cmap": "viridis",
+    "axes.grid": False,
+    "grid.alpha": 0.3,
+    "savefig.dpi": 110,
+    "figure.dpi": 100,
+}
+plt.rcParams.update(STYLE)
+#: Tables as the notebooks print them: wide enough that a table of the actions is one block.
+TABLE_STYLE = {"display.width": 160, "display.max_columns": 30, "display.precision": 4}
+for _option, _value in TABLE_STYLE.items():
+    pd.set_option(_option, _value)
+#: The smallest font any figure uses (pt at the saved size) and the widest saved figure.
+MIN_FONT_PT = 9
+MAX_WIDTH_PX = 2000
+#: Afforded and not afforded, everywhere (blue and vermillion: safe for colour blindness).
+AFFORDED_COLOUR, STOPPED_COLOUR = OKABE_ITO["blue"], OKABE_ITO["vermillion"]
+
 SHAPE_COLOURS = {
-    "box": "#b5523b",
-    "sphere": "#3b7bb5",
-    "cylinder_upright": "#8a5ab5",
-    "cylinder_lying": "#3ba37a",
+    "box": "#999933",  # olive (Tol): apart from the vermillion of "stopped"
+    "sphere": OKABE_ITO["sky"],
+    "cylinder_upright": OKABE_ITO["purple"],
+    "cylinder_lying": OKABE_ITO["green"],
     "bin_upright": "#6b6b6b",
     "bin_lying": "#9a9a9a",
 }
+
+
+def outside_legend(ax, handles=None, **kwargs):
+    """A legend to the right of ``ax``, outside the data; only the entries given (or
+    drawn)."""
+    if handles is None:
+        handles, _ = ax.get_legend_handles_labels()
+    if not handles:
+        return None
+    kwargs = {"loc": "upper left", "bbox_to_anchor": (1.02, 1.0), "frameon": False, **kwargs}
+    return ax.legend(handles=handles, **kwargs)
+
+
+def shape_handles(shapes):
+    """Legend patches for the shapes present, in the palette's order."""
+    present = set(shapes)
+    return [
+        patches.Patch(color=c, label=k.replace("_", " "))
+        for k, c in SHAPE_COLOURS.items()
+        if k in present
+    ]
 
 
 def project_root(start: str | Path | None = None) -> Path:
@@ -39,14 +105,34 @@ def project_root(start: str | Path | None = None) -> Path:
     return here
 
 
+def save_dpi(fig, dpi: int = 110) -> float:
+    """``dpi``, lowered so that the saved figure (its tight box) stays within
+    ``MAX_WIDTH_PX``."""
+    fig.canvas.draw()
+    width_in = fig.get_tightbbox(fig.canvas.get_renderer()).width + 0.2  # tight box + pad
+    return min(float(dpi), (MAX_WIDTH_PX - 10) / width_in)
+
+
 def save_figure(fig, path: str | Path, dpi: int = 110) -> None:
-    """Write ``fig`` as PNG; returns nothing, so a notebook cell ending with it shows the
-    figure inline rather than the path (matplotlib picks the notebook's backend itself:
-    the module sets none, which would hide figures from the executed notebooks)."""
+    """Write ``fig`` as PNG, at most ``MAX_WIDTH_PX`` wide; returns nothing, so a notebook
+    cell ending with it shows the figure inline rather than the path (matplotlib picks the
+    notebook's backend itself: the module sets none, which would hide figures from the
+    executed notebooks)."""
     path = Path(path)
+    dpi = save_dpi(fig, dpi)
     atomic_write(
         path, lambda tmp: fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=path.suffix[1:])
     )
+
+
+def smallest_font_pt(fig) -> float:
+    """The smallest font size (pt) of any visible text of ``fig``."""
+    sizes = [
+        t.get_fontsize()
+        for t in fig.findobj(lambda a: hasattr(a, "get_fontsize") and hasattr(a, "get_text"))
+        if t.get_visible() and t.get_text()
+    ]
+    return float(min(sizes, default=MIN_FONT_PT))
 
 
 def write_json(data, path: str | Path) -> None:
@@ -90,22 +176,32 @@ def draw_robot(ax, robot: RobotParams, pose=(0.0, 0.0, 0.0), colour="0.25", alph
 
 
 def plot_scene(objects, robot: RobotParams, outcomes=None, ax=None):
-    """Top-down view of a scene; with outcomes, each action's path, green if afforded."""
+    """Top-down view of a scene; with outcomes, each action's path, blue if afforded,
+    vermillion if the robot was forced to stop."""
     if ax is None:
         _, ax = plt.subplots(figsize=(5, 5))
     for o in objects:
         draw_object(ax, o)
     draw_robot(ax, robot)
+    drawn = set()
     for out in outcomes or []:
         if len(out.trajectory):
+            drawn.add(bool(out.success))
             ax.plot(
                 out.trajectory[:, 1],
                 out.trajectory[:, 2],
-                color="tab:green" if out.success else "tab:red",
-                lw=1.5,
+                color=AFFORDED_COLOUR if out.success else STOPPED_COLOUR,
+                lw=1.8,
             )
-    handles = [patches.Patch(color=c, label=s.replace("_", " ")) for s, c in SHAPE_COLOURS.items()]
-    ax.legend(handles=handles, loc="lower left", fontsize=7)
+    paths = [
+        plt.Line2D([], [], color=c, lw=1.8, label=label)
+        for ok, c, label in (
+            (True, AFFORDED_COLOUR, "afforded"),
+            (False, STOPPED_COLOUR, "stopped"),
+        )
+        if ok in drawn
+    ]
+    outside_legend(ax, paths + shape_handles(o.shape for o in objects))
     ax.set_aspect("equal")
     ax.set_xlabel("x (m), forward")
     ax.set_ylabel("y (m), left")
@@ -119,8 +215,8 @@ def plot_range_image(image: np.ndarray, max_range_m: float, ax=None, title="rang
         _, ax = plt.subplots(figsize=(4, 4))
     im = ax.imshow(image, cmap="gray", vmin=0, vmax=max_range_m)
     ax.set_title(title)
-    ax.set_xlabel("column (fan angle, left to right)")
-    ax.set_ylabel("row (pitch, up to down)")
+    ax.set_xlabel("column (px; fan angle, left to right)")
+    ax.set_ylabel("row (px; pitch, top to bottom)")
     plt.colorbar(im, ax=ax, fraction=0.046, label="range (m)")
     return ax
 
@@ -139,22 +235,31 @@ def class_balance(labels: np.ndarray, action_names, headings) -> pd.DataFrame:
 
 
 def plot_class_balance(table: pd.DataFrame, ax=None):
+    """Per action (left to right by heading), the share of episodes afforded and not."""
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 3))
-    order = table.sort_values("heading_deg")
-    ax.bar(order["action"], order["traversable_share"], color="tab:green", label="traversable")
+    order = table.sort_values("heading_deg", ascending=False)
+    ax.bar(order["action"], order["traversable_share"], color=AFFORDED_COLOUR, label="afforded")
     ax.bar(
         order["action"],
         1 - order["traversable_share"],
         bottom=order["traversable_share"],
-        color="tab:red",
-        label="not traversable",
+        color=STOPPED_COLOUR,
+        label="not afforded",
     )
     ax.set_ylabel("share of episodes")
+    ax.set_xlabel("action (left to right by heading)")
     ax.set_ylim(0, 1)
-    ax.legend(loc="upper right", fontsize=8)
+    outside_legend(ax)
     ax.tick_params(axis="x", rotation=30)
     return ax
+
+
+def first_mixed_episode(labels: np.ndarray) -> int:
+    """The first episode in which some actions were afforded and some not (0 if none)."""
+    labels = np.asarray(labels, dtype=bool)
+    mixed = np.flatnonzero(labels.any(axis=1) & ~labels.all(axis=1))
+    return int(mixed[0]) if mixed.size else 0
 
 
 def most_telling_grid(feature_vector: np.ndarray, table: pd.DataFrame) -> int:
@@ -170,57 +275,81 @@ def most_telling_grid(feature_vector: np.ndarray, table: pd.DataFrame) -> int:
     return int(candidates[np.argmin(mins[candidates])])
 
 
+def bin_map_deg(bin_map: np.ndarray, centres_deg: np.ndarray) -> np.ma.MaskedArray:
+    """A map of normal-angle bin indices as the bins' centres in degrees; pixels with no
+    normal (index = number of bins) masked."""
+    bins = len(centres_deg)
+    shown = np.ma.masked_greater_equal(bin_map, bins)
+    return np.ma.masked_array(centres_deg[np.clip(bin_map, 0, bins - 1)], mask=shown.mask)
+
+
 def plot_perception_phases(image, vector, table, phi_map, theta_map, scanner, feats, grid=None):
-    """The paper's Fig. 2: range image, grids, normals (latitude and longitude bins), and
-    one grid's distance features and angle histograms."""
+    """The paper's Fig. 2 as a 2 x 3 grid: range image, grids, normals (latitude and
+    longitude, in degrees), and one grid's phi and theta histograms."""
     grid = most_telling_grid(vector, table) if grid is None else grid
-    fig, axes = plt.subplots(1, 5, figsize=(20, 4.2))
+    fig, axes = plt.subplots(2, 3, figsize=(13, 8.4), layout="constrained")
+    axes = axes.ravel()
     plot_range_image(image, scanner.max_range_m, ax=axes[0], title="(a) range image")
     axes[1].imshow(image, cmap="gray", vmin=0, vmax=scanner.max_range_m)
     g = feats.grid_px
     for k in range(0, scanner.rows + 1, g):
-        axes[1].axhline(k - 0.5, color="tab:orange", lw=0.3)
+        axes[1].axhline(k - 0.5, color=OKABE_ITO["orange"], lw=0.3)
     for k in range(0, scanner.cols + 1, g):
-        axes[1].axvline(k - 0.5, color="tab:orange", lw=0.3)
+        axes[1].axvline(k - 0.5, color=OKABE_ITO["orange"], lw=0.3)
     n_cols = scanner.cols // g
     r, c = divmod(grid, n_cols)
     axes[1].add_patch(
-        patches.Rectangle((c * g - 0.5, r * g - 0.5), g, g, fill=False, color="red", lw=2)
+        patches.Rectangle(
+            (c * g - 0.5, r * g - 0.5), g, g, fill=False, color=OKABE_ITO["vermillion"], lw=2
+        )
     )
     axes[1].set_title(f"(b) {scanner.rows // g} x {n_cols} grids of {g} x {g} px")
+    axes[1].set_xlabel("column (px)")
+    axes[1].set_ylabel("row (px)")
     bins = feats.bins
-    for ax, m, name in (
-        (axes[2], phi_map, "latitude phi"),
-        (axes[3], theta_map, "longitude theta"),
+    for ax, m, centres, cmap, title, label in (
+        (
+            axes[2],
+            phi_map,
+            phi_bin_centres_deg(bins),
+            "viridis",
+            "(c) normals: latitude phi",
+            "phi (deg): 90 floor, 0 wall",
+        ),
+        (
+            axes[3],
+            theta_map,
+            theta_bin_centres_deg(bins),
+            "cividis",
+            "(d) normals: longitude theta",
+            "theta (deg)",
+        ),
     ):
-        shown = np.ma.masked_equal(m, bins)
+        half = (centres[1] - centres[0]) / 2 if len(centres) > 1 else 0.0
         im = ax.imshow(
-            shown, cmap="twilight" if "theta" in name else "viridis", vmin=0, vmax=bins - 1
+            bin_map_deg(m, centres), cmap=cmap, vmin=centres[0] - half, vmax=centres[-1] + half
         )
-        ax.set_title(f"(c) normals: {name} bin" if "phi" in name else f"(d) normals: {name} bin")
-        plt.colorbar(im, ax=ax, fraction=0.046)
+        ax.set_title(title)
+        ax.set_xlabel("column (px)")
+        ax.set_ylabel("row (px)")
+        plt.colorbar(im, ax=ax, fraction=0.046, label=label)
     rows = table[table["grid"] == grid]
     values = vector[rows.index]
-    ax = axes[4]
-    width = 180.0 / bins
-    phi = rows["kind"] == "phi"
-    theta = rows["kind"] == "theta"
-    ax.bar(rows.loc[phi, "bin_centre_deg"], values[phi.to_numpy()], width=width * 0.9, label="phi")
-    ax.bar(
-        rows.loc[theta, "bin_centre_deg"],
-        values[theta.to_numpy()],
-        width=2 * width * 0.9,
-        alpha=0.6,
-        label="theta",
-    )
     d = dict(zip(rows["kind"][:3], values[:3], strict=True))
-    ax.set_title(
-        f"(e) grid r{r} c{c}: min {d['min']:.2f} max {d['max']:.2f} mean {d['mean']:.2f} m"
+    for ax, kind, width, colour, title in (
+        (axes[4], "phi", 180.0 / bins, OKABE_ITO["blue"], "(e) grid's latitude histogram"),
+        (axes[5], "theta", 360.0 / bins, OKABE_ITO["orange"], "(f) grid's longitude histogram"),
+    ):
+        pick = (rows["kind"] == kind).to_numpy()
+        ax.bar(rows.loc[pick, "bin_centre_deg"], values[pick], width=0.9 * width, color=colour)
+        ax.set_title(title)
+        ax.set_xlabel(f"{kind} bin centre (deg)")
+        ax.set_ylabel("share of the grid's pixels")
+        ax.grid(axis="y", alpha=0.3)
+    fig.suptitle(
+        f"grid r{r} c{c} (framed in (b)): min {d['min']:.2f} m, max {d['max']:.2f} m,"
+        f" mean {d['mean']:.2f} m"
     )
-    ax.set_xlabel("bin centre (deg)")
-    ax.set_ylabel("share of the grid's pixels")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
     return fig
 
 
@@ -281,32 +410,85 @@ def plot_search_curves(curves: pd.DataFrame, chosen: pd.DataFrame, ax=None):
     if ax is None:
         _, ax = plt.subplots(figsize=(7, 4))
     for name, rows in curves.groupby("action", sort=False):
-        line = ax.plot(rows["m"], rows["selection_accuracy"], marker="o", ms=3, label=name)[0]
+        line = ax.plot(rows["m"], 100 * rows["selection_accuracy"], marker="o", ms=3, label=name)[0]
         m = int(chosen.loc[chosen["action"] == name, "n_selected"].iloc[0])
         pick = rows[rows["m"] == m]
-        ax.plot(pick["m"], pick["selection_accuracy"], "*", ms=12, color=line.get_color())
+        ax.plot(pick["m"], 100 * pick["selection_accuracy"], "*", ms=12, color=line.get_color())
     ax.set_xscale("log")
     ax.set_xlabel("features kept (top m by ReliefF weight)")
-    ax.set_ylabel("accuracy on the selection part")
+    ax.set_ylabel("accuracy on the selection part (%)")
     ax.set_title("threshold search (stars: chosen)")
-    ax.legend(fontsize=7, ncol=2)
+    outside_legend(ax, title="action")
     ax.grid(alpha=0.3)
     return ax
 
 
-def plot_learning_curve(curve: pd.DataFrame, ax=None):
+def plot_learning_curve(curve: pd.DataFrame, ax=None, majority: float | None = None):
+    """Test accuracy against training episodes, per action and their mean; the paper's
+    range and (given) the majority answer's accuracy for scale."""
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 4))
     for name, rows in curve.groupby("action", sort=False):
-        ax.plot(rows["size"], rows["test_accuracy"], marker="o", ms=3, label=name)
+        ax.plot(rows["size"], 100 * rows["test_accuracy"], marker="o", ms=3, lw=1, label=name)
     mean = curve.groupby("size")["test_accuracy"].mean()
-    ax.plot(mean.index, mean.values, "k-", lw=2.5, label="mean")
-    ax.axhspan(*PAPER_ACCURACY_RANGE, color="tab:green", alpha=0.15, label="paper")
+    ax.plot(mean.index, 100 * mean.values, "k-", lw=2.5, label="mean")
+    lo, hi = PAPER_ACCURACY_RANGE
+    ax.axhspan(100 * lo, 100 * hi, color=OKABE_ITO["green"], alpha=0.2, label="paper")
+    if majority is not None:
+        ax.axhline(100 * majority, color="k", ls="--", lw=1, label="majority answer")
     ax.set_xscale("log")
+    sizes = sorted(curve["size"].unique())
+    ax.set_xticks(sizes, [f"{int(n)}" for n in sizes])
+    ax.minorticks_off()
     ax.set_xlabel("training episodes (half ReliefF, half threshold)")
-    ax.set_ylabel("test accuracy")
-    ax.legend(fontsize=7, ncol=2)
+    ax.set_ylabel("test accuracy (%)")
+    outside_legend(ax)
     ax.grid(alpha=0.3)
+    return ax
+
+
+def majority_share(summary: pd.DataFrame) -> float:
+    """Mean over the actions of the test accuracy of answering each action's majority
+    class (from the confusion counts of ``summary``)."""
+    n = summary[["tn", "fp", "fn", "tp"]].sum(axis=1)
+    afforded = (summary["tp"] + summary["fn"]) / n
+    return float(np.maximum(afforded, 1 - afforded).mean())
+
+
+ABLATION_LABELS = {
+    "linear_svc": "linear SVM",
+    "linear_svm": "linear SVM",
+    "rbf_svc": "RBF SVM",
+    "logistic_regression": "logistic regression",
+    "random_forest": "random forest",
+}
+
+
+def ablation_label(features: str, classifier: str) -> str:
+    """``("relieff_selected", "linear_svc")`` as "ReliefF-selected features, linear SVM"."""
+    words = features.replace("_", " ").replace("relieff selected", "ReliefF-selected")
+    if not words.endswith("features"):
+        words += " features"
+    key = classifier.replace(" ", "_")
+    return f"{words}, {ABLATION_LABELS.get(key, classifier.replace('_', ' '))}"
+
+
+def plot_ablation(ablation_pct: pd.DataFrame, majority: float, ax=None):
+    """Mean test accuracy per (features, classifier), from 0, with the paper's range and
+    the majority answer's accuracy."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 3.5))
+    labels = [ablation_label(f, c) for f, c in ablation_pct.index]
+    y = np.arange(len(labels))
+    ax.barh(y, ablation_pct["mean"], color=OKABE_ITO["blue"])
+    ax.set_yticks(y, labels)
+    ax.invert_yaxis()
+    lo, hi = PAPER_ACCURACY_RANGE
+    ax.axvspan(100 * lo, 100 * hi, color=OKABE_ITO["green"], alpha=0.3, label="paper")
+    ax.axvline(100 * majority, color="k", ls="--", lw=1, label="majority answer")
+    ax.set_xlabel("mean test accuracy over the actions (%)")
+    ax.set_xlim(0, 100)
+    outside_legend(ax)
     return ax
 
 
@@ -334,7 +516,7 @@ def plot_relevant_grids(masks, names, headings, background=None, title=None):
     """The paper's Fig. 4: each action's relevant grids (dark) over the image, laid out
     from the leftmost heading to the rightmost."""
     order = by_heading(names, headings)
-    fig, axes = plt.subplots(1, len(order), figsize=(2.6 * len(order), 3.0))
+    fig, axes = plt.subplots(1, len(order), figsize=(2.3 * len(order), 3.2), layout="constrained")
     for ax, i in zip(np.atleast_1d(axes), order, strict=True):
         shown = np.where(masks[i], 0.0, 0.75)
         if background is not None:
@@ -352,11 +534,11 @@ def plot_relevant_grids(masks, names, headings, background=None, title=None):
             alpha=0.85 if background is not None else 1.0,
             extent=(0, masks[i].shape[1], masks[i].shape[0], 0),
         )
-        ax.set_title(f"{names[i]} ({headings[i]:+.0f}°)\n{masks[i].sum()} grids", fontsize=9)
+        ax.set_title(f"{names[i]} ({headings[i]:+.0f}°)\n{masks[i].sum()} grids")
         ax.set_xticks([])
         ax.set_yticks([])
-    fig.suptitle(title or "relevant grids (dark) per action", fontsize=11)
-    fig.tight_layout()
+    np.atleast_1d(axes)[0].set_ylabel("grid rows (top: sky)")
+    fig.suptitle(title or "relevant grids (dark) per action, leftmost heading first")
     return fig
 
 
@@ -371,11 +553,11 @@ def weight_maps(weights: np.ndarray, table: pd.DataFrame, shape) -> np.ndarray:
 
 def plot_weight_maps(maps, names, headings):
     order = by_heading(names, headings)
-    fig, axes = plt.subplots(1, len(order), figsize=(2.6 * len(order), 3.0))
+    fig, axes = plt.subplots(1, len(order), figsize=(2.3 * len(order), 3.0))
     top = max(float(maps.max()), 1e-12)
     for ax, i in zip(np.atleast_1d(axes), order, strict=True):
-        im = ax.imshow(np.clip(maps[i], 0, None), cmap="magma", vmin=0, vmax=top)
-        ax.set_title(f"{names[i]} ({headings[i]:+.0f}°)", fontsize=9)
+        im = ax.imshow(np.clip(maps[i], 0, None), cmap="viridis", vmin=0, vmax=top)
+        ax.set_title(f"{names[i]} ({headings[i]:+.0f}°)")
         ax.set_xticks([])
         ax.set_yticks([])
     fig.colorbar(im, ax=list(np.atleast_1d(axes)), fraction=0.02, label="largest ReliefF weight")
@@ -451,11 +633,11 @@ def plot_scene_sweep(table: pd.DataFrame, chosen_m: float, ax=None):
     )
     ax.plot(x, 100 * table["majority_accuracy"], "k--", marker=".", label="majority answer")
     lo, hi = PAPER_ACCURACY_RANGE
-    ax.axhspan(100 * lo, 100 * hi, color="tab:green", alpha=0.2, label="paper's accuracy")
-    ax.axvline(chosen_m, color="0.5", lw=0.8, ls=":")
+    ax.axhspan(100 * lo, 100 * hi, color=OKABE_ITO["green"], alpha=0.2, label="paper's accuracy")
+    ax.axvline(chosen_m, color="0.5", lw=0.8, ls=":", label="main dataset")
     ax.set_xlabel("objects scattered out to (m): scenes.distance_max_m")
-    ax.set_ylabel("% (mean over actions and splits)")
-    ax.legend(fontsize=8, loc="lower right")
+    ax.set_ylabel("test accuracy (%, mean over actions and splits)")
+    outside_legend(ax)
     return ax
 
 
@@ -469,30 +651,44 @@ SHAPE_SHORT = {
 
 def plot_table1_heatmap(mean: pd.DataFrame, std: pd.DataFrame, paper: pd.DataFrame):
     """Table I as two heat maps, ours (mean +- std over splits) beside the paper's: rows are
-    the cases (training types), columns the test type, colour the accuracy (%)."""
+    the cases (training types), columns the test type, colour the accuracy (%), cividis
+    (safe for colour blindness), the text black on light cells and white on dark."""
     shapes = list(SHAPE_SHORT)
     rows = [
         f"{case}: " + ", ".join(SHAPE_SHORT[s] for s in trained.split("+"))
         for case, trained in zip(mean["case"], mean["trained_on"], strict=True)
     ]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 7.5), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(13, 9), sharey=True, layout="constrained")
     panels = (
         ("ours: mean ± std over splits", mean[shapes].to_numpy(), std[shapes].to_numpy()),
         ("paper (Table I)", paper[shapes].to_numpy(), None),
     )
+    cmap = plt.get_cmap("cividis")
     for ax, (title, values, spread) in zip(axes, panels, strict=True):
-        im = ax.imshow(values, cmap="RdYlGn", vmin=0, vmax=100, aspect="auto")
+        im = ax.imshow(values, cmap=cmap, vmin=0, vmax=100, aspect="auto")
         for i in range(values.shape[0]):
             for j in range(values.shape[1]):
                 text = f"{values[i, j]:.1f}"
                 if spread is not None:
-                    text += f"\n±{spread[i, j]:.1f}"
-                ax.text(j, i, text, ha="center", va="center", fontsize=7)
+                    text += f" ±{spread[i, j]:.1f}"
+                r, g, b, _ = cmap(values[i, j] / 100)
+                dark = 0.299 * r + 0.587 * g + 0.114 * b < 0.5
+                ax.text(
+                    j,
+                    i,
+                    text,
+                    ha="center",
+                    va="center",
+                    fontsize=9,
+                    color="white" if dark else "black",
+                )
         ax.set_xticks(range(len(shapes)), [SHAPE_SHORT[s] for s in shapes])
         ax.xaxis.tick_top()
-        ax.set_title(title, pad=24)
-        ax.set_yticks(range(len(rows)), rows, fontsize=8)
-    axes[0].set_ylabel("trained on")
+        ax.set_xlabel("test type")
+        ax.xaxis.set_label_position("top")
+        ax.set_title(title)
+        ax.set_yticks(range(len(rows)), rows)
+    axes[0].set_ylabel("case: trained on")
     fig.colorbar(im, ax=axes, fraction=0.03, label="accuracy on the test type (%)")
     return fig
 
@@ -510,23 +706,26 @@ def plot_single_object_scenes(episodes: pd.DataFrame, labels, robot: RobotParams
         for i in rows:
             (o,) = scene_from_dict(json.loads(episodes["scene"].iloc[i]))
             draw_object(ax, o, alpha=0.15)
-            ax.plot(o.x, o.y, "o", ms=3, color="tab:green" if labels[i] else "tab:red")
+            ax.plot(o.x, o.y, "o", ms=3, color=AFFORDED_COLOUR if labels[i] else STOPPED_COLOUR)
         draw_robot(ax, robot)
-        ax.set_title(
-            f"{SHAPE_SHORT[shape]}: {labels[rows].mean():.0%} of {rows.size} afforded", fontsize=9
-        )
+        ax.set_title(f"{SHAPE_SHORT[shape]}: {labels[rows].mean():.0%} of {rows.size} afforded")
         ax.set_xlim(-0.3, 1.2)
         ax.set_ylim(-0.55, 0.55)
         ax.set_aspect("equal")
         ax.set_xlabel("x (m), forward")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("y (m), left")
+    centres = [
+        plt.Line2D([], [], ls="", marker="o", color=c, label=label)
+        for c, label in ((AFFORDED_COLOUR, "afforded"), (STOPPED_COLOUR, "stopped"))
+    ]
+    outside_legend(axes[-1], centres, title="object centre")
     return fig
 
 
 # -- Sec. V-D / Fig. 6: afforded and eliminated actions per placement -------------------
 
-AGREE_COLOUR, DISAGREE_COLOUR = "tab:green", "tab:red"
+AGREE_COLOUR, DISAGREE_COLOUR = OKABE_ITO["blue"], OKABE_ITO["vermillion"]
 
 
 def _fig6_panel(ax, placement, rows, robot: RobotParams, ray_m: float, limits) -> None:
@@ -590,15 +789,15 @@ def plot_fig6(rows: pd.DataFrame, placements, robot: RobotParams, worlds, kinds,
                 ax = fig.add_subplot(inner[r, c])
                 _fig6_panel(ax, p, here[here["placement"] == i], robot, ray_m, limits)
                 if c == 0:
-                    ax.set_ylabel(f"{p.distance_m:.2f} m", fontsize=7)
+                    ax.set_ylabel(f"{p.distance_m:.2f} m", fontsize=9)
                 if r == n_r - 1:
-                    ax.set_xlabel(f"{p.bearing_deg:+.0f}°", fontsize=7)
+                    ax.set_xlabel(f"{p.bearing_deg:+.0f}°", fontsize=9)
             top = fig.add_subplot(outer[bi, bj], frameon=False)
             top.set_xticks([])
             top.set_yticks([])
             top.set_title(
                 f"{kind.replace('_', ' ')}\n{world} world: {right:.0%} of actions right",
-                fontsize=8,
+                fontsize=9,
             )
     handles = [
         plt.Line2D([], [], color=AGREE_COLOUR, label="afforded, physics agrees"),
@@ -606,7 +805,7 @@ def plot_fig6(rows: pd.DataFrame, placements, robot: RobotParams, worlds, kinds,
         plt.Line2D([], [], color=AGREE_COLOUR, ls=":", label="eliminated, physics agrees"),
         plt.Line2D([], [], color=DISAGREE_COLOUR, ls=":", label="eliminated, physics: afforded"),
     ]
-    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
+    fig.legend(handles=handles, loc="lower center", ncol=4, frameon=False)
     return fig
 
 
@@ -617,9 +816,10 @@ def plot_accuracy_by_action(table: pd.DataFrame, ax=None):
     mine = table[(table["kind"] == "all")]
     wide = mine.pivot_table(index="action", columns="world", values="accuracy", sort=False)
     wide.plot.bar(ax=ax, rot=30)
-    ax.legend(title="world", loc="lower left", fontsize=8)
+    outside_legend(ax, title="world")
     ax.set_ylim(0, 1)
-    ax.set_ylabel("accuracy")
+    ax.set_xlabel("action")
+    ax.set_ylabel("accuracy (share of placements)")
     ax.grid(axis="y", alpha=0.3)
     return ax
 
@@ -627,13 +827,14 @@ def plot_accuracy_by_action(table: pd.DataFrame, ax=None):
 # -- wandering (Sec. V-B, Fig. 5) ---------------------------------------------------------
 
 CONTROLLER_COLOURS = {
-    "affordance": "tab:blue",
-    "affordance_memoryless": "tab:cyan",
-    "affordance_scenes_only": "tab:purple",
-    "affordance_as_paper": "tab:pink",
-    "oracle": "tab:green",
-    "obstacle_avoidance": "tab:orange",
-    "random": "tab:gray",
+    "affordance": OKABE_ITO["blue"],
+    "affordance_sign": OKABE_ITO["vermillion"],
+    "affordance_memoryless": OKABE_ITO["sky"],
+    "affordance_scenes_only": OKABE_ITO["purple"],
+    "affordance_as_paper": OKABE_ITO["yellow"],
+    "oracle": OKABE_ITO["green"],
+    "obstacle_avoidance": OKABE_ITO["orange"],
+    "random": OKABE_ITO["grey"],
 }
 
 
@@ -646,10 +847,11 @@ def draw_walls(ax, walls) -> None:
         )
 
 
-def plot_wander(room, log, final_objects, robot: RobotParams, ax=None, title=None):
+def plot_wander(room, log, final_objects, robot: RobotParams, ax=None, title=None, legend=True):
     """Top-down course of one wander (Fig. 5): walls, the objects where they started
-    (faint, dashed) and where they ended, the robot's path, pushes (objects set in motion:
-    an arrow from start to end) and stops (red crosses where an object stopped the robot)."""
+    (faint) and where they ended, the robot's path, pushes (objects set in motion: an
+    arrow from start to end), stops (crosses where an object stopped the robot) and random
+    turns (circles). The legend (outside the room) lists only what is drawn."""
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 6))
     draw_walls(ax, room.walls)
@@ -663,59 +865,177 @@ def plot_wander(room, log, final_objects, robot: RobotParams, ax=None, title=Non
         ax.annotate(
             "", (b.x, b.y), (a.x, a.y), arrowprops={"arrowstyle": "->", "color": "k", "lw": 0.8}
         )
-    ax.plot(log.trajectory[:, 1], log.trajectory[:, 2], color="tab:blue", lw=1.2, label="path")
+    ax.plot(
+        log.trajectory[:, 1], log.trajectory[:, 2], color=OKABE_ITO["blue"], lw=1.2, label="path"
+    )
     steps = log.steps
     stops = steps[steps["stopped"]]
-    ax.scatter(stops["x1"], stops["y1"], marker="x", color="red", s=40, zorder=5, label="stop")
+    if len(stops):
+        ax.scatter(
+            stops["x1"],
+            stops["y1"],
+            marker="x",
+            color=STOPPED_COLOUR,
+            s=40,
+            zorder=5,
+            label="stop at an object",
+        )
     turns = steps[steps["random_turn"]]
-    ax.scatter(
-        turns["x0"],
-        turns["y0"],
-        marker="o",
-        facecolor="none",
-        edgecolor="k",
-        s=30,
-        zorder=5,
-        label="random turn",
-    )
+    if len(turns):
+        ax.scatter(
+            turns["x0"],
+            turns["y0"],
+            marker="o",
+            facecolor="none",
+            edgecolor="k",
+            s=30,
+            zorder=5,
+            label="random turn",
+        )
+    if pushed:
+        ax.plot([], [], color="k", lw=0.8, marker=">", ms=4, label="push (start to end)")
     draw_robot(ax, robot, tuple(log.trajectory[0, 1:]), colour="0.6")
     draw_robot(ax, robot, tuple(log.trajectory[-1, 1:]))
     half = room.size_m / 2 + 0.2
     ax.set_xlim(-half, half)
     ax.set_ylim(-half, half)
     ax.set_aspect("equal")
-    shapes = [patches.Patch(color=c, label=k.replace("_", " ")) for k, c in SHAPE_COLOURS.items()]
-    handles, _ = ax.get_legend_handles_labels()
-    ax.legend(handles=handles + shapes, loc="lower left", fontsize=6, framealpha=0.7, ncol=2)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    if legend:
+        handles, _ = ax.get_legend_handles_labels()
+        outside_legend(ax, handles + shape_handles(o.shape for o in room.objects))
     s = log.summary
     ax.set_title(
         title
         or f"{s['distance_m']:.1f} m, {s['stops']} stops, {s['pushes']} pushes, "
-        f"{s['random_turns']} random turns",
-        fontsize=9,
+        f"{s['random_turns']} random turns"
     )
     return ax
+
+
+def plot_wander_grid(panels, robot: RobotParams, ncols: int = 4):
+    """Fig. 5 for several controllers: ``panels`` is a list of (name, room, log, final
+    objects); one legend for all, below the panels, with only what some panel draws."""
+    nrows = math.ceil(len(panels) / ncols)
+    fig, axes = plt.subplots(
+        nrows, ncols, figsize=(4.2 * ncols, 4.6 * nrows), layout="constrained", squeeze=False
+    )
+    labelled = {}
+    shapes = set()
+    for ax, (name, room, log, final) in zip(axes.flat, panels, strict=False):
+        plot_wander(room, log, final, robot, ax=ax, legend=False)
+        ax.set_title(f"{name.replace('_', ' ')}\n" + ax.get_title())
+        for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            labelled.setdefault(label, h)
+        shapes |= {o.shape for o in room.objects}
+    for ax in axes.flat[len(panels) :]:
+        ax.set_axis_off()
+    handles = list(labelled.values()) + shape_handles(shapes)
+    fig.legend(
+        handles=handles, loc="outside lower center", ncol=min(len(handles), 4), frameon=False
+    )
+    return fig
+
+
+#: Axis labels (with units) of the quantities the controller comparison plots.
+QUANTITY_LABELS = {
+    "distance_m": "distance driven (m per run)",
+    "stops": "stops at objects (per run)",
+    "pushes": "pushes (objects set moving, per run)",
+    "confirmed": "confirmed (share of afforded decisions)",
+    "random_turns": "random turns (per run)",
+    "failures": "failures (stopped actions, per run)",
+    "wall_stops": "wall stops (per run)",
+    "repeat_stops": "repeat stops (per run)",
+}
 
 
 def plot_controller_comparison(
     metrics: dict, quantities=("distance_m", "stops", "pushes", "confirmed")
 ):
-    """Mean +- std over rooms of each quantity, one bar per controller."""
-    fig, axes = plt.subplots(1, len(quantities), figsize=(3.6 * len(quantities), 3.6))
+    """Mean +- std over rooms of each quantity, one horizontal bar per controller (the
+    names once, on the left)."""
     names = list(metrics)
+    fig, axes = plt.subplots(
+        1,
+        len(quantities),
+        figsize=(3.2 * len(quantities) + 1.5, 0.42 * len(names) + 1.4),
+        sharey=True,
+        layout="constrained",
+    )
+    y = np.arange(len(names))
     for ax, q in zip(np.atleast_1d(axes), quantities, strict=True):
         means = [metrics[n][q]["mean"] or 0.0 for n in names]
         stds = [metrics[n][q]["std"] or 0.0 for n in names]
-        ax.bar(
-            range(len(names)),
-            means,
-            yerr=stds,
-            capsize=3,
-            color=[CONTROLLER_COLOURS.get(n, "0.5") for n in names],
+        ax.barh(
+            y, means, xerr=stds, capsize=3, color=[CONTROLLER_COLOURS.get(n, "0.5") for n in names]
         )
-        labels = [n.replace("affordance_", "aff. ").replace("_", "\n") for n in names]
-        ax.set_xticks(range(len(names)), labels, fontsize=7)
-        ax.set_title(q.replace("_", " "), fontsize=9)
-        ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
+        ax.set_xlabel(QUANTITY_LABELS.get(q, q.replace("_", " ")))
+        ax.grid(axis="x", alpha=0.3)
+    first = np.atleast_1d(axes)[0]
+    first.set_yticks(y, [n.replace("_", " ") for n in names])
+    first.invert_yaxis()
+    first.set_ylabel("controller")
+    fig.suptitle("controllers compared: mean ± std over rooms")
     return fig
+
+
+def channel_counts(shares: pd.DataFrame) -> dict:
+    """Selected features over all actions, by channel (from ``channel_shares``)."""
+    return {
+        channel: int(round(float((shares[channel] * shares["n_selected"]).sum())))
+        for channel in ("distance", "phi", "theta")
+    }
+
+
+def heading_rank_correlation(centroids: pd.DataFrame) -> float:
+    """Spearman rank correlation of the actions' headings and their relevant grids' mean
+    fan angle (``relevant_grid_centroids``)."""
+    ordered = centroids.sort_values("heading_deg")
+    return float(
+        np.corrcoef(ordered["heading_deg"].rank(), ordered["mean_fan_angle_deg"].rank())[0, 1]
+    )
+
+
+def relevant_grids_metrics(centroids: pd.DataFrame, shares: pd.DataFrame) -> dict:
+    """The content of ``reports/metrics/relevant_grids.json`` (notebook 03)."""
+    by_action = shares.set_index("action")
+    return {
+        "heading_vs_grid_angle_rank_correlation": round(heading_rank_correlation(centroids), 3),
+        "selected_by_channel": channel_counts(shares),
+        "share_of_all_features": {
+            k: round(v, 4) for k, v in shares.attrs["share_of_all_features"].items()
+        },
+        "actions": [
+            {
+                "action": row.action,
+                "heading_deg": float(row.heading_deg),
+                "relevant_grids": int(row.relevant_grids),
+                "mean_fan_angle_deg": round(float(row.mean_fan_angle_deg), 2),
+                "channel_shares": {
+                    k: round(float(by_action.loc[row.action, k]), 4)
+                    for k in ("distance", "phi", "theta")
+                },
+            }
+            for row in centroids.itertuples()
+        ],
+    }
+
+
+def plot_channel_shares(shares: pd.DataFrame, ax=None):
+    """Per action, the share of its selected features in each channel (stacked), beside
+    each channel's share of all features (the title)."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 3.5))
+    baseline = shares.attrs["share_of_all_features"]
+    shares.set_index("action")[["distance", "phi", "theta"]].plot.bar(ax=ax, stacked=True)
+    ax.set_ylabel("share of selected features")
+    ax.set_xlabel("action")
+    ax.set_title(
+        f"of all features: distance {baseline['distance']:.0%}, phi {baseline['phi']:.0%},"
+        f" theta {baseline['theta']:.0%}"
+    )
+    ax.tick_params(axis="x", rotation=30)
+    outside_legend(ax, title="channel")
+    return ax

@@ -26,6 +26,50 @@ def _rows(rows) -> str:
     return HEADER + _TABLE + "".join(f"| {a} | {b} | {c} | {d} |\n" for a, b, c, d in rows)
 
 
+#: The paper's set-up (Sec. IV-A, V-A): features per range image and actions.
+PAPER_N_FEATURES = 35100
+PAPER_N_ACTIONS = 7
+
+
+def perception(metrics: dict) -> str:
+    """Notebook 01 (Sec. III, IV-A): the features per image, the actions, the class
+    balance (the paper gives none), and the replay of a stored episode."""
+    shares = metrics["traversable_share"]
+    n_features, n_actions = metrics["n_features"], len(shares)
+    majority = [max(v, 1 - v) for v in shares.values()]
+    return _rows(
+        [
+            (
+                "features per range image (30 x 30 grids x 39)",
+                f"{PAPER_N_FEATURES}",
+                f"{n_features}",
+                "holds" if n_features == PAPER_N_FEATURES else "fails: another perception size",
+            ),
+            (
+                "actions learned, each a separate model",
+                f"{PAPER_N_ACTIONS}",
+                f"{n_actions}",
+                "holds" if n_actions == PAPER_N_ACTIONS else "fails: another action set",
+            ),
+            (
+                "class balance (share of episodes each action is afforded)",
+                "not given",
+                f"{_span(shares.values())} afforded over {metrics['n_episodes']} episodes",
+                "holds, with a caveat: the paper gives no balance to compare; answering each"
+                f" action's majority class scores {_span(majority)}, the floor every accuracy"
+                " is read against",
+            ),
+            (
+                "an episode follows from its stored seed",
+                "-",
+                f"episode {metrics['episode']} replayed "
+                + ("bit for bit" if metrics["replay_exact"] else "with differences"),
+                "holds" if metrics["replay_exact"] else "fails: the replay differs",
+            ),
+        ]
+    )
+
+
 def learning(metrics: dict) -> str:
     """Notebook 02 (Sec. V-A): accuracy per action and the features kept."""
     actions = metrics["actions"]
@@ -184,8 +228,13 @@ def generalization(metrics: dict) -> str:
                 "Table I cell by cell",
                 "Table I",
                 f"mean difference {metrics['mean_abs_difference_to_paper_pct_points']:.1f} points",
-                "holds, with a caveat: more lying cylinders roll here"
-                f" ({pattern['traversable_share_%']['cylinder_lying']:.0f}% against 46.6%)",
+                "holds, with a caveat: "
+                + (
+                    "more lying cylinders roll here"
+                    if pattern["traversable_share_%"]["cylinder_lying"] > 46.6
+                    else "fewer or as many lying cylinders roll here"
+                )
+                + f" ({pattern['traversable_share_%']['cylinder_lying']:.0f}% against 46.6%)",
             ),
         ]
     )

@@ -1,0 +1,99 @@
+"""The project's one figure style: fonts of at least 9 pt, figures at most 2000 px wide,
+legends with only what is drawn, Fig. 1's episode with both outcomes."""
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import pytest
+from PIL import Image
+
+from traversa.reporting import figures
+
+
+def test_the_style_is_applied_at_import():
+    for key, value in figures.STYLE.items():
+        if key != "axes.prop_cycle":
+            assert plt.rcParams[key] == value, key
+    sizes = ("font.size", "xtick.labelsize", "ytick.labelsize", "legend.fontsize")
+    assert min(plt.rcParams[k] for k in sizes) >= figures.MIN_FONT_PT
+
+
+def test_a_wide_figure_is_saved_within_2000_px(tmp_path):
+    fig, ax = plt.subplots(figsize=(30, 3))
+    ax.plot([0, 1], [0, 1])
+    ax.set_xlabel("x (m)")
+    figures.save_figure(fig, tmp_path / "wide.png")
+    with Image.open(tmp_path / "wide.png") as image:
+        assert 1500 < image.width <= figures.MAX_WIDTH_PX
+    plt.close(fig)
+
+
+def test_fig1_shows_an_episode_with_both_outcomes():
+    labels = np.array([[0, 0, 0], [1, 1, 1], [1, 0, 1], [0, 1, 0]], dtype=bool)
+    assert figures.first_mixed_episode(labels) == 2
+    assert figures.first_mixed_episode(np.ones((3, 2), dtype=bool)) == 0
+
+
+def test_bin_maps_in_degrees_with_no_normal_masked():
+    centres = np.array([-45.0, 0.0, 45.0])
+    shown = figures.bin_map_deg(np.array([[0, 1], [2, 3]]), centres)
+    assert shown[0, 0] == -45.0 and shown[1, 0] == 45.0
+    assert shown.mask.tolist() == [[False, False], [False, True]]
+
+
+def test_ablation_labels_read():
+    assert figures.ablation_label("relieff_selected", "linear_svc") == (
+        "ReliefF-selected features, linear SVM"
+    )
+    assert figures.ablation_label("all_features", "rbf_svc") == "all features, RBF SVM"
+
+
+def test_the_ablation_plot_starts_at_0_with_the_majority_line():
+    index = pd.MultiIndex.from_tuples(
+        [("all_features", "linear_svc"), ("relieff_selected", "random_forest")],
+        names=["features", "classifier"],
+    )
+    table = pd.DataFrame({"forward": [90.0, 92.0], "mean": [90.0, 92.0]}, index=index)
+    ax = figures.plot_ablation(table, majority=0.86)
+    assert ax.get_xlim()[0] == 0
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == ["paper", "majority answer"]
+    assert figures.smallest_font_pt(ax.figure) >= figures.MIN_FONT_PT
+    plt.close(ax.figure)
+
+
+def test_the_majority_share_from_the_confusion_counts():
+    summary = pd.DataFrame({"tn": [10, 80], "fp": [0, 0], "fn": [0, 0], "tp": [90, 20]})
+    assert figures.majority_share(summary) == pytest.approx(0.85)
+
+
+def test_legends_list_only_the_shapes_drawn():
+    handles = figures.shape_handles(["sphere", "box", "sphere"])
+    assert [h.get_label() for h in handles] == ["box", "sphere"]
+
+
+def test_figures_keep_their_text_at_9_pt_or_more():
+    stat = {"mean": 1.0, "std": 0.5}
+    metrics = {
+        name: dict.fromkeys(("distance_m", "stops", "pushes", "confirmed"), stat)
+        for name in ("affordance", "oracle", "random")
+    }
+    balance = figures.class_balance(
+        np.array([[1, 0], [1, 1], [0, 1]], dtype=bool), ["left_20", "right_20"], [20, -20]
+    )
+    masks = [np.eye(3, dtype=bool), np.ones((3, 3), dtype=bool)]
+    made = [
+        figures.plot_controller_comparison(metrics),
+        figures.plot_class_balance(balance).figure,
+        figures.plot_relevant_grids(masks, ["left_20", "right_20"], [20, -20]),
+    ]
+    for fig in made:
+        assert figures.smallest_font_pt(fig) >= figures.MIN_FONT_PT
+        plt.close(fig)
+    comparison = made[0].axes[0]
+    assert [t.get_text() for t in comparison.get_yticklabels()] == [
+        "affordance",
+        "oracle",
+        "random",
+    ]
+    assert all(ax.get_xlabel() for ax in made[0].axes)  # every axis says what it counts
