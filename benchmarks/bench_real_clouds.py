@@ -2,9 +2,13 @@
 predict` end to end, levelling a raised tilted scan (noise-free and with 1 cm of noise),
 the image's coverage of sparser scans before and after filling their gaps, and the
 decisions of seven small trained models (``traversa.scans.synthetic.small_trained_models``)
-on sparser and on levelled scans against the full level scan. Prints; asserts nothing.
+on sparser and on levelled scans against the full level scan; and with ``--fill-study``
+(only that), notebook 06's real-scan study (``synthetic.real_scan_study``, the deployed
+models ``data/models_experienced``) for several raises, tilts, beam steps and noise, with
+the one-pixel fill and with ``pointcloud.fill_gaps``'s default. Prints; asserts nothing.
 
     .venv/bin/python benchmarks/bench_real_clouds.py [--scenes 40]
+    .venv/bin/python benchmarks/bench_real_clouds.py --fill-study [--placements 10]
 """
 
 from __future__ import annotations
@@ -15,13 +19,14 @@ import subprocess
 import sys
 import tempfile
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 
 from traversa.config import load_params
-from traversa.experiments import episodes, reality
-from traversa.learning.models import save_models
+from traversa.experiments import episodes, reality, sim_to_real
+from traversa.learning.models import load_models, save_models
 from traversa.perception import scanner
 from traversa.scans import levelling, pointcloud, synthetic
 from traversa.scans.cloud_formats import read_point_cloud, write_uos
@@ -132,10 +137,65 @@ def levelled_decisions(world, models, seeds) -> None:
     )
 
 
+#: (scanner, range noise on) of the fill study: the model's own grid and a SICK's 0.5
+#: degree steps at the model's pose, then raised and tilted ones.
+FILL_STUDY = (
+    (synthetic.RealScanner(0.0), True),
+    (synthetic.RealScanner(0.0, step_deg=(0.5, 0.5)), True),
+    (synthetic.RealScanner(0.1, 4.0, -3.0, (0.5, 0.5)), True),
+    (synthetic.RealScanner(0.1, 4.0, -3.0, (0.5, 0.5)), False),
+    (synthetic.RealScanner(0.1, 4.0, -3.0, (0.25, 0.25)), True),
+    (synthetic.RealScanner(0.2, 5.0, 0.0, (0.5, 0.5)), True),
+)
+
+
+def fill_study(n_placements: int) -> None:
+    """real_scan_study per scanner of FILL_STUDY, read with the one-pixel fill and with
+    the default radius: the level scan's hits read as misses and the decisions agreeing
+    with the level scan, over every ``100 // n_placements``-th placement (.npy only: every
+    format gives the same image)."""
+    models = load_models(PARAMS_YAML.parent / "data" / "models_experienced" / "affordances.json")
+    placements = sim_to_real.fig6_placements(P) + sim_to_real.office_placements(P)
+    indices = list(range(0, len(placements), max(1, len(placements) // n_placements)))
+    formats, cloud_image = synthetic.FORMATS, pointcloud.cloud_image
+    synthetic.FORMATS = {".npy": formats[".npy"]}
+    print(f"real_scan_study, {len(indices)} placements, deployed models; per scanner and fill:")
+    print("  raise  pitch  roll  step   noise  radius | empty px before/after fill,"
+          " level hits read as miss, agree with level scan")  # fmt: skip
+    try:
+        for real, noisy in FILL_STUDY:
+            reality_profile = P.reality
+            if not noisy:
+                reality_profile = dataclasses.replace(P.reality, range_noise_std_m=0.0)
+            params = dataclasses.replace(P, reality=reality_profile)
+            for radius in (1, pointcloud.FILL_RADIUS_PX):
+                # read_input calls pointcloud.cloud_image: this radius, for this run only.
+                pointcloud.cloud_image = partial(cloud_image, radius_px=radius)
+                m = synthetic.real_scan_metrics(
+                    synthetic.real_scan_study(params, models, placements, indices, real)
+                )
+                step = "model" if real.step_deg is None else f"{real.step_deg[0]:g}"
+                print(
+                    f"  {real.raise_m:5.2f} {real.pitch_deg:6.1f} {real.roll_deg:5.1f}"
+                    f" {step:>5} {reality_profile.range_noise_std_m:6.2f} {radius:6d} |"
+                    f" {m['empty_px_before_fill_mean']:8.0f} {m['empty_px_after_fill_mean']:8.0f}"
+                    f" {m['level_hits_read_as_miss_mean']:7.0f}"
+                    f" {m['agreement_with_level_scan']:7.1%}",
+                    flush=True,
+                )
+    finally:
+        synthetic.FORMATS, pointcloud.cloud_image = formats, cloud_image
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", type=int, default=40)
+    ap.add_argument("--fill-study", action="store_true")
+    ap.add_argument("--placements", type=int, default=10)
     args = ap.parse_args()
+    if args.fill_study:
+        fill_study(args.placements)
+        return
     seeds = episodes.episode_seeds(99, args.scenes)
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)

@@ -14,9 +14,11 @@ from traversa.cli import main
 from traversa.config import Params, ScannerParams
 from traversa.experiments import episodes
 from traversa.perception import scanner
+from traversa.scans import levelling, pointcloud
 from traversa.scans.cloud_formats import read_point_cloud, write_pcd, write_ply
 from traversa.scans.inputs import InputError, range_image_of
-from traversa.scans.pointcloud import project_points
+from traversa.scans.pointcloud import fill_gaps, project_points
+from traversa.scans.synthetic import RaisedTiltedScanner, RealScanner, true_pose
 from traversa.world.scene import ObjectSpec
 
 
@@ -141,6 +143,141 @@ def _timed(f, *args) -> float:
 def test_project_points_rejects_a_non_cloud():
     with pytest.raises(ValueError, match=r"\(N, 3\)"):
         project_points(np.zeros((4, 2)), committed_params().scanner)
+
+
+# -- gaps -----------------------------------------------------------------------------
+
+FP = committed_params().features
+SMALL = dataclasses.replace(committed_params().scanner, rows=12, cols=16)
+
+
+def empty(shape=(12, 16)) -> np.ndarray:
+    return np.full(shape, np.nan)
+
+
+@pytest.mark.parametrize("radius", [1, 2, 3, 4])
+def test_a_hole_in_a_surface_is_filled_between_its_neighbours(radius):
+    # A sloping surface, ranges rising 1 cm per column and 2 cm per row.
+    i, j = np.mgrid[0:12, 0:16]
+    surface = 1.0 + 0.02 * i + 0.01 * j
+    ranges = surface.copy()
+    ranges[5:7, 4 : 4 + radius] = np.nan  # 2 rows, radius columns
+    filled = fill_gaps(ranges, SMALL, FP, radius_px=radius)
+    hole = np.isnan(ranges)
+    assert np.isfinite(filled).all()
+    np.testing.assert_array_equal(filled[~hole], ranges[~hole])  # points are kept
+    lo = np.nanmin(np.where(hole, np.nan, ranges)[4:8, 3 : 5 + radius])
+    hi = np.nanmax(np.where(hole, np.nan, ranges)[4:8, 3 : 5 + radius])
+    assert (filled[hole] > lo).all() and (filled[hole] < hi).all()
+    np.testing.assert_allclose(filled[hole], surface[hole], atol=1e-12)  # a plane: exact
+
+
+def test_the_radius_is_respected():
+    row = empty()
+    row[6] = 2.0  # one row of points, so only the row's line can fill
+    for radius in (1, 2, 3, 5):
+        gap = row.copy()
+        gap[6, 3 : 3 + radius] = np.nan  # a gap radius pixels long: filled
+        assert np.isfinite(fill_gaps(gap, SMALL, FP, radius_px=radius)[6]).all()
+        gap[6, 3 : 4 + radius] = np.nan  # one longer: not filled at all
+        filled = fill_gaps(gap, SMALL, FP, radius_px=radius)
+        np.testing.assert_array_equal(np.isnan(filled), np.isnan(gap))
+        wider = fill_gaps(gap, SMALL, FP, radius_px=radius + 1)
+        assert np.isfinite(wider[6]).all()
+
+
+@pytest.mark.parametrize("edge", ["right", "bottom"])
+def test_nothing_is_extrapolated_from_one_side(edge):
+    """A surface that ends (sky beyond it, or the image's bottom rows unseen, as the
+    floor under the robot from a raised scanner) is not grown, however many passes."""
+    ranges = empty()
+    if edge == "right":
+        ranges[:, :6] = 1.5 + 0.01 * np.arange(12)[:, None]
+    else:
+        ranges[:8, :] = 1.5 - 0.01 * np.arange(8)[:, None]
+    filled = fill_gaps(ranges, SMALL, FP, radius_px=4, passes=3)
+    np.testing.assert_array_equal(np.isnan(filled), np.isnan(ranges))
+
+
+def test_a_silhouettes_background_gap_is_never_filled_with_the_foreground():
+    background, foreground = 3.0, 1.0
+    ranges = np.full((12, 16), background)
+    ranges[:, :6] = foreground  # an object's edge at column 5
+    ranges[4:7, 6:8] = np.nan  # the background beside it unsampled, 3 x 2 pixels
+    for radius in (1, 2, 3, 4):
+        filled = fill_gaps(ranges, SMALL, FP, radius_px=radius)
+        gap = filled[4:7, 6:8]
+        assert not (np.abs(gap - foreground) < 0.5).any()
+        # Along the silhouette (its columns, gaps 3 long) and the diagonals away from
+        # it, the background fills what is in reach; all of it from radius 3 on.
+        np.testing.assert_allclose(gap[np.isfinite(gap)], background)
+        assert np.isfinite(gap).all() == (radius >= 3)
+    # A column wholly unsampled beside the edge: only lines across the edge, not filled.
+    ranges[:, 6] = np.nan
+    filled = fill_gaps(ranges, SMALL, FP, radius_px=4, passes=2)
+    assert np.isnan(filled[:, 6]).all()
+
+
+def test_between_two_surfaces_the_nearer_is_kept():
+    ranges = np.full((12, 16), 2.0)
+    ranges[5, :] = np.nan  # an unsampled row through the wall and an object before it
+    ranges[:, 8:] = 1.0
+    filled = fill_gaps(ranges, SMALL, FP, radius_px=2)
+    np.testing.assert_allclose(filled[5, :8], 2.0)
+    np.testing.assert_allclose(filled[5, 8:], 1.0)
+
+
+def test_fill_gaps_rejects_a_radius_below_one():
+    with pytest.raises(ValueError, match="radius_px"):
+        fill_gaps(empty(), SMALL, FP, radius_px=0)
+
+
+def raised_scan(world, params: Params, real: RealScanner):
+    """(the model's level scan, the raised tilted scanner's cloud in the model's frame)."""
+    sp = params.scanner
+    level = scanner.scan(world, sp)
+    rsp = real.scanner_params(sp)
+    seen = RaisedTiltedScanner(world, real.raise_m, real.mount())
+    points = scanner.scan_points(scanner.scan(seen, rsp), rsp)
+    pose = true_pose(params.robot.scanner_height_m + real.raise_m, real.mount())
+    moved = levelling.to_model_frame(points, pose, params.robot)
+    return level, pointcloud.drop_robot_body(moved, params.robot)
+
+
+@pytest.mark.parametrize(
+    "real",
+    [RealScanner(0.1, 4.0, -3.0, (0.5, 0.5))],
+    ids=["10cm-4deg-roll"],
+)
+def test_a_raised_scanners_cloud_of_a_box_leaves_no_level_hit_empty(world, params, real):
+    """Floor and a box: the level scan's hit pixels the raised, tilted scanner's cloud
+    leaves empty once filled: dozens with the one-pixel fill, (almost) none now. Not
+    counted: what the raised scanner cannot have seen, its span ending inside the
+    image's outer pixels and the floor within 25 cm of the 4 m range (one side only)."""
+    sp = params.scanner
+    world.reset([ObjectSpec("box", size=0.3, x=1.2, y=0.1, yaw_deg=20)])
+    level, points = raised_scan(world, params, real)
+    inside = ~scanner.miss_mask(level, sp) & (level < sp.max_range_m - 0.25)
+    b = pointcloud.FILL_RADIUS_PX
+    inside[:b], inside[-b:], inside[:, :b], inside[:, -b:] = False, False, False, False
+    ranges = pointcloud.nearest_ranges(points, sp)
+    one_pixel = np.isnan(fill_gaps(ranges, sp, params.features, radius_px=1)) & inside
+    image, coverage = pointcloud.cloud_image(points, sp, params.features)
+    still = scanner.miss_mask(image, sp) & inside
+    assert one_pixel.sum() > 40
+    assert still.sum() <= 0.0002 * inside.sum(), (still.sum(), one_pixel.sum())
+    assert coverage.empty_pixels == np.isnan(fill_gaps(ranges, sp, params.features)).sum()
+    # Filled where the level scan hits: near its ranges (the box's and the floor's).
+    filled = np.isnan(ranges) & ~still & inside
+    assert np.median(np.abs(image[filled] - level[filled])) < 0.02
+
+
+def test_cloud_image_is_fast(params):
+    sp = params.scanner
+    rng = np.random.default_rng(0)
+    points = rng.uniform([0.1, -3.0, -0.42], [4.0, 3.0, 1.0], (80_000, 3))
+    best = min(_timed(pointcloud.cloud_image, points, sp, params.features) for _ in range(3))
+    assert best < 0.5, f"{best * 1e3:.1f} ms"  # ~50 ms on one core; loose for slow CI
 
 
 # -- files ----------------------------------------------------------------------------

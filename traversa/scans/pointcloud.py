@@ -37,9 +37,15 @@ from traversa.perception import scanner
 NO_ECHO_RANGE_M = 0.005
 #: Added to the robot's box on every side but the floor's: mounts, cables, bumpers.
 BODY_MARGIN_M = 0.02
-#: How far ``fill_gaps`` looks for a pixel's neighbours: 1 pixel (0.46 deg of pitch, 0.5
-#: deg of fan at the default image), one beam step of a 0.5 x 0.5 degree scanner.
-FILL_RADIUS_PX = 1
+#: The longest gap ``fill_gaps`` bridges, in pixels along a line (so its two points are
+#: at most this many steps from the pixel): 3 pixels, 1.4 deg of pitch and 1.5 deg of fan
+#: at the default image. Chosen on notebook 06's real-scan study (a scanner 10 cm higher,
+#: tilted, 0.5 deg steps, levelled): the decisions' agreement with the level scan rises
+#: from radius 1 to 2 to 3 and no further at 4 or 6, nor with a second pass
+#: (``benchmarks/bench_real_clouds.py --fill-study`` measures 1 against this default).
+FILL_RADIUS_PX = 3
+#: How many times ``fill_gaps`` fills, the filled ranges points for the next time.
+FILL_PASSES = 1
 
 
 # -- projection -----------------------------------------------------------------------
@@ -131,42 +137,102 @@ class Coverage:
         }
 
 
-#: The four lines through a pixel's 3 x 3 neighbourhood: offsets of one end, the other
-#: end is opposite.
-_OPPOSITE_PAIRS = ((-1, 0), (0, -1), (-1, -1), (-1, 1))
+#: The four lines through a pixel, (row, column) steps: a column, a row, two diagonals.
+_LINES = ((1, 0), (0, 1), (1, 1), (1, -1))
 
 
-def fill_gaps(ranges: np.ndarray, scanner_params: ScannerParams, fp: FeatureParams):
-    """The ranges of ``nearest_ranges`` with gaps filled: a pixel without a point gets
-    the mean range of two opposite neighbours (above and below, left and right, or a
-    diagonal, FILL_RADIUS_PX away) that both have a point, no miss, and lie on one
-    surface (their ranges differ by no more than the features' depth jump); where
-    several such pairs lie on different surfaces the nearest surface's pairs are used.
+def fill_gaps(
+    ranges: np.ndarray,
+    scanner_params: ScannerParams,
+    fp: FeatureParams,
+    radius_px: int = FILL_RADIUS_PX,
+    passes: int = FILL_PASSES,
+):
+    """The ranges of ``nearest_ranges`` with gaps filled by interpolation between two
+    points of one surface on opposite sides of the gap.
 
-    Why pairs: a pixel between two points of one surface is a beam the scan stepped
+    The rule, per pixel without a point and per line through it (its column, its row,
+    two diagonals): the nearest pixel holding a point (an echo, no miss) on each side
+    along the line, the run of pixels without a point between the two (the pixel's
+    gap) at most ``radius_px`` long, so each point at most ``radius_px`` steps away (a
+    gap is only ever bridged across pixels without a point, and filled whole or not at
+    all); the two lie on one surface when their ranges differ by no more
+    than the features' depth jump (``features.depth_jump`` of the nearer range, at least
+    ``depth_jump_min_m``: the rule the features' normals use), and the line then gives
+    the linear interpolation of the two at the pixel. Where several lines give a range,
+    those within a depth jump of the nearest are averaged, each weighted by 1 / its span
+    (the two points' distance in steps: the more local, the more weight). With
+    ``passes`` > 1 the filled ranges are points for the next pass. ``radius_px`` = 1 is
+    the mean of two opposite neighbours, the one-pixel fill. Vectorised: 4 lines x 2
+    sides x ``radius_px`` shifted copies of the image (tens of ms at 360 x 360).
+
+    Why not splat each point over its beam's footprint instead: a point drawn into its
+    neighbour pixels is a fill from one side, and grows every object's silhouette by the
+    splat's radius into the background and the sky; a filled pixel here always has
+    points of its surface on both sides.
+
+    Why two sides: a pixel between two points of one surface is a beam the scan stepped
     over, but a pixel with points on one side only may be a true miss (sky over an
     object's top, the floor beyond range), which a dense cloud leaves empty too; filling
-    it would grow every silhouette. Why not across a jump: a mean of two surfaces is a
-    point on neither. Why the nearer: at a silhouette the beam could have hit either,
-    and the nearer keeps an obstacle's extent. Filled ranges are not used to fill others.
+    it would grow every silhouette, so nothing is extrapolated past a surface's edge,
+    the image's border included. Why not across a jump: a mix of two surfaces is a
+    point on neither, and a background pixel beside an object's silhouette has the
+    object on one side and the background on the other, so it is only filled from the
+    background (along the silhouette), never with the object's range. Why the nearer:
+    where lines cross two surfaces the beam could have hit either, and the nearer keeps
+    an obstacle's extent. The cost of the radius: a true miss no wider than
+    ``radius_px`` pixels between two points of one surface (sky through a slit) is
+    filled too.
     """
+    if radius_px < 1 or passes < 1:
+        raise ValueError(f"radius_px and passes must be >= 1, got {radius_px}, {passes}")
+    filled = ranges.copy()
+    for _ in range(passes):
+        values = _fill_pass(filled, scanner_params, fp, radius_px)
+        fill = np.isnan(filled) & np.isfinite(values)
+        if not fill.any():
+            break
+        filled[fill] = values[fill]
+    return filled
+
+
+def _fill_pass(ranges, scanner_params: ScannerParams, fp: FeatureParams, radius: int):
+    """Per pixel, the range ``fill_gaps``'s rule gives it (NaN where no line does)."""
     rows, cols = ranges.shape
     echo = np.isfinite(ranges) & ~scanner.miss_mask(np.nan_to_num(ranges), scanner_params)
-    padded = np.pad(np.where(echo, ranges, np.nan), FILL_RADIUS_PX, constant_values=np.nan)
-    means = np.full((len(_OPPOSITE_PAIRS), rows, cols), np.nan)
-    for k, (di, dj) in enumerate(_OPPOSITE_PAIRS):
-        a = padded[1 + di : 1 + di + rows, 1 + dj : 1 + dj + cols]
-        b = padded[1 - di : 1 - di + rows, 1 - dj : 1 - dj + cols]
+    padded = np.pad(np.where(echo, ranges, np.nan), radius, constant_values=np.nan)
+    interpolated = np.full((len(_LINES), rows, cols), np.nan)
+    weights = np.zeros((len(_LINES), rows, cols))
+    for k, (di, dj) in enumerate(_LINES):
+        (a, da), (b, db) = (_nearest_along(padded, radius, di * s, dj * s) for s in (1, -1))
+        span = da + db
         one_surface = np.abs(a - b) <= _jump_limit(np.fmin(a, b), fp)  # NaN: False
-        np.divide(a + b, 2.0, out=means[k], where=one_surface)
-    nearest = np.fmin.reduce(means, axis=0)
-    on_nearest = means <= nearest + _jump_limit(nearest, fp)
-    count = on_nearest.sum(axis=0)
-    total = np.where(on_nearest, means, 0.0).sum(axis=0)
-    fill = np.isnan(ranges) & (count > 0)
-    filled = ranges.copy()
-    filled[fill] = total[fill] / count[fill]
-    return filled
+        one_surface &= span <= radius + 1  # the gap between them <= radius pixels long
+        np.divide(a * db + b * da, span, out=interpolated[k], where=one_surface)
+        np.divide(1.0, span, out=weights[k], where=one_surface)
+    nearest = np.fmin.reduce(interpolated, axis=0)
+    on_nearest = interpolated <= nearest + _jump_limit(nearest, fp)  # NaN: False
+    weights = np.where(on_nearest, weights, 0.0)
+    total = np.where(on_nearest, interpolated * weights, 0.0).sum(axis=0)
+    weight = weights.sum(axis=0)
+    out = np.full((rows, cols), np.nan)
+    np.divide(total, weight, out=out, where=weight > 0)
+    return out
+
+
+def _nearest_along(padded: np.ndarray, radius: int, di: int, dj: int):
+    """Per pixel of the unpadded image: the first non-NaN value of ``padded`` at steps
+    (di, dj), 2 (di, dj), ... up to ``radius`` steps, and its step count (0 where none)."""
+    rows, cols = padded.shape[0] - 2 * radius, padded.shape[1] - 2 * radius
+    value = np.full((rows, cols), np.nan)
+    steps = np.zeros((rows, cols))
+    for n in range(1, radius + 1):
+        i, j = radius + n * di, radius + n * dj
+        ahead = padded[i : i + rows, j : j + cols]
+        take = np.isnan(value) & ~np.isnan(ahead)
+        value[take] = ahead[take]
+        steps[take] = n
+    return value, steps
 
 
 def _jump_limit(nearer: np.ndarray, fp: FeatureParams) -> np.ndarray:
@@ -175,10 +241,17 @@ def _jump_limit(nearer: np.ndarray, fp: FeatureParams) -> np.ndarray:
     return np.maximum(nearer * fp.depth_jump, fp.depth_jump_min_m)
 
 
-def cloud_image(points, scanner_params: ScannerParams, fp: FeatureParams):
-    """(float32 range image, Coverage) of scanner-frame points: projected, gaps filled."""
+def cloud_image(
+    points,
+    scanner_params: ScannerParams,
+    fp: FeatureParams,
+    radius_px: int = FILL_RADIUS_PX,
+    passes: int = FILL_PASSES,
+):
+    """(float32 range image, Coverage) of scanner-frame points: projected, gaps filled
+    (``fill_gaps`` with ``radius_px`` and ``passes``)."""
     ranges = nearest_ranges(points, scanner_params)
-    filled = fill_gaps(ranges, scanner_params, fp)
+    filled = fill_gaps(ranges, scanner_params, fp, radius_px, passes)
     coverage = Coverage(
         sampled_share=float(np.isfinite(ranges).mean()),
         filled_share=float(np.isfinite(filled).mean()),
