@@ -18,8 +18,8 @@ $(STAMP): requirements.lock pyproject.toml
 setup: $(STAMP)
 
 test: $(STAMP)
-	$(BIN)/ruff check traversa tests benchmarks
-	$(BIN)/ruff format --check traversa tests benchmarks
+	$(BIN)/ruff check traversa tests benchmarks notebooks
+	$(BIN)/ruff format --check traversa tests benchmarks notebooks
 	$(BIN)/pytest
 
 reproduce: $(STAMP)
@@ -30,11 +30,11 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_features.py
 
 lint: $(STAMP)
-	$(BIN)/ruff check traversa tests benchmarks
+	$(BIN)/ruff check traversa tests benchmarks notebooks
 
 format: $(STAMP)
-	$(BIN)/ruff format traversa tests benchmarks
-	$(BIN)/ruff check --fix traversa tests benchmarks
+	$(BIN)/ruff format traversa tests benchmarks notebooks
+	$(BIN)/ruff check --fix traversa tests benchmarks notebooks
 
 # Re-pin the lock file from a fresh resolution of pyproject.toml (needs the registry).
 lock:
