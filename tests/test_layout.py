@@ -190,7 +190,11 @@ def stage_entry_files(stage: dict) -> set[Path]:
         notebook = ROOT / re.search(r"(notebooks/\S+\.ipynb)", cmd).group(1)
         return imported_files(notebook_tree(notebook))
     words = cmd.split()
-    assert words[0] == "traversa", f"a stage command neither papermill nor traversa: {cmd}"
+    if words[:2] == ["python", "-m"]:
+        return {module_file(words[2])}
+    assert words[0] == "traversa", (
+        f"a stage command neither papermill, python -m nor traversa: {cmd}"
+    )
     section = words[words.index("--section") + 1] if "--section" in words else None
     return cli_entry_files(words[1], section)
 

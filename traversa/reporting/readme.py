@@ -166,7 +166,9 @@ def rewrite(readme: Path, reports: Path) -> bool:
 
 
 if __name__ == "__main__":
-    root = Path(__file__).resolve().parent.parent
+    from traversa.reporting.figures import project_root
+
+    root = project_root()
     changed = rewrite(root / "README.md", root / "reports")
     print("README.md rewritten" if changed else "README.md already matches the metrics")
     sys.exit(0)
