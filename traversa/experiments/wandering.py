@@ -136,6 +136,8 @@ def run_room(
     try:
         world.reset(room.objects, room.walls)
         controller = make_controller(name, params, models, run_seed)
+        if isinstance(controller, Controller):
+            _warm_up(controller, params)
         log = wander(
             world,
             controller,
@@ -149,6 +151,15 @@ def run_room(
     finally:
         if own:
             world.close()
+
+
+def _warm_up(controller: Controller, params: Params) -> None:
+    """Load the compiled plane fit before the first timed decision: a fresh process pays
+    about 0.3 s for it on its first features, once, as a robot would at start-up. The
+    features of an image of hits are computed and thrown away; nothing else is touched."""
+    hits = np.ones((params.scanner.rows, params.scanner.cols), dtype=np.float32)
+    for perception in controller.perceptions.values():
+        perception.features(hits)
 
 
 def run_rooms(
