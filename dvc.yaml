@@ -686,3 +686,44 @@ stages:
     metrics:
       - reports/metrics/curiosity.json:
           cache: false
+
+  # README's result tables, written from the metrics (tests/test_readme.py checks them);
+  # persist: the rest of README is prose, kept as it is.
+  readme:
+    cmd: python -m traversa.reporting.readme
+    deps:
+      - reports/metrics/class_balance.json
+      - reports/metrics/curiosity.json
+      - reports/metrics/economy.json
+      - reports/metrics/experience.json
+      - reports/metrics/generalization.json
+      - reports/metrics/learning.json
+      - reports/metrics/relevant_grids.json
+      - reports/metrics/sim_to_real.json
+      - reports/metrics/wandering.json
+      - traversa/blas.py
+      - traversa/config.py
+      - traversa/errors.py
+      - traversa/experiments/perception_study.py
+      - traversa/experiments/reality.py
+      - traversa/experiments/sim_to_real.py
+      - traversa/learning/models.py
+      - traversa/learning/relieff.py
+      - traversa/learning/training.py
+      - traversa/perception/features.py
+      - traversa/perception/plane_fit.py
+      - traversa/perception/scanner.py
+      - traversa/reporting/figures.py
+      - traversa/reporting/readme.py
+      - traversa/reporting/verdicts.py
+      - traversa/storage/atomic.py
+      - traversa/storage/dataset.py
+      - traversa/storage/recordings.py
+      - traversa/world/raycast.py
+      - traversa/world/robot.py
+      - traversa/world/scene.py
+      - traversa/world/sim.py
+    outs:
+      - README.md:
+          cache: false
+          persist: true
