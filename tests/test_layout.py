@@ -211,8 +211,9 @@ def test_stage_depends_on_exactly_the_code_it_runs(name):
     declared = declared_code(stage)
     missing = sorted(str(p.relative_to(ROOT)) for p in needed - declared)
     extra = sorted(str(p.relative_to(ROOT)) for p in declared - needed)
-    assert not missing, f"stage {name} runs code it does not depend on: {missing}"
-    assert not extra, f"stage {name} depends on code it never imports: {extra}"
+    fix = "; `python -m tests.stage_deps` rewrites the deps"
+    assert not missing, f"stage {name} runs code it does not depend on: {missing}{fix}"
+    assert not extra, f"stage {name} depends on code it never imports: {extra}{fix}"
 
 
 def test_the_closure_follows_function_level_imports():
