@@ -236,7 +236,7 @@ def test_04_wandering(workspace):
     assert metrics["room"]["n_objects"] == 6 and metrics["wandering"]["n_rooms"] == 2
     # The variants that take each deviation away (the controllers' module may run more).
     assert {"affordance_memoryless", "affordance_scenes_only", "affordance_as_paper"} <= set(
-        metrics["options"]
+        metrics["variants"]
     )
     economy = json.loads((reports / "metrics" / "economy.json").read_text())
     # Timings of a tiny scan with one repeat on a shared machine are noise (a saving can come

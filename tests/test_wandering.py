@@ -212,7 +212,7 @@ def test_metrics_have_mean_and_std_per_controller(small):
     runs = wandering.run_rooms(small, models)
     metrics = wandering.wandering_metrics(small, runs)
     assert list(metrics["controllers"]) == list(wandering.CONTROLLERS)
-    assert list(metrics["options"]) == ["affordance_sign", "affordance_memoryless"]
+    assert list(metrics["variants"]) == ["affordance_sign", "affordance_memoryless"]
     assert set(metrics["stuck"]) == {"affordance", "affordance_sign", "affordance_memoryless"}
     for entry in metrics["controllers"].values():
         for key in ("distance_m", "actions", "stops", "pushes", "random_turns", "confirmed"):

@@ -453,18 +453,18 @@ def final_objects(run: Run):
 
 def wandering_metrics(params: Params, runs: Sequence[Run]) -> dict:
     """The content of ``wandering.json``: the room parameters, the four controllers'
-    metrics (mean and sample std over rooms), the other learned runs apart as options,
-    and how often each learned controller got stuck."""
+    metrics (mean and sample std over rooms), the other learned runs apart as variants
+    (``wandering.variants_run``), and how often each learned controller got stuck."""
     table = run_table(runs)
     metrics = controller_metrics(table)
     controllers = {n: metrics[n] for n in CONTROLLERS if n in metrics}
-    options = {n: m for n, m in metrics.items() if n not in CONTROLLERS}
+    variants = {n: m for n, m in metrics.items() if n not in CONTROLLERS}
     names = [n for n in LEARNED if n in metrics]
     return {
         "room": dataclasses.asdict(params.room),
         "wandering": {k: getattr(params.wandering, k) for k in ("n_rooms", "n_actions", "seed")},
         "controllers": controllers,
-        "options": options,
+        "variants": variants,
         "stuck": {n: stuck_summary(runs, n) for n in names},
         "definitions": {
             "distance_m": "path length of the robot's centre",
@@ -588,9 +588,9 @@ def decision_time_view(summary: dict) -> pd.DataFrame:
 
 
 def controller_view(metrics: dict, quantities=METRICS) -> pd.DataFrame:
-    """One row per controller (``wandering_metrics``' controllers and options), the mean
+    """One row per controller (``wandering_metrics``' controllers and variants), the mean
     over rooms of each quantity; its std in the ``_std`` columns when asked."""
-    merged = {**metrics["controllers"], **metrics["options"]}
+    merged = {**metrics["controllers"], **metrics["variants"]}
     return pd.DataFrame(
         [{"controller": n, **{q: m[q]["mean"] for q in quantities}} for n, m in merged.items()]
     ).round(2)
