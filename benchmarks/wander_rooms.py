@@ -1,0 +1,62 @@
+"""The learned robot over more rooms than the pipeline's, to compare controllers or
+margins with a smaller standard error (5 rooms: about 3 stops). Prints per room and the
+mean +- standard error; asserts nothing.
+
+    .venv/bin/python benchmarks/wander_rooms.py [--rooms 20] [--controller affordance]
+        [--margin 0.5] [--models data/models_experienced/affordances.json]
+
+The first rooms are the pipeline's (rooms are spawned from ``wandering.seed`` by index).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+KEYS = ("stops", "failures", "random_turns", "confirmed", "pushes", "distance_m", "wall_stops")
+
+
+def _run(task) -> dict:
+    from traversa import blas
+    from traversa.config import load_params
+    from traversa.experiments import wandering
+    from traversa.learning import models
+
+    index, n_rooms, name, margin, models_path = task
+    params = load_params("params.yaml")
+    w = params.wandering
+    w = dataclasses.replace(
+        w, n_rooms=n_rooms, decision_margin=w.decision_margin if margin is None else margin
+    )
+    params = dataclasses.replace(params, wandering=w)
+    model_set = models.load_models(models_path) if name in wandering.LEARNED else None
+    room, run_seed = wandering.rooms(params)[index]
+    with blas.one_thread():
+        log, _ = wandering.run_room(params, model_set, room, run_seed, name)
+    return log.summary
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rooms", type=int, default=20)
+    parser.add_argument("--controller", default="affordance")
+    parser.add_argument("--margin", type=float, default=None, help="default: params.yaml's")
+    parser.add_argument("--models", default="data/models_experienced/affordances.json")
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args()
+    tasks = [(i, args.rooms, args.controller, args.margin, args.models) for i in range(args.rooms)]
+    with ProcessPoolExecutor(args.workers) as pool:
+        summaries = list(pool.map(_run, tasks))
+    for i, s in enumerate(summaries):
+        print(i, {k: round(float(s[k]), 3) for k in KEYS})
+    stops = np.array([s["stops"] for s in summaries], dtype=float)
+    means = {k: round(float(np.nanmean([s[k] for s in summaries])), 3) for k in KEYS}
+    se = stops.std(ddof=1) / np.sqrt(len(stops)) if len(stops) > 1 else float("nan")
+    print(f"{args.controller} over {args.rooms} rooms: {means}; stops SE {se:.2f}")
+
+
+if __name__ == "__main__":
+    main()
