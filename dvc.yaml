@@ -88,7 +88,7 @@ stages:
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
-      - traversa/control/controller.py
+      - traversa/control/priorities.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
@@ -259,7 +259,7 @@ stages:
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
-      - traversa/control/controller.py
+      - traversa/control/priorities.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
@@ -300,7 +300,7 @@ stages:
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
-      - traversa/control/controller.py
+      - traversa/control/priorities.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
@@ -346,6 +346,7 @@ stages:
       - traversa/config.py
       - traversa/control/baselines.py
       - traversa/control/controller.py
+      - traversa/control/priorities.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
@@ -556,7 +557,7 @@ stages:
       - data/perception_study
       - traversa/blas.py
       - traversa/config.py
-      - traversa/control/controller.py
+      - traversa/control/priorities.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py

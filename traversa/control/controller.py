@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from traversa.config import FeatureParams, ScannerParams
+from traversa.control.priorities import default_priorities
 from traversa.perception import scanner
 from traversa.perception.features import (
     GridSubset,
@@ -154,9 +155,12 @@ class DecisionSweep:
     per stop would. A grid's features read only its window, so a grid computed for one
     request has the values it would have for any other (``compute_features``)."""
 
-    def __init__(self, scanner_params: ScannerParams, feature_params: FeatureParams):
+    def __init__(self, scanner_params: ScannerParams, feature_params: FeatureParams, plans=None):
         self.scanner_params = scanner_params
         self.feature_params = feature_params
+        self._plans = {} if plans is None else plans
+        """Per set of grids computed at once, its ``GridSubset`` and feature indices: a
+        controller keeps them across its decisions, whose requests repeat the same sets."""
         rows, cols = scanner_params.rows, scanner_params.cols
         self.image = np.full((rows, cols), scanner_params.max_range_m, np.float32)
         self._flat = self.image.reshape(-1)
@@ -187,9 +191,12 @@ class DecisionSweep:
         start = time.perf_counter()
         new = grids[~self._computed[grids]]
         if new.size:
-            values = compute_features(self.image, self.scanner_params, self.feature_params, new)
-            at = feature_indices_of_grids(new, self.scanner_params, self.feature_params)
-            self.features[at] = values
+            key = new.tobytes()
+            if key not in self._plans:
+                sp, fp = self.scanner_params, self.feature_params
+                self._plans[key] = (GridSubset(new, sp, fp), feature_indices_of_grids(new, sp, fp))
+            subset, at = self._plans[key]
+            self.features[at] = subset.compute(self.image)
             self._computed[new] = True
         self.features_s += time.perf_counter() - start
         return int(new.size)
@@ -200,14 +207,6 @@ def held_still(world):
     world that offers it, else nothing: stand-ins of a world need only cast rays."""
     still = getattr(world, "still", None)
     return still() if still is not None else contextlib.nullcontext()
-
-
-def default_priorities(actions: Sequence[Action]) -> list[str]:
-    """Forward first, then ever sharper turns, left before right at each sharpness
-    (forward, left_20, right_20, left_40, right_40, left_60, right_60): the motivation
-    module of Sec. V-B wants to go forward as much as possible."""
-    order = sorted(actions, key=lambda a: (abs(a.heading_deg), a.heading_deg < 0))
-    return [a.name for a in order]
 
 
 @dataclass
@@ -310,12 +309,14 @@ class Controller:
             name: RelevantPerception.for_model(models[name], scanner_params, feature_params)
             for name in self.priorities
         }
+        self._plans: dict = {}
+        """The decisions' ``DecisionSweep`` plans, kept across decisions."""
 
     def decide(self, world) -> Decision:
         requested, values, afforded, rays, grids = [], [], [], [], []
         executed = None
         start, cpu_start = time.perf_counter(), time.process_time()
-        sweep = DecisionSweep(self.scanner_params, self.feature_params)
+        sweep = DecisionSweep(self.scanner_params, self.feature_params, self._plans)
         with held_still(world):
             for name in self.priorities:
                 if name in self.vetoed:

@@ -30,7 +30,7 @@ import numpy as np
 import pandas as pd
 
 from traversa.config import ExperienceParams, Params, RoomParams
-from traversa.control.controller import default_priorities
+from traversa.control.priorities import default_priorities
 from traversa.experiments.episodes import EpisodeResult
 from traversa.learning.models import ModelSet, load_models, params_fingerprint
 from traversa.learning.training import (
