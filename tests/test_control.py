@@ -9,6 +9,7 @@ import pytest
 from traversa.config import Params
 from traversa.control.controller import (
     Controller,
+    InPlaceTurns,
     RelevantPerception,
     default_priorities,
     perceive_full,
@@ -68,9 +69,15 @@ def small(params):
     )
 
 
-def controller(models, p: Params, rng=0, priorities=None):
+def controller(models, p: Params, rng=0, priorities=None, in_place=None):
     return Controller(
-        models, make_actions(p.actions), p.scanner, p.features, priorities=priorities, rng=rng
+        models,
+        make_actions(p.actions),
+        p.scanner,
+        p.features,
+        priorities=priorities,
+        rng=rng,
+        in_place=in_place,
     )
 
 
@@ -130,6 +137,45 @@ def test_none_afforded_makes_a_reproducible_random_turn(small, world):
     assert set(draws[0]) <= set(ORDER[1:]) and len(set(draws[0])) > 1
     other = controller(models, small, rng=124)
     assert [other.decide(world).executed for _ in range(12)] != draws[0]
+    assert all(d.turn is None for d in decisions)
+
+
+def test_none_afforded_turns_in_place_by_a_drawn_angle(small, world):
+    """With ``in_place``, a random turn is a turn on the spot: angles within the range, to
+    both sides, the same for the same seed; an afforded action is still a named one."""
+    world.reset([])
+    in_place = InPlaceTurns(90.0, 180.0, small.actions.duration_s)
+    angles = []
+    for _ in range(2):
+        c = controller(stubs({}), small, rng=5, in_place=in_place)
+        decisions = [c.decide(world) for _ in range(40)]
+        assert all(d.random_turn and d.executed == "turn_in_place" for d in decisions)
+        angles.append(np.degrees([d.turn.spin_rad for d in decisions]))
+    np.testing.assert_array_equal(angles[0], angles[1])
+    assert np.all((np.abs(angles[0]) >= 90.0) & (np.abs(angles[0]) <= 180.0))
+    assert (angles[0] > 0).any() and (angles[0] < 0).any()
+    assert np.ptp(np.abs(angles[0])) > 45.0
+    afforded = controller(stubs(dict.fromkeys(ORDER, 1.0)), small, in_place=in_place)
+    d = afforded.decide(world)
+    assert d.executed == "forward" and d.turn is None and not d.random_turn
+
+
+def test_wander_runs_the_turn_in_place(small):
+    """``wander`` runs a decision's turn in place: the robot turns on the spot."""
+    w = World(small.world, small.robot)
+    try:
+        w.reset([])
+        actions = make_actions(small.actions)
+        in_place = InPlaceTurns(90.0, 90.0, small.actions.duration_s)
+        c = Controller(stubs({}), actions, small.scanner, small.features, rng=1, in_place=in_place)
+        log = wander(w, c, actions, 2, small.actions.success_fraction)
+    finally:
+        w.close()
+    steps = log.steps
+    assert list(steps["executed"]) == ["turn_in_place"] * 2 and steps["success"].all()
+    assert (np.hypot(steps["x1"], steps["y1"]) < 0.05).all()
+    turned = np.angle(np.exp(1j * (steps["yaw1"] - steps["yaw0"])), deg=True)
+    np.testing.assert_allclose(np.abs(turned), 90.0, atol=15.0)
 
 
 def corner_and_border_features(p: Params) -> np.ndarray:

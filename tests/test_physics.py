@@ -2,11 +2,13 @@
 spheres roll away, a lying cylinder rolls when pushed across its axis and stops the robot
 when pushed along it. Nothing but the simulated motion decides."""
 
+import math
+
 import numpy as np
 import pytest
 
-from traversa.world.robot import make_actions
-from traversa.world.scene import ObjectSpec
+from traversa.world.robot import make_actions, turn_in_place
+from traversa.world.scene import ObjectSpec, WallSpec
 from traversa.world.sim import World
 
 
@@ -97,3 +99,31 @@ def test_rebuilt_world_replays_bit_for_bit(params, actions):
             results.append((out.trajectory, w.object_states()))
     assert np.array_equal(results[0][0], results[1][0])
     assert np.array_equal(results[0][1], results[1][1])
+
+
+@pytest.mark.parametrize("angle_deg", [-170.0, -90.0, 100.0, 180.0])
+def test_a_turn_in_place_turns_on_the_spot(world, params, angle_deg):
+    """In free space the robot turns by the angle (not by it modulo 360) and hardly moves."""
+    world.reset([])
+    outcome = world.run_action(
+        turn_in_place(math.radians(angle_deg), params.actions.duration_s),
+        params.actions.success_fraction,
+    )
+    x, y, yaw = world.robot_pose()
+    turned = math.degrees(yaw) if abs(angle_deg) < 180 else abs(math.degrees(yaw))
+    assert outcome.success
+    assert abs(turned - angle_deg) < 20.0 or (angle_deg == 180.0 and turned > 150.0)
+    assert math.hypot(x, y) < 0.03
+
+
+def test_a_turn_in_place_wedged_between_walls_fails(world, params):
+    """Walls 2 cm beside both flanks: the corners cannot swing, so the turn fails, touching
+    a wall; in the open the same turn succeeds."""
+    half_w = params.robot.width_m / 2 + 0.02
+    walls = [WallSpec(0.0, side * (half_w + 0.1), 1.0, 0.1, 0.6) for side in (1, -1)]
+    spin = turn_in_place(math.radians(120.0), params.actions.duration_s)
+    world.reset([], walls)
+    wedged = world.run_action(spin, params.actions.success_fraction)
+    assert not wedged.success and wedged.touched_wall
+    world.reset([])
+    assert world.run_action(spin, params.actions.success_fraction).success

@@ -167,19 +167,25 @@ def test_each_learned_controller_runs_its_own_models_and_veto(small):
     yes = stubs(dict.fromkeys(ORDER, 1.0), [5])
     no = stubs(dict.fromkeys(ORDER, -1.0), [5])
     mapping = {"experienced": yes, "scenes_only": no}
-    for name, (model_set, veto, margin) in wandering.LEARNED.items():
+    for name, (model_set, veto, margin, in_place) in wandering.LEARNED.items():
         assert wandering.models_for(name, mapping) is mapping[model_set]
         assert wandering.models_for(name, yes) is yes
         controller = wandering.make_controller(name, small, mapping, 0)
         assert controller.veto_stopped is veto
         assert controller.decision_margin == (small.wandering.decision_margin if margin else 0.0)
-    assert wandering.LEARNED["affordance"] == ("experienced", True, True)
-    assert wandering.LEARNED["affordance_as_paper"] == ("scenes_only", False, False)
+        assert (controller.in_place is not None) is in_place
+    assert wandering.LEARNED["affordance"] == ("experienced", True, True, True)
+    assert wandering.LEARNED["affordance_as_paper"] == ("scenes_only", False, False, False)
     runs = wandering.run_rooms(small, mapping, ["affordance", "affordance_as_paper"])
     turns = {r.controller: set(r.log.steps["random_turn"]) for r in runs}
     assert turns == {"affordance": {False}, "affordance_as_paper": {True}}
     default = [r.controller for r in wandering.run_rooms(small, yes) if r.room_index == 0]
-    assert default == [*wandering.CONTROLLERS, "affordance_sign", "affordance_memoryless"]
+    assert default == [
+        *wandering.CONTROLLERS,
+        "affordance_sign",
+        "affordance_memoryless",
+        "affordance_action_turns",
+    ]
     with pytest.raises(ValueError, match="unknown 'greedy'"):
         wandering.make_controller("greedy", small, yes, 0)
 
@@ -212,8 +218,12 @@ def test_metrics_have_mean_and_std_per_controller(small):
     runs = wandering.run_rooms(small, models)
     metrics = wandering.wandering_metrics(small, runs)
     assert list(metrics["controllers"]) == list(wandering.CONTROLLERS)
-    assert list(metrics["variants"]) == ["affordance_sign", "affordance_memoryless"]
-    assert set(metrics["stuck"]) == {"affordance", "affordance_sign", "affordance_memoryless"}
+    assert list(metrics["variants"]) == [
+        "affordance_sign",
+        "affordance_memoryless",
+        "affordance_action_turns",
+    ]
+    assert set(metrics["stuck"]) == {"affordance", *metrics["variants"]}
     for entry in metrics["controllers"].values():
         for key in ("distance_m", "actions", "stops", "pushes", "random_turns", "confirmed"):
             assert set(entry[key]) == {"mean", "std"}

@@ -489,6 +489,14 @@ class WanderingParams:
     """The learned controller takes an action only if its model's decision value exceeds
     this (the paper: 0, the sign): a false "afforded" costs a stop, a false "not
     afforded" only the ask of the next action (docs/wandering.md)."""
+    turn_in_place_deg: Annotated[
+        tuple[Float, Float],
+        _each(lambda a: 0 < a <= 180, "must be in (0, 180]"),
+        _rule(lambda v: len(v) == 2 and v[0] <= v[1], "must be [low, high] with low <= high"),
+    ]
+    """A random turn (no action afforded) turns on the spot by an angle drawn uniformly from
+    this range, to either side (the paper: "a random turn"): from a state pressed against a
+    box none of the seven forward-driving actions leaves (docs/wandering.md)."""
     variants_run: Bool
     """Also run the other learned controllers of ``wandering.LEARNED`` (each takes a
     deviation away: no veto, the episodes' models alone, or both); reported apart."""

@@ -15,7 +15,12 @@ from collections.abc import Sequence
 import numpy as np
 
 from traversa.config import RobotParams, ScannerParams
-from traversa.control.controller import Decision, default_priorities, or_random_turn
+from traversa.control.controller import (
+    Decision,
+    InPlaceTurns,
+    default_priorities,
+    or_random_turn,
+)
 from traversa.perception import scanner
 from traversa.world.robot import Action
 
@@ -57,6 +62,7 @@ class OracleController:
         record_every: int = 0,
         priorities: Sequence[str] | None = None,
         rng: np.random.Generator | int | None = None,
+        in_place: InPlaceTurns | None = None,
     ):
         self.actions = {a.name: a for a in actions}
         self.priorities = list(priorities) if priorities else default_priorities(actions)
@@ -64,6 +70,8 @@ class OracleController:
         self.record_every = record_every
         self.turns = _turns(actions)
         self.rng = np.random.default_rng(rng)
+        self.in_place = in_place
+        """The random turn's kind, as the learned controller's (``Controller``)."""
         self._pending = None
 
     def decide(self, world) -> Decision:
@@ -85,8 +93,9 @@ class OracleController:
         finally:
             world.remove_state(state)
         elapsed = time.perf_counter() - start
-        executed, random_turn = or_random_turn(executed, self.turns, self.rng)
+        executed, random_turn, turn = or_random_turn(executed, self.turns, self.rng, self.in_place)
         return Decision(
+            turn=turn,
             requested=requested,
             values=values,
             afforded=afforded,
@@ -156,6 +165,7 @@ class ObstacleAvoidanceController:
         floor_m: float,
         priorities: Sequence[str] | None = None,
         rng: np.random.Generator | int | None = None,
+        in_place: InPlaceTurns | None = None,
     ):
         self.actions = {a.name: a for a in actions}
         self.priorities = list(priorities) if priorities else default_priorities(actions)
@@ -163,6 +173,7 @@ class ObstacleAvoidanceController:
         self.margin_m, self.floor_m = margin_m, floor_m
         self.turns = _turns(actions)
         self.rng = np.random.default_rng(rng)
+        self.in_place = in_place
         self.full_rays = scanner_params.rows * scanner_params.cols * scanner_params.supersample**2
 
     def obstacle_points(self, world) -> np.ndarray:
@@ -189,8 +200,9 @@ class ObstacleAvoidanceController:
                 executed = name
                 break
         elapsed = time.perf_counter() - start
-        executed, random_turn = or_random_turn(executed, self.turns, self.rng)
+        executed, random_turn, turn = or_random_turn(executed, self.turns, self.rng, self.in_place)
         return Decision(
+            turn=turn,
             requested=requested,
             values=values,
             afforded=afforded,

@@ -26,13 +26,14 @@ from traversa.perception.features import (
     grids_of_features,
     pixels_for_grids,
 )
-from traversa.world.robot import Action
+from traversa.world.robot import Action, turn_in_place
 
 __all__ = [
     "PUSH_SHIFT_M",
     "Controller",
     "Decision",
     "DecisionSweep",
+    "InPlaceTurns",
     "RelevantPerception",
     "WanderLog",
     "default_priorities",
@@ -80,7 +81,9 @@ class RelevantPerception:
             # each wanted feature's place among them is a binary search.
             self._positions = np.searchsorted(computed, self.feature_indices)
             assert np.array_equal(computed[self._positions], self.feature_indices)
-            self._subset = GridSubset(self.grids, scanner_params, feature_params)
+            self.plan = (GridSubset(self.grids, scanner_params, feature_params), computed)
+            """The grids' ``GridSubset`` and their feature indices, planned once; a
+            ``DecisionSweep`` that computes exactly these grids reuses it."""
         else:
             self.pixels = np.zeros(0, dtype=np.intp)
             self._positions = np.zeros(0, dtype=np.intp)
@@ -112,7 +115,7 @@ class RelevantPerception:
         """The model's features, in its order, from an image holding at least our pixels."""
         if not self.n_grids:
             return np.zeros(0, dtype=np.float32)
-        return self._subset.compute(image)[self._positions]
+        return self.plan[0].compute(image)[self._positions]
 
     def perceive(self, world, rng=None) -> np.ndarray:
         """The values of ``feature_indices``, in that order; no ray for a featureless model.
@@ -238,14 +241,41 @@ class Decision:
     """The part of ``time_s`` spent casting."""
     features_s: float = 0.0
     """The part of ``time_s`` spent computing features."""
+    turn: Action | None = None
+    """The random turn when it is a turn in place (``executed`` is then its name, not one
+    of the seven actions'); ``wander`` runs it instead of a named action."""
 
 
-def or_random_turn(executed: str | None, turns: Sequence[str], rng) -> tuple[str, bool]:
-    """The action to execute and whether it is a random turn: Fig. 3's fallback when no
-    requested action was afforded (``executed`` None), shared by every controller."""
+@dataclass(frozen=True)
+class InPlaceTurns:
+    """Random turns on the spot: an angle drawn uniformly from ``[low_deg, high_deg]``, to
+    either side, turned in ``duration_s``. The seven actions all drive forward, so from a
+    state pressed against a box none of them leaves; a differential drive turns in place
+    (docs/wandering.md "Why a random turn is a turn in place")."""
+
+    low_deg: float
+    high_deg: float
+    duration_s: float
+
+    def draw(self, rng: np.random.Generator) -> Action:
+        u = float(rng.uniform(-1.0, 1.0))
+        angle = math.radians(self.low_deg + abs(u) * (self.high_deg - self.low_deg))
+        return turn_in_place(math.copysign(angle, u), self.duration_s)
+
+
+def or_random_turn(
+    executed: str | None, turns: Sequence[str], rng, in_place: InPlaceTurns | None = None
+) -> tuple[str, bool, Action | None]:
+    """Fig. 3's fallback when no requested action was afforded (``executed`` None), shared
+    by every controller: (name to execute, whether it is a random turn, the turn in place
+    to run instead of a named action or None). Without ``in_place``, a random turn is one
+    of the turning actions ``turns``."""
     if executed is not None:
-        return executed, False
-    return turns[int(rng.integers(len(turns)))], True
+        return executed, False, None
+    if in_place is not None:
+        turn = in_place.draw(rng)
+        return turn.name, True, turn
+    return turns[int(rng.integers(len(turns)))], True, None
 
 
 class Controller:
@@ -255,8 +285,9 @@ class Controller:
     ``models`` is a ``ModelSet`` or anything with ``names`` and ``[name]`` giving objects
     with ``feature_indices`` and ``decision(features_subset)``. ``priorities`` are action
     names (default: ``default_priorities``); they may leave actions out. If none is
-    afforded, the robot makes a random turn: a turning action (heading != 0) of
-    ``actions`` drawn uniformly from ``rng``, as the paper's robot in Fig. 5 (d).
+    afforded, the robot makes a random turn, as the paper's robot in Fig. 5 (d): a turn in
+    place from ``in_place`` if given, else a turning action (heading != 0) of ``actions``,
+    drawn from ``rng``.
     """
 
     def __init__(
@@ -270,8 +301,10 @@ class Controller:
         scan_rng: np.random.Generator | None = None,
         veto_stopped: bool = False,
         decision_margin: float = 0.0,
+        in_place: InPlaceTurns | None = None,
     ):
         self.models = models
+        self.in_place = in_place
         self.decision_margin = float(decision_margin)
         """An action is afforded when its model's decision value exceeds this; the paper's
         robot (0) acts on the sign."""
@@ -309,8 +342,11 @@ class Controller:
             name: RelevantPerception.for_model(models[name], scanner_params, feature_params)
             for name in self.priorities
         }
-        self._plans: dict = {}
-        """The decisions' ``DecisionSweep`` plans, kept across decisions."""
+        self._plans: dict = {
+            p.grids.tobytes(): p.plan for p in self.perceptions.values() if p.n_grids
+        }
+        """The decisions' ``DecisionSweep`` plans, kept across decisions; a first request
+        computes its model's grids, so each perception's own plan serves."""
 
     def decide(self, world) -> Decision:
         requested, values, afforded, rays, grids = [], [], [], [], []
@@ -334,8 +370,9 @@ class Controller:
         elapsed = time.perf_counter() - start
         cpu = time.process_time() - cpu_start
         turns = [t for t in self.turns if t not in self.vetoed] or self.turns
-        executed, random_turn = or_random_turn(executed, turns, self.rng)
+        executed, random_turn, turn = or_random_turn(executed, turns, self.rng, self.in_place)
         return Decision(
+            turn=turn,
             cpu_s=cpu,
             requested=requested,
             values=values,
@@ -446,7 +483,8 @@ def wander(
         decision = controller.decide(world)
         if observer is not None:
             observer.before_action(world, step, decision)
-        outcome = controller.step(world, by_name[decision.executed], success_fraction, record_every)
+        action = decision.turn or by_name[decision.executed]
+        outcome = controller.step(world, action, success_fraction, record_every)
         if observer is not None:
             observer.after_action(world, step, decision, outcome)
         after = world.robot_pose()

@@ -24,7 +24,13 @@ from traversa.control.baselines import (
     OracleController,
     RandomController,
 )
-from traversa.control.controller import Controller, WanderLog, economy_table, wander
+from traversa.control.controller import (
+    Controller,
+    InPlaceTurns,
+    WanderLog,
+    economy_table,
+    wander,
+)
 from traversa.perception import scanner
 from traversa.perception.features import compute_features
 from traversa.storage import recordings
@@ -36,19 +42,22 @@ CONTROLLERS = ("affordance", "oracle", "obstacle_avoidance", "random")
 #: The learned controllers: Fig. 3's loop with a model set, with or without the veto
 #: (``Controller.veto_stopped``: no action stopped since the robot last completed one is
 #: asked again until one succeeds), acting on decision values above
-#: ``wandering.decision_margin`` or on their sign. ``experienced``: models learned from
-#: the episodes and the robot's walks through training rooms
+#: ``wandering.decision_margin`` or on their sign, its random turns on the spot
+#: (``wandering.turn_in_place_deg``) or turning actions of the seven. ``experienced``:
+#: models learned from the episodes and the robot's walks through training rooms
 #: (``traversa.experiments.experience``); ``scenes_only``: notebook 02's, from the
 #: episodes alone. ``affordance`` is the robot as deployed; ``affordance_sign``,
-#: ``affordance_memoryless`` and ``affordance_scenes_only`` take one deviation away each
-#: (docs/deviations.md), ``affordance_as_paper`` all three: the paper's training and
-#: controller.
+#: ``affordance_memoryless``, ``affordance_scenes_only`` and ``affordance_action_turns``
+#: take one deviation away each (docs/deviations.md), ``affordance_as_paper`` all four:
+#: the paper's training and controller, as read here.
+#: name -> (model set, veto, margin, turns in place)
 LEARNED = {
-    "affordance": ("experienced", True, True),
-    "affordance_sign": ("experienced", True, False),
-    "affordance_memoryless": ("experienced", False, True),
-    "affordance_scenes_only": ("scenes_only", True, True),
-    "affordance_as_paper": ("scenes_only", False, False),
+    "affordance": ("experienced", True, True, True),
+    "affordance_sign": ("experienced", True, False, True),
+    "affordance_memoryless": ("experienced", False, True, True),
+    "affordance_scenes_only": ("scenes_only", True, True, True),
+    "affordance_action_turns": ("experienced", True, True, False),
+    "affordance_as_paper": ("scenes_only", False, False, False),
 }
 #: Per-run quantities reported as mean and std over rooms.
 METRICS = (
@@ -91,21 +100,32 @@ def make_controller(name: str, params: Params, models, seed):
     actions = make_actions(params.actions)
     rng = np.random.default_rng(seed)
     w = params.wandering
+    in_place = InPlaceTurns(*w.turn_in_place_deg, params.actions.duration_s)
     if name in LEARNED:
+        _, veto, margin, turns_in_place = LEARNED[name]
         return Controller(
             models_for(name, models),
             actions,
             params.scanner,
             params.features,
             rng=rng,
-            veto_stopped=LEARNED[name][1],
-            decision_margin=w.decision_margin if LEARNED[name][2] else 0.0,
+            veto_stopped=veto,
+            decision_margin=w.decision_margin if margin else 0.0,
+            in_place=in_place if turns_in_place else None,
         )
     if name == "oracle":
-        return OracleController(actions, params.actions.success_fraction, w.record_every, rng=rng)
+        return OracleController(
+            actions, params.actions.success_fraction, w.record_every, rng=rng, in_place=in_place
+        )
     if name == "obstacle_avoidance":
         return ObstacleAvoidanceController(
-            actions, params.scanner, params.robot, w.obstacle_margin_m, w.obstacle_floor_m, rng=rng
+            actions,
+            params.scanner,
+            params.robot,
+            w.obstacle_margin_m,
+            w.obstacle_floor_m,
+            rng=rng,
+            in_place=in_place,
         )
     if name == "random":
         return RandomController(actions, rng=rng)
@@ -166,13 +186,13 @@ def run_rooms(
     params: Params, models, controllers: Sequence[str] | None = None, progress=None
 ) -> list[Run]:
     """Every controller in every room; by default the four and, if ``variants_run``,
-    the other learned controllers whose model set ``models`` holds (all three for a
-    mapping, ``affordance_memoryless`` for a plain model set).
+    the other learned controllers whose model set ``models`` holds (all of them for a
+    mapping, those of the experienced models for a plain model set).
     ``progress(room_index, name)`` is called before each run."""
     if controllers is None:
         variants = [
             name
-            for name, (model_set, _, _) in LEARNED.items()
+            for name, (model_set, *_) in LEARNED.items()
             if name != "affordance"
             and (model_set in models if isinstance(models, Mapping) else model_set == "experienced")
         ]
@@ -472,7 +492,9 @@ def wandering_metrics(params: Params, runs: Sequence[Run]) -> dict:
             "wall_stops": "actions stopped touching only a wall",
             "failures": "all stopped actions",
             "pushes": "objects set in motion (moved > 5 cm in an action, not in the one before)",
-            "random_turns": "decisions with no afforded action",
+            "random_turns": "decisions with no afforded action: a turn on the spot by an angle "
+            "drawn from wandering.turn_in_place_deg, to either side (for "
+            "affordance_action_turns and affordance_as_paper: a turning action of the seven)",
             "confirmed": "share of afforded decisions (not random turns) the physics let through",
             "repeat_stops": "stops right after a stop",
             "std": "sample standard deviation over rooms (ddof=1)",
@@ -482,10 +504,13 @@ def wandering_metrics(params: Params, runs: Sequence[Run]) -> dict:
             "the robot's walks through training rooms (docs/deviations.md)",
             "affordance_sign": "the same, acting on the decision's sign, as the paper",
             "affordance_memoryless": "the same models and margin, without the veto",
+            "affordance_action_turns": "the same, its random turns a turning action of the "
+            "seven instead of a turn on the spot",
             "affordance_scenes_only": "with the veto and the margin; models learned from the "
             "episodes alone (notebook 02)",
-            "affordance_as_paper": "Fig. 3's controller without the veto, on the sign, models "
-            "learned from the episodes alone: the paper's training and controller",
+            "affordance_as_paper": "Fig. 3's controller without the veto, on the sign, random "
+            "turns among the seven actions, models learned from the episodes alone: the "
+            "paper's training and controller",
         },
     }
 

@@ -831,6 +831,7 @@ CONTROLLER_COLOURS = {
     "affordance_sign": OKABE_ITO["vermillion"],
     "affordance_memoryless": OKABE_ITO["sky"],
     "affordance_scenes_only": OKABE_ITO["purple"],
+    "affordance_action_turns": OKABE_ITO["black"],
     "affordance_as_paper": OKABE_ITO["yellow"],
     "oracle": OKABE_ITO["green"],
     "obstacle_avoidance": OKABE_ITO["orange"],

@@ -27,6 +27,9 @@ class Action:
     yaw_rate_radps: float
     expected_m: float
     """Length of the chord travelled in free space."""
+    spin_rad: float = 0.0
+    """Non-zero for a turn in place by this angle (+ is left): no displacement, and the
+    action succeeds by the yaw it turns, not by its progress (``turn_in_place``)."""
 
     @property
     def expected_direction(self) -> np.ndarray:
@@ -62,3 +65,18 @@ def make_actions(params: ActionParams) -> list[Action]:
             )
         )
     return actions
+
+
+def turn_in_place(angle_rad: float, duration_s: float) -> Action:
+    """A rotation on the spot by ``angle_rad`` in ``duration_s``: the random turn of a robot
+    that perceives no afforded action. The seven actions all drive forward, so a robot
+    pressed against a box has no action that leaves; a differential drive turns in place."""
+    return Action(
+        name="turn_in_place",
+        heading_deg=0.0,
+        duration_s=duration_s,
+        speed_mps=0.0,
+        yaw_rate_radps=angle_rad / duration_s,
+        expected_m=0.0,
+        spin_rad=angle_rad,
+    )

@@ -565,6 +565,8 @@ class World:
         cos, sin, hypot = math.cos, math.sin, math.hypot
         time_s = self.time_s
         goal = success_fraction * action.expected_m
+        spin = action.spin_rad
+        spin_goal, turned, yaw_before = success_fraction * abs(spin), 0.0, yaw0
         start_objects = self.object_states()
         n_steps = int(round(action.duration_s / dt))
         m, inertia = self._robot_mass, self._robot_yaw_inertia
@@ -613,7 +615,15 @@ class World:
             # Progress in the start frame, along the expected chord.
             progress = (c0 * dx + s0 * dy) * dir_x + (-s0 * dx + c0 * dy) * dir_y
             remaining = (n_steps - step) * dt
-            settled = progress >= goal or progress + 1.1 * max_speed * remaining < goal
+            if spin:
+                # A turn in place: progress is the yaw turned towards the spin's sign.
+                yaw_now = _yaw_of(quat)
+                turned += _wrap(yaw_now - yaw_before)
+                yaw_before = yaw_now
+                toward = turned if spin > 0 else -turned
+                settled = toward >= spin_goal or toward + _MAX_YAW_RATE * remaining < spin_goal
+            else:
+                settled = progress >= goal or progress + 1.1 * max_speed * remaining < goal
             if record_every and (step % record_every == 0 or step == 1 or settled):
                 samples.append((t, pos[0], pos[1], _yaw_of(quat)))
                 object_samples.append(self.object_states())
@@ -621,8 +631,12 @@ class World:
                 break
         self.time_s = time_s
         shift = np.linalg.norm(self.object_states()[:, :2] - start_objects[:, :2], axis=1)
+        if spin:
+            success = (turned if spin > 0 else -turned) >= spin_goal
+        else:
+            success = progress >= goal
         return ActionOutcome(
-            success=bool(progress >= goal),
+            success=bool(success),
             progress_m=float(progress),
             end_pose=self.robot_pose(),
             touched=tuple(sorted(touched)),
