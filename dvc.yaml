@@ -603,6 +603,8 @@ stages:
           cache: false
       - reports/figures/fig6_sim_to_real.png:
           cache: false
+      - reports/figures/fig6_placements.png:
+          cache: false
       - reports/figures/sim_to_real_office.png:
           cache: false
       - reports/figures/sim_to_real_accuracy.png:

@@ -97,3 +97,39 @@ def test_figures_keep_their_text_at_9_pt_or_more():
         "random",
     ]
     assert all(ax.get_xlabel() for ax in made[0].axes)  # every axis says what it counts
+
+
+def _placements(distances, bearings, kind="box"):
+    from traversa.experiments.sim_to_real import Placement
+
+    return [Placement("fig6", kind, d, b, ()) for d in distances for b in bearings]
+
+
+def test_fig6_shows_the_nearest_distances_at_the_ends_and_centre_of_the_bearings():
+    placements = _placements([1.3, 0.5, 0.9, 0.7, 1.1], [-60, -40, -20, 0, 20, 40, 60])
+    placements += _placements([0.2], [0], kind="sphere")  # another kind: not counted
+    distances, bearings = figures.fig6_selection(placements, ["box"])
+    assert distances == [0.5, 0.7, 0.9]
+    assert bearings == [-60, 0, 60]
+
+
+def test_fig6_table_counts_the_wrong_runs_of_every_draw():
+    rows = pd.DataFrame(
+        {
+            "kind": ["box"] * 4,
+            "world": ["reality"] * 4,
+            "distance_m": [0.5, 0.5, 0.5, 0.7],
+            "bearing_deg": [0.0, 0.0, 0.0, 0.0],
+            "repeat": [0, 1, 1, 0],
+            "predicted": [True, True, False, False],
+            "truth": [True, False, True, False],
+        }
+    )
+    counts = figures.fig6_wrong_counts(rows).set_index("distance_m")
+    assert counts.loc[0.5, "runs"] == 3 and counts.loc[0.5, "wrong"] == 2
+    assert counts.loc[0.7, "wrong"] == 0
+    fig = figures.plot_fig6_table(rows, ["reality"], ["box"])
+    shown = [t.get_text() for t in fig.axes[0].texts]
+    assert shown == ["0", "2"]  # far at the top: 0.7 m, then 0.5 m
+    assert figures.smallest_font_pt(fig) >= figures.MIN_FONT_PT
+    plt.close(fig)

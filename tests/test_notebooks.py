@@ -207,7 +207,8 @@ def test_06_sim_to_real(workspace):
     assert set(metrics["range_noise_flipped_share"]) >= {"forward", "left_60"}
     table = (reports / "tables" / "sim_to_real.csv").read_text().splitlines()
     assert table[0].startswith("world,group,kind,action,n,accuracy")
-    for figure in ("fig6_sim_to_real.png", "sim_to_real_office.png", "sim_to_real_accuracy.png"):
+    figures = ("fig6_sim_to_real.png", "fig6_placements.png", "sim_to_real_office.png")
+    for figure in (*figures, "sim_to_real_accuracy.png"):
         assert (reports / "figures" / figure).stat().st_size > 5_000
     assert set(metrics["office_afforded_share_in_physics"]) >= {"training/trash_bin"}
     recording = reports / "recordings" / "06_sim_to_real.rrd"

@@ -695,7 +695,8 @@ def plot_table1_heatmap(mean: pd.DataFrame, std: pd.DataFrame, paper: pd.DataFra
 
 def plot_single_object_scenes(episodes: pd.DataFrame, labels, robot: RobotParams, per_shape=40):
     """Table I's scenes, top-down: the first ``per_shape`` objects of each shape over the
-    robot at the origin; outlined green where the forward action was afforded, red if not."""
+    robot at the origin; its centre a blue dot where the forward action was afforded,
+    vermillion if not."""
     from traversa.world.scene import scene_from_dict
 
     shapes = list(SHAPE_SHORT)
@@ -730,8 +731,8 @@ AGREE_COLOUR, DISAGREE_COLOUR = OKABE_ITO["blue"], OKABE_ITO["vermillion"]
 
 def _fig6_panel(ax, placement, rows, robot: RobotParams, ray_m: float, limits) -> None:
     """One placement, the robot facing up (plot x = -y, plot y = x): robot, object, and a
-    ray per action the models afford (solid) or eliminate (dotted, from the front); green
-    where the physics agrees, red where not."""
+    ray per action the models afford (solid) or eliminate (dotted, from the front); blue
+    where the physics agrees, vermillion where not."""
     for o in placement.objects:
         draw_object(ax, dataclasses.replace(o, x=-o.y, y=o.x, yaw_deg=o.yaw_deg + 90.0))
     draw_robot(ax, robot, pose=(0.0, 0.0, math.pi / 2))
@@ -745,7 +746,7 @@ def _fig6_panel(ax, placement, rows, robot: RobotParams, ray_m: float, limits) -
             [start * math.sin(h), end * math.sin(h)],
             style,
             color=colour,
-            lw=1.4,
+            lw=1.8,
         )
     ax.set_xlim(*limits[0])
     ax.set_ylim(*limits[1])
@@ -754,16 +755,44 @@ def _fig6_panel(ax, placement, rows, robot: RobotParams, ray_m: float, limits) -
     ax.set_yticks([])
 
 
-def plot_fig6(rows: pd.DataFrame, placements, robot: RobotParams, worlds, kinds, ray_m=0.6):
+def fig6_selection(placements, kinds, n_distances: int = 3, n_bearings: int = 3):
+    """The distances and bearings Fig. 6 shows: the ``n_distances`` nearest (where the
+    models' answers change) and ``n_bearings`` bearings spread over the grid (its ends and
+    centre), so that few panels are large enough to read; the full grid is
+    ``plot_fig6_table``'s."""
+    mine = [p for p in placements if p.kind in kinds]
+    distances = sorted({p.distance_m for p in mine})[:n_distances]
+    bearings = sorted({p.bearing_deg for p in mine})
+    picks = np.unique(np.round(np.linspace(0, len(bearings) - 1, n_bearings)).astype(int))
+    return distances, [bearings[i] for i in picks]
+
+
+def plot_fig6(
+    rows: pd.DataFrame,
+    placements,
+    robot: RobotParams,
+    worlds,
+    kinds,
+    ray_m=0.6,
+    distances=None,
+    bearings=None,
+    panel_in: float = 0.95,
+):
     """A block of panels per (kind, world): rows are distances (far at the top), columns
     bearings (left, +, on the left), the robot facing up in each panel. Rows of ``rows``
     for one repeat only (the first draw of a reality placement); ``placements`` is the
-    list the rows' ``placement`` indices point into."""
+    list the rows' ``placement`` indices point into; ``distances`` and ``bearings`` (default:
+    all) the placements shown, each panel ``panel_in`` inches wide."""
     rows = rows[rows["repeat"] == 0]
     grid = {}
     for i, p in enumerate(placements):
-        if p.kind in kinds:
-            grid.setdefault(p.kind, []).append((i, p))
+        if p.kind not in kinds:
+            continue
+        if distances is not None and p.distance_m not in distances:
+            continue
+        if bearings is not None and p.bearing_deg not in bearings:
+            continue
+        grid.setdefault(p.kind, []).append((i, p))
     mine = [p for items in grid.values() for _, p in items]
     distances = sorted({p.distance_m for p in mine}, reverse=True)
     bearings = sorted({p.bearing_deg for p in mine}, reverse=True)
@@ -773,10 +802,9 @@ def plot_fig6(rows: pd.DataFrame, placements, robot: RobotParams, worlds, kinds,
     limits = ((-side, side), (-0.35, reach))
     n_r, n_c = len(distances), len(bearings)
     block_rows, block_cols = len(kinds), len(worlds)
-    panel_w = 0.95
-    panel_h = panel_w * (reach + 0.35) / (2 * side)
+    panel_h = panel_in * (reach + 0.35) / (2 * side)
     fig = plt.figure(
-        figsize=(panel_w * n_c * block_cols + 0.8, (panel_h * n_r + 0.6) * block_rows + 0.6)
+        figsize=(panel_in * n_c * block_cols + 0.8, (panel_h * n_r + 0.6) * block_rows + 0.6)
     )
     outer = fig.add_gridspec(block_rows, block_cols, wspace=0.12, hspace=0.35)
     for bi, kind in enumerate(kinds):
@@ -784,6 +812,7 @@ def plot_fig6(rows: pd.DataFrame, placements, robot: RobotParams, worlds, kinds,
             inner = outer[bi, bj].subgridspec(n_r, n_c, wspace=0.04, hspace=0.04)
             here = rows[(rows["world"] == world) & (rows["kind"] == kind)]
             right = float((here["predicted"] == here["truth"]).mean()) if len(here) else math.nan
+            n_placements = here["placement"].nunique()
             for i, p in grid.get(kind, []):
                 r, c = distances.index(p.distance_m), bearings.index(p.bearing_deg)
                 ax = fig.add_subplot(inner[r, c])
@@ -796,7 +825,8 @@ def plot_fig6(rows: pd.DataFrame, placements, robot: RobotParams, worlds, kinds,
             top.set_xticks([])
             top.set_yticks([])
             top.set_title(
-                f"{kind.replace('_', ' ')}\n{world} world: {right:.0%} of actions right",
+                f"{kind.replace('_', ' ')}, {world} world\n"
+                f"{right:.0%} of actions right over its {n_placements} placements",
                 fontsize=9,
             )
     handles = [
@@ -805,7 +835,71 @@ def plot_fig6(rows: pd.DataFrame, placements, robot: RobotParams, worlds, kinds,
         plt.Line2D([], [], color=AGREE_COLOUR, ls=":", label="eliminated, physics agrees"),
         plt.Line2D([], [], color=DISAGREE_COLOUR, ls=":", label="eliminated, physics: afforded"),
     ]
-    fig.legend(handles=handles, loc="lower center", ncol=4, frameon=False)
+    fig.legend(handles=handles, loc="lower center", ncol=2, frameon=False)
+    return fig
+
+
+def fig6_wrong_counts(rows: pd.DataFrame) -> pd.DataFrame:
+    """Per kind, world, distance and bearing: the action runs (actions x draws) and how many
+    the models got wrong, over every draw."""
+    rows = rows.assign(wrong=rows["predicted"] != rows["truth"])
+    keys = ["kind", "world", "distance_m", "bearing_deg"]
+    return (
+        rows.groupby(keys, sort=False)["wrong"]
+        .agg(runs="size", wrong="sum")
+        .reset_index()
+        .astype({"wrong": int})
+    )
+
+
+def plot_fig6_table(rows: pd.DataFrame, worlds, kinds):
+    """Every placement of ``kinds`` at once: a grid of distance (far at the top) x bearing
+    (left, +, on the left) per kind and world, each cell the number of wrong action runs,
+    shaded by their share."""
+    counts = fig6_wrong_counts(rows[rows["kind"].isin(kinds)])
+    distances = sorted(counts["distance_m"].unique(), reverse=True)
+    bearings = sorted(counts["bearing_deg"].unique(), reverse=True)
+    cell_in = 0.5
+    fig, axes = plt.subplots(
+        len(kinds),
+        len(worlds),
+        figsize=(
+            cell_in * len(bearings) * len(worlds) + 2.4,
+            cell_in * len(distances) * len(kinds) + 1.6,
+        ),
+        squeeze=False,
+        layout="constrained",
+    )
+    cmap = plt.get_cmap("Oranges")
+    for (kind, world), ax in zip(
+        [(k, w) for k in kinds for w in worlds], axes.ravel(), strict=True
+    ):
+        here = counts[(counts["kind"] == kind) & (counts["world"] == world)]
+        wrong = here.pivot(index="distance_m", columns="bearing_deg", values="wrong")
+        runs = here.pivot(index="distance_m", columns="bearing_deg", values="runs")
+        wrong, runs = wrong.reindex(distances)[bearings], runs.reindex(distances)[bearings]
+        share = (wrong / runs).to_numpy(dtype=float)
+        image = ax.imshow(share, cmap=cmap, vmin=0.0, vmax=0.5, aspect="auto")
+        for (r, c), n in np.ndenumerate(wrong.to_numpy()):
+            if not np.isnan(share[r, c]):
+                ax.text(
+                    c,
+                    r,
+                    f"{int(n)}",
+                    ha="center",
+                    va="center",
+                    fontsize=9,
+                    color="white" if share[r, c] > 0.3 else "black",
+                )
+        ax.set_xticks(range(len(bearings)), [f"{b:+.0f}°" for b in bearings])
+        ax.set_yticks(range(len(distances)), [f"{d:.2f}" for d in distances])
+        n_runs = int(runs.max().max()) if runs.size else 0
+        ax.set_title(
+            f"{kind.replace('_', ' ')}, {world} world\nwrong runs of {n_runs} per placement"
+        )
+        ax.set_xlabel("bearing")
+        ax.set_ylabel("distance (m)")
+    fig.colorbar(image, ax=axes, label="share of runs wrong", shrink=0.8)
     return fig
 
 
