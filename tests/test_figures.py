@@ -19,10 +19,12 @@ def test_the_style_is_applied_at_import():
 
 
 def test_a_wide_figure_is_saved_within_2000_px(tmp_path):
-    fig, ax = plt.subplots(figsize=(30, 3))
-    ax.plot([0, 1], [0, 1])
-    ax.set_xlabel("x (m)")
-    figures.save_figure(fig, tmp_path / "wide.png")
+    big = {k: 16 for k in ("font.size", "axes.labelsize", "xtick.labelsize", "ytick.labelsize")}
+    with plt.rc_context(big):  # large enough to read at the capped dpi (about 65)
+        fig, ax = plt.subplots(figsize=(30, 3))
+        ax.plot([0, 1], [0, 1])
+        ax.set_xlabel("x (m)")
+        figures.save_figure(fig, tmp_path / "wide.png")
     with Image.open(tmp_path / "wide.png") as image:
         assert 1500 < image.width <= figures.MAX_WIDTH_PX
     plt.close(fig)
@@ -133,3 +135,59 @@ def test_fig6_table_counts_the_wrong_runs_of_every_draw():
     assert shown == ["0", "2"]  # far at the top: 0.7 m, then 0.5 m
     assert figures.smallest_font_pt(fig) >= figures.MIN_FONT_PT
     plt.close(fig)
+
+
+def test_save_figure_refuses_text_that_reads_under_9_pt(tmp_path):
+    """Read at 100% (``READ_DPI``), 9 pt saved at 110 dpi is 9.9 pt; at 90 dpi, 8.1 pt;
+    8 pt at 110 dpi, 8.8 pt; a figure squeezed by the width cap reads smaller too."""
+    fig, ax = plt.subplots(figsize=(4, 3))
+    ax.set_xlabel("x (m)", fontsize=9)
+    figures.save_figure(fig, tmp_path / "ok.png")
+    with pytest.raises(ValueError, match=r"low\.png: .* 8\.1 pt at 90 dpi"):
+        figures.save_figure(fig, tmp_path / "low.png", dpi=90)
+    ax.set_title("a note", fontsize=8)
+    with pytest.raises(ValueError, match="small.png"):
+        figures.save_figure(fig, tmp_path / "small.png")
+    plt.close(fig)
+    wide, ax = plt.subplots(figsize=(40, 3))  # capped to 2000 px: about 49 dpi
+    ax.set_xlabel("x (m)")
+    with pytest.raises(ValueError, match="wide.png"):
+        figures.save_figure(wide, tmp_path / "wide.png")
+    plt.close(wide)
+    assert not (tmp_path / "low.png").exists() and not (tmp_path / "wide.png").exists()
+
+
+def test_every_figure_function_is_saved_through_the_check():
+    """Each figure-making function of the reporting package is called by a notebook, and
+    notebooks write figures only through ``save_figure``: so the notebook tests put every
+    figure through its text-size check."""
+    import inspect
+    import json
+    from pathlib import Path
+
+    from traversa.reporting import curiosity_verdict
+
+    notebooks = sorted((Path(__file__).parent.parent / "notebooks").glob("*.ipynb"))
+    code = "\n".join(
+        "".join(cell["source"])
+        for notebook in notebooks
+        for cell in json.loads(notebook.read_text())["cells"]
+        if cell["cell_type"] == "code"
+    )
+    makers = {
+        name: inspect.getsource(f)
+        for module in (figures, curiosity_verdict)
+        for name, f in inspect.getmembers(module, inspect.isfunction)
+        if name.startswith("plot_") and f.__module__ == module.__name__
+    }
+    assert len(makers) > 15
+
+    def drawn(name):  # by a notebook, or as a panel of a figure another maker draws
+        return f".{name}(" in code or any(
+            f"{name}(" in source.split("\n", 1)[1]
+            for other, source in makers.items()
+            if other != name
+        )
+
+    assert not [name for name in makers if not drawn(name)], "not drawn by a notebook"
+    assert ".savefig(" not in code and "save_figure(" in code

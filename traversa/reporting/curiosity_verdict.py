@@ -56,7 +56,7 @@ def plot_curves(lines: pd.DataFrame, full: dict[int, float]):
         ax.set_title(f"bootstrap of {size} random interactions")
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("test accuracy, mean over actions")
-    axes[0][-1].legend(loc="lower right", fontsize=8)
+    axes[0][-1].legend(loc="lower right")
     fig.tight_layout()
     return fig
 

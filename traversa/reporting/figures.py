@@ -61,6 +61,11 @@ for _option, _value in TABLE_STYLE.items():
 #: The smallest font any figure uses (pt at the saved size) and the widest saved figure.
 MIN_FONT_PT = 9
 MAX_WIDTH_PX = 2000
+#: The pixels per inch at which a saved PNG is read: one image pixel per screen pixel, as
+#: JupyterLab and GitHub show a PNG at 100%, on a screen of matplotlib's 100 px per inch.
+#: A font of ``s`` pt saved at ``dpi`` reads as ``s * dpi / READ_DPI`` pt: 9 pt text saved
+#: at 110 dpi reads as 9.9 pt; saved at 80 dpi (or squeezed there by the width cap), 7.2 pt.
+READ_DPI = 100
 #: Afforded and not afforded, everywhere (blue and vermillion: safe for colour blindness).
 AFFORDED_COLOUR, STOPPED_COLOUR = OKABE_ITO["blue"], OKABE_ITO["vermillion"]
 
@@ -113,20 +118,33 @@ def save_dpi(fig, dpi: int = 110) -> float:
     return min(float(dpi), (MAX_WIDTH_PX - 10) / width_in)
 
 
+def read_font_pt(fig, dpi: float) -> float:
+    """The smallest font of ``fig`` as it reads when saved at ``dpi`` (see ``READ_DPI``)."""
+    return smallest_font_pt(fig) * dpi / READ_DPI
+
+
 def save_figure(fig, path: str | Path, dpi: int = 110) -> None:
-    """Write ``fig`` as PNG, at most ``MAX_WIDTH_PX`` wide; returns nothing, so a notebook
-    cell ending with it shows the figure inline rather than the path (matplotlib picks the
-    notebook's backend itself: the module sets none, which would hide figures from the
-    executed notebooks)."""
+    """Write ``fig`` as PNG, at most ``MAX_WIDTH_PX`` wide, refusing (``ValueError``) text
+    that would read under ``MIN_FONT_PT`` at the saved size, so that every figure the
+    notebooks write is checked. Returns nothing, so a notebook cell ending with it shows the
+    figure inline rather than the path (matplotlib picks the notebook's backend itself: the
+    module sets none, which would hide figures from the executed notebooks)."""
     path = Path(path)
     dpi = save_dpi(fig, dpi)
+    read_pt = read_font_pt(fig, dpi)
+    if read_pt < MIN_FONT_PT - 1e-9:
+        raise ValueError(
+            f"{path.name}: its smallest text would read as {read_pt:.1f} pt at {dpi:.0f} dpi "
+            f"(at least {MIN_FONT_PT} pt): larger fonts, or fewer or smaller panels"
+        )
     atomic_write(
         path, lambda tmp: fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=path.suffix[1:])
     )
 
 
 def smallest_font_pt(fig) -> float:
-    """The smallest font size (pt) of any visible text of ``fig``."""
+    """The smallest font size (pt, as set) of any visible, non-empty text of ``fig``: titles,
+    labels, tick labels, legends, annotations (tick labels exist once the figure is drawn)."""
     sizes = [
         t.get_fontsize()
         for t in fig.findobj(lambda a: hasattr(a, "get_fontsize") and hasattr(a, "get_text"))
@@ -916,6 +934,25 @@ def plot_accuracy_by_action(table: pd.DataFrame, ax=None):
     ax.set_ylabel("accuracy (share of placements)")
     ax.grid(axis="y", alpha=0.3)
     return ax
+
+
+def plot_real_scans(images: dict, labels, max_range_m: float):
+    """Per placement (a row), its range images side by side (``images``: placement ->
+    name -> image, as ``synthetic.real_scan_study`` keeps them), on one grey scale from 0 to
+    ``max_range_m``; ``labels``: placement -> its name."""
+    indices = list(images)
+    n_cols = max(len(v) for v in images.values())
+    fig, axes = plt.subplots(
+        len(indices), n_cols, figsize=(3.6 * n_cols, 3.4 * len(indices)), squeeze=False
+    )
+    for ax in axes.ravel():
+        ax.set_axis_off()
+    for ax_row, i in zip(axes, indices, strict=True):
+        for ax, (name, image) in zip(ax_row, images[i].items(), strict=False):
+            shown = ax.imshow(image, cmap="gray", vmin=0, vmax=max_range_m)
+            ax.set_title(f"{labels[i]}\n{name}")
+    fig.colorbar(shown, ax=axes, fraction=0.02, label="range (m)")
+    return fig
 
 
 # -- wandering (Sec. V-B, Fig. 5) ---------------------------------------------------------
