@@ -101,7 +101,9 @@ def test_predict_on_a_full_feature_vector(data, model_set):
 
 
 def test_missing_file_is_one_line(tmp_path):
-    with pytest.raises(ModelError, match="cannot read") as info:
+    with pytest.raises(
+        ModelError, match=r"nope\.json: cannot read \(.+\); run the learning"
+    ) as info:
         load_models(tmp_path / "nope.json")
     assert "\n" not in str(info.value)
 

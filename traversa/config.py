@@ -20,12 +20,11 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Annotated, Any
 
-import yaml
 from pydantic import AfterValidator, ConfigDict, Strict, TypeAdapter, ValidationError
 from pydantic.dataclasses import dataclass
 from pydantic_core import PydanticCustomError
 
-from traversa.errors import TraversaError
+from traversa.errors import TraversaError, read_document
 
 SHAPES = ("box", "sphere", "cylinder_upright", "cylinder_lying")
 
@@ -702,15 +701,7 @@ def params_from_dict(data: Mapping) -> Params:
 
 def read_yaml(path: str | Path) -> dict:
     """The mapping a YAML file holds, or a one-line ConfigError naming the file."""
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    data = read_document(path, ConfigError, syntax="yaml")
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: expected a mapping of sections, got {data!r}")
     return data

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from traversa.config import Params
-from traversa.errors import TraversaError
+from traversa.errors import TraversaError, read_document
 from traversa.storage.atomic import atomic_write
 from traversa.storage.dataset import fingerprint as dataset_fingerprint
 
@@ -297,14 +297,7 @@ def load_models(
     Every problem is a one-line :class:`ModelError` that names the file.
     """
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ModelError(f"{path}: cannot read ({exc.strerror}); run the learning stage") from None
-    try:
-        document = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ModelError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+    document = read_document(path, ModelError, hint="; run the learning stage")
     if not isinstance(document, dict) or document.get("format") != FORMAT:
         raise ModelError(f"{path}: not a traversa model file")
     if document.get("format_version") != FORMAT_VERSION:

@@ -11,14 +11,13 @@ exactly the keys it always had.
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from traversa.config import SHAPES, RobotParams
-from traversa.errors import TraversaError
+from traversa.errors import TraversaError, read_document
 
 #: Shapes that scenes may hold but the training sampler never draws: a trash bin is an
 #: open-top hollow cylinder of outer diameter ``size`` and height ``length``, with a
@@ -236,16 +235,7 @@ def scene_from_dict(data: dict, where: str = "scene") -> list[ObjectSpec]:
 
 def load_scene(path: str | Path) -> list[ObjectSpec]:
     """Read a scene file; a malformed file is a SceneError naming the file and place."""
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise SceneError(f"{path}: cannot read ({exc.strerror})") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise SceneError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
-    return scene_from_dict(data, where=str(path))
+    return scene_from_dict(read_document(path, SceneError), where=str(path))
 
 
 def scene_to_dict(objects: list[ObjectSpec]) -> dict:
