@@ -1,7 +1,7 @@
 """Real scanners' clouds, measured: reading 80,000-point files of each format, `traversa
 predict` end to end, levelling a raised tilted scan (noise-free and with 1 cm of noise),
 the image's coverage of sparser scans before and after filling their gaps, and the
-decisions of seven small trained models (``traversa.scans.synthetic.small_trained_models``)
+decisions of seven small trained models (``tests.helpers_scans.small_trained_models``)
 on sparser and on levelled scans against the full level scan; and with ``--fill-study``
 (only that), notebook 06's real-scan study (``synthetic.real_scan_study``, the deployed
 models ``data/models_experienced``) for several raises, tilts, beam steps and noise, with
@@ -30,8 +30,13 @@ from traversa.learning.models import load_models, save_models
 from traversa.perception import scanner
 from traversa.scans import levelling, pointcloud, synthetic
 from traversa.scans.cloud_formats import read_point_cloud, write_uos
-from traversa.scans.synthetic import FORMATS, RAISE_M, TILTS_DEG, RaisedTiltedScanner
+from traversa.scans.synthetic import FORMATS, RAISE_M, RaisedTiltedScanner
 from traversa.world.sim import World
+
+# The repository root, for the helpers this benchmark shares with the tests.
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from tests import helpers_scans  # noqa: E402
+from tests.helpers_scans import TILTS_DEG  # noqa: E402
 
 PARAMS_YAML = Path(__file__).resolve().parent.parent / "params.yaml"
 P = load_params(PARAMS_YAML)
@@ -39,11 +44,11 @@ SP = P.scanner
 
 
 def scene(seed: int):
-    return synthetic.training_scene(P, seed)
+    return helpers_scans.training_scene(P, seed)
 
 
 def decisions(models, images):
-    return synthetic.decisions(models, images, P)
+    return helpers_scans.decisions(models, images, P)
 
 
 def best_of(fn, repeats: int = 5) -> float:
@@ -102,7 +107,7 @@ def levelling_errors(world, seeds) -> None:
 def sparse_scans(world, models, seeds) -> None:
     print("sparser scans over the same span (full: 360 rows x 360 columns)")
     for rows in (331, 226):
-        full, filled, unfilled = synthetic.sparse_scan_images(world, P, rows, seeds)
+        full, filled, unfilled = helpers_scans.sparse_scan_images(world, P, rows, seeds)
         hit = ~scanner.miss_mask(np.stack(full), SP)
         empty_before = scanner.miss_mask(np.stack(unfilled), SP)[hit].mean()
         empty_after = scanner.miss_mask(np.stack(filled), SP)[hit].mean()
@@ -200,7 +205,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         read_times(folder)
-        models = synthetic.small_trained_models(P)
+        models = helpers_scans.small_trained_models(P)
         save_models(folder / "models.json", models)
         with World(P.world, P.robot) as world:
             predict_time(world, folder / "models.json", folder)

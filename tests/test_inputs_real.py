@@ -12,17 +12,19 @@ import lzf
 import numpy as np
 import pytest
 
+from tests import helpers_scans
 from tests.conftest import PARAMS_YAML, committed_params
+from tests.helpers_scans import TILTS_DEG
 from traversa.cli import main
 from traversa.config import ScannerParams
 from traversa.experiments import episodes, reality
 from traversa.learning.models import save_models
 from traversa.perception import scanner
-from traversa.scans import levelling, pointcloud, synthetic
+from traversa.scans import levelling, pointcloud
 from traversa.scans.cloud_formats import read_point_cloud, write_pcd, write_uos
 from traversa.scans.inputs import InputError, read_input
 from traversa.scans.levelling import ScannerPose
-from traversa.scans.synthetic import RAISE_M, TILTS_DEG, RaisedTiltedScanner
+from traversa.scans.synthetic import RAISE_M, RaisedTiltedScanner
 from traversa.world.scene import ObjectSpec
 
 P = committed_params()
@@ -30,7 +32,7 @@ SP = P.scanner
 
 
 def scene(seed: int) -> list[ObjectSpec]:
-    return synthetic.training_scene(P, seed)
+    return helpers_scans.training_scene(P, seed)
 
 
 @pytest.fixture(scope="module")
@@ -255,11 +257,11 @@ def test_a_dense_clouds_image_is_not_changed_by_filling(level_scan):
 
 @pytest.fixture(scope="module")
 def trained_models():
-    return synthetic.small_trained_models(P)
+    return helpers_scans.small_trained_models(P)
 
 
 def decisions(models, images) -> np.ndarray:
-    return synthetic.decisions(models, images, P)
+    return helpers_scans.decisions(models, images, P)
 
 
 @pytest.mark.parametrize(("rows", "min_agreement"), [(331, 0.99), (226, 0.98)])
@@ -270,7 +272,7 @@ def test_a_sparser_scan_filled_gets_the_full_scans_decisions(
     Filled: all 280 decisions agree at 331 rows, all but one at 226 (measured); without
     filling, 97.9% and 92.1%. One decision flips at 226 rows, so the bound is not 1."""
     seeds = episodes.episode_seeds(99, 40)
-    full, filled, unfilled = synthetic.sparse_scan_images(world, P, rows, seeds)
+    full, filled, unfilled = helpers_scans.sparse_scan_images(world, P, rows, seeds)
     hit = ~scanner.miss_mask(np.stack(full), SP)
     before = scanner.miss_mask(np.stack(unfilled), SP)[hit].mean()
     after = scanner.miss_mask(np.stack(filled), SP)[hit].mean()

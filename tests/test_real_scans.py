@@ -9,6 +9,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from tests.helpers_scans import TILTS_DEG
 from traversa.experiments import reality, sim_to_real
 from traversa.learning.models import AffordanceModel, ModelSet
 from traversa.perception import features, scanner
@@ -171,7 +172,7 @@ def test_a_real_scanner_at_the_models_pose_records_the_models_scan(steady, place
     np.testing.assert_array_equal(tilt, np.eye(3))
 
 
-@pytest.mark.parametrize(("pitch", "roll"), synthetic.TILTS_DEG)
+@pytest.mark.parametrize(("pitch", "roll"), TILTS_DEG)
 def test_the_true_pose_of_a_tilt_and_of_a_tilt_on_a_tilt(pitch, roll):
     pose = synthetic.true_pose(0.52, reality.tilt_rotation(pitch, roll))
     assert (pose.height_m, pose.pitch_deg, pose.roll_deg) == pytest.approx((0.52, pitch, roll))

@@ -11,8 +11,7 @@ points it measured, in its own frame. ``real_scan_study`` writes that cloud in e
 format of ``FORMATS``, reads each back with ``read_input`` (no-echo readings dropped,
 levelled by the floor, the robot's body dropped, projected, gaps filled) and predicts,
 beside the physics' truth and the prediction from the model's own level scan of the same
-placement. The helpers the tests and ``benchmarks/bench_real_clouds.py`` share (training
-scenes, seven small trained models, sparser scans) are here too.
+placement.
 """
 
 from __future__ import annotations
@@ -28,16 +27,13 @@ import numpy as np
 import pandas as pd
 
 from traversa.config import Params, ScannerParams
-from traversa.experiments import episodes, reality, sim_to_real
-from traversa.learning import training
-from traversa.learning.models import ModelSet, params_fingerprint
+from traversa.experiments import reality, sim_to_real
+from traversa.learning.models import ModelSet
 from traversa.perception import features, scanner
-from traversa.scans import pointcloud
 from traversa.scans.cloud_formats import write_pcd, write_ply, write_uos
 from traversa.scans.inputs import read_input
 from traversa.scans.levelling import ScannerPose, pose_of_floor
 from traversa.world.robot import make_actions
-from traversa.world.scene import ObjectSpec
 from traversa.world.sim import World
 
 __all__ = [
@@ -45,27 +41,21 @@ __all__ = [
     "LEVEL_SCAN",
     "NOT_LEVELLED",
     "RAISE_M",
-    "TILTS_DEG",
     "TRUTH",
     "RaisedTiltedScanner",
     "RealScanner",
     "RealScans",
     "afforded_table",
-    "decisions",
     "formats_agree",
     "real_scan_metrics",
     "real_scan_study",
     "record_cloud",
-    "small_trained_models",
-    "sparse_scan_images",
-    "training_scene",
     "true_pose",
     "write_formats",
 ]
 
-#: The real scanners of the tests and benchmarks: 10 cm above the model's, tilted.
+#: The real scanner's optical centre above the model's, unless told otherwise.
 RAISE_M = 0.1
-TILTS_DEG = ((5.0, 0.0), (0.0, 5.0), (3.0, -4.0), (-5.0, 2.0))
 
 #: Every format a cloud is written in: label -> (file name, writer(path, points)).
 FORMATS: dict[str, tuple[str, Callable]] = {
@@ -359,62 +349,3 @@ def real_scan_metrics(result: RealScans) -> dict:
         "level_scan_agreement_with_truth": round(float((level == truth).mean()), 4),
         "not_levelled_agreement_with_level_scan": round(float((unlevelled == level).mean()), 4),
     }
-
-
-# -- shared by the tests and the benchmark --------------------------------------------
-
-
-def training_scene(params: Params, seed: int) -> list[ObjectSpec]:
-    """A random scene of the episodes' kind (``episodes.sample_scene``), of ``seed``."""
-    return episodes.sample_scene(np.random.default_rng(seed), params.scenes, params.robot)
-
-
-def decisions(model_set: ModelSet, images, params: Params) -> np.ndarray:
-    """(n, actions) bool: the models' afforded actions for each range image."""
-    vectors = np.stack(
-        [features.compute_features(im, params.scanner, params.features) for im in images]
-    )
-    return model_set.decisions(vectors) > 0
-
-
-def small_trained_models(params: Params, n_episodes: int = 100, seed: int = 11) -> ModelSet:
-    """Seven linear SVMs of the paper's protocol (``training.run_protocol``), learned on
-    ``n_episodes`` simulated episodes with small ReliefF and search settings: models
-    that depend on the scan, in a minute rather than a pipeline run."""
-    runner = episodes.EpisodeRunner(params)
-    try:
-        results = [runner.run(int(s)) for s in episodes.episode_seeds(seed, n_episodes)]
-    finally:
-        runner.close()
-    small = dataclasses.replace(
-        params.learning,
-        n_test=10,
-        n_relief=45,
-        relieff_neighbors=5,
-        candidate_counts=(5, 10, 20, 50, 100),
-        spread_seeds=(1, 2),
-        curve_sizes=(50,),
-    )
-    protocol = training.run_protocol(
-        np.stack([e.features for e in results]),
-        np.stack([e.success for e in results]),
-        list(params.actions.names),
-        small,
-        seed=0,
-    )
-    return protocol.model_set(params.actions.headings_deg, params_fingerprint(params))
-
-
-def sparse_scan_images(world, params: Params, rows: int, seeds):
-    """Per training scene of ``seeds``: the full scan, and a scan of ``rows`` rows over the
-    same span as a cloud projected into the full image with its gaps filled and without."""
-    sp = params.scanner
-    sparse = dataclasses.replace(sp, rows=rows)
-    full, filled, unfilled = [], [], []
-    for seed in seeds:
-        world.reset(training_scene(params, int(seed)))
-        full.append(scanner.scan(world, sp))
-        points = scanner.scan_points(scanner.scan(world, sparse), sparse)
-        filled.append(pointcloud.cloud_image(points, sp, params.features)[0])
-        unfilled.append(pointcloud.project_points(points, sp))
-    return full, filled, unfilled
