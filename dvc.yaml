@@ -359,6 +359,7 @@ stages:
       - traversa/perception/scanner.py
       - traversa/reporting/figures.py
       - traversa/reporting/verdicts.py
+      - traversa/reporting/wandering_views.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/storage/recordings.py

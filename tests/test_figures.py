@@ -191,3 +191,21 @@ def test_every_figure_function_is_saved_through_the_check():
 
     assert not [name for name in makers if not drawn(name)], "not drawn by a notebook"
     assert ".savefig(" not in code and "save_figure(" in code
+
+
+def test_the_real_scan_table_folds_formats_that_read_alike():
+    table = pd.DataFrame(
+        {
+            "placement": [0, 0, 1, 1],
+            "label": ["a", "a", "b", "b"],
+            "kind": ["box"] * 4,
+            "format": ["uos .3d", ".npy"] * 2,
+            "points": [10, 10, 12, 12],
+            "height_error_mm": [0.01, 0.01, 0.02, 0.02],
+        }
+    )
+    view = figures.real_scan_view(table)
+    assert view.index.tolist() == ["a", "b"]
+    assert view["formats_read_alike"].tolist() == [2, 2] and view["points"].tolist() == [10, 12]
+    table.loc[3, "points"] = 13  # one format reads otherwise: every format shown
+    assert len(figures.real_scan_view(table)) == 4

@@ -111,8 +111,7 @@ def execute(name, root, **parameters):
         progress_bar=False,
     )
     assert_figures_fit(root / "reports")
-    if name != "06_sim_to_real.ipynb":  # 06 is reworked apart
-        assert_outputs_short(out)
+    assert_outputs_short(out)
     return out
 
 

@@ -397,6 +397,15 @@ PAPER_SELECTED_RANGE = (100, 400)
 PAPER_MAX_SHARE = 0.011
 
 
+def paper_learning_claims() -> dict:
+    """The paper's Sec. V-A figures, as ``learning.json`` keeps them beside ours."""
+    return {
+        "accuracy_range": list(PAPER_ACCURACY_RANGE),
+        "n_selected_range": list(PAPER_SELECTED_RANGE),
+        "max_share_selected": PAPER_MAX_SHARE,
+    }
+
+
 def by_heading(names, headings) -> list[int]:
     """Action indices from the leftmost heading to the rightmost (+ is left)."""
     return sorted(range(len(names)), key=lambda i: -headings[i])
@@ -936,6 +945,20 @@ def plot_accuracy_by_action(table: pd.DataFrame, ax=None):
     return ax
 
 
+def real_scan_view(table: pd.DataFrame, decimals: int = 4) -> pd.DataFrame:
+    """The real-scan study's table (``synthetic.real_scan_study``), one row per placement
+    when every format read back the same values (at ``decimals``), the formats counted in a
+    column rather than repeated as rows; the table by format otherwise."""
+    values = [c for c in table.columns if c not in ("placement", "kind", "label", "format")]
+    rounded = table.round(decimals)
+    grouped = rounded.groupby("label", sort=False)
+    if not bool(grouped[values].nunique(dropna=False).le(1).all(axis=None)):
+        return rounded.drop(columns=["placement", "kind"]).set_index(["label", "format"])
+    view = grouped[values].first()
+    view.insert(0, "formats_read_alike", grouped.size())
+    return view
+
+
 def plot_real_scans(images: dict, labels, max_range_m: float):
     """Per placement (a row), its range images side by side (``images``: placement ->
     name -> image, as ``synthetic.real_scan_study`` keeps them), on one grey scale from 0 to
@@ -1110,6 +1133,22 @@ def plot_controller_comparison(
     first.set_ylabel("controller")
     fig.suptitle("controllers compared: mean ± std over rooms")
     return fig
+
+
+def channel_share_table(shares: pd.DataFrame) -> pd.DataFrame:
+    """Per channel, over all actions: the selected features, their share of the selected
+    and the channel's share of all features (from ``channel_shares``), in percent; the two
+    shares side by side show which channels ReliefF favours."""
+    counts = pd.Series(channel_counts(shares))
+    return pd.DataFrame(
+        {
+            "selected_features": counts,
+            "share_of_selected_%": (100 * counts / max(counts.sum(), 1)).round(1),
+            "share_of_all_features_%": (
+                100 * pd.Series(shares.attrs["share_of_all_features"])
+            ).round(1),
+        }
+    ).rename_axis("channel (all actions)")
 
 
 def channel_counts(shares: pd.DataFrame) -> dict:
