@@ -193,3 +193,44 @@ def test_notebook_07_under_tiny_params(tmp_path, tiny_params):
     assert text.startswith("| claim (paper) | paper | here | verdict |")
     verdicts = [line.split(" | ")[-1] for line in text.splitlines()[2:]]
     assert verdicts and all(v.startswith(("holds", "fails")) for v in verdicts)
+
+
+def test_the_budget_tables_come_from_the_metrics():
+    import pandas as pd
+
+    from traversa.reporting import curiosity_verdict
+
+    config = {
+        "bootstrap": 20,
+        "band": 1.0,
+        "full_data_accuracy": 0.948,
+        "budget_within_1pt": {"curiosity": 200, "random": 600},
+        "interactions": {"mean": 261.0},
+        "final_accuracy": {"mean": 0.945},
+        "random_at_same_interactions": 0.93,
+        "per_action": {
+            "forward": {
+                "full_data_accuracy": 0.95,
+                "budget_within_1pt": {"curiosity": 100, "random": None},
+                "interactions": 250,
+            }
+        },
+    }
+    metrics = {"configs": [config], "headline": {"bootstrap": 20, "band": 1.0}}
+    row = curiosity_verdict.budgets_table(metrics).iloc[0]
+    assert row["full data %"] == 94.8 and row["curiosity budget"] == 200
+    per_action = curiosity_verdict.headline_budgets_by_action(metrics)
+    assert per_action.loc["forward", "curiosity budget"] == 100
+    lines = pd.DataFrame(
+        {
+            "learner": ["random", "curiosity"],
+            "band": [None, 1.0],
+            "bootstrap": [20, 20],
+            "budget": [50, 50],
+            "mean": [0.9, 0.92],
+            "std": [0.01, 0.02],
+        }
+    )
+    view = curiosity_verdict.curves_view(lines)
+    assert view.loc[50, (20, "random")] == "90.0 ± 1.0"
+    assert view.loc[50, (20, "band 1.0")] == "92.0 ± 2.0"

@@ -209,3 +209,23 @@ def test_the_real_scan_table_folds_formats_that_read_alike():
     assert view["formats_read_alike"].tolist() == [2, 2] and view["points"].tolist() == [10, 12]
     table.loc[3, "points"] = 13  # one format reads otherwise: every format shown
     assert len(figures.real_scan_view(table)) == 4
+
+
+def test_the_accuracy_figure_has_a_panel_per_group():
+    table = pd.DataFrame(
+        {
+            "group": ["fig6", "fig6", "office", "office"],
+            "kind": ["all"] * 4,
+            "world": ["training", "reality"] * 2,
+            "action": ["forward"] * 4,
+            "accuracy": [0.9, 0.8, 0.7, 0.6],
+        }
+    )
+    fig = figures.plot_accuracy_by_group(table)
+    assert [ax.get_title() for ax in fig.axes] == [
+        "fig6: accuracy per action",
+        "office: accuracy per action",
+    ]
+    heights = [sorted(round(p.get_height(), 2) for p in ax.patches) for ax in fig.axes]
+    assert heights == [[0.8, 0.9], [0.6, 0.7]]
+    plt.close(fig)

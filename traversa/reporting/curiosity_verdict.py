@@ -5,6 +5,7 @@ style of ``traversa.reporting.verdicts``."""
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
+import numpy as np
 import pandas as pd
 
 _TABLE = "| claim (paper) | paper | here | verdict |\n|---|---|---|---|\n"
@@ -59,6 +60,59 @@ def plot_curves(lines: pd.DataFrame, full: dict[int, float]):
     axes[0][-1].legend(loc="lower right")
     fig.tight_layout()
     return fig
+
+
+def curves_view(lines: pd.DataFrame) -> pd.DataFrame:
+    """``curiosity.curves`` as a table to read: per budget (rows) and bootstrap size and
+    learner (columns), the accuracy in percent as "mean ± std" over the seeds."""
+    view = lines.assign(
+        learner=np.where(
+            lines["learner"] == "random", "random", "band " + lines["band"].astype(str)
+        ),
+        acc=(100 * lines["mean"]).round(1).astype(str)
+        + " ± "
+        + (100 * lines["std"]).round(1).astype(str),
+    )
+    return view.pivot_table(
+        index="budget", columns=["bootstrap", "learner"], values="acc", aggfunc="first"
+    )
+
+
+def budgets_table(metrics: dict) -> pd.DataFrame:
+    """Per configuration of ``curiosity.json``: the full-data accuracy, the budgets within
+    one point of it for curiosity and random choice, and the accuracy reached (%)."""
+    return pd.DataFrame(
+        [
+            {
+                "bootstrap": c["bootstrap"],
+                "band": c["band"],
+                "full data %": round(100 * c["full_data_accuracy"], 1),
+                "curiosity budget": c["budget_within_1pt"]["curiosity"],
+                "random budget": c["budget_within_1pt"]["random"],
+                "interactions (mean)": c["interactions"]["mean"],
+                "final %": round(100 * c["final_accuracy"]["mean"], 1),
+                "random at as many %": round(100 * c["random_at_same_interactions"], 1),
+            }
+            for c in metrics["configs"]
+        ]
+    )
+
+
+def headline_budgets_by_action(metrics: dict) -> pd.DataFrame:
+    """The headline configuration's budgets per action (rows)."""
+    want = (metrics["headline"]["bootstrap"], metrics["headline"]["band"])
+    headline = next(c for c in metrics["configs"] if (c["bootstrap"], c["band"]) == want)
+    return pd.DataFrame(
+        {
+            action: {
+                "full data %": round(100 * a["full_data_accuracy"], 1),
+                "curiosity budget": a["budget_within_1pt"]["curiosity"],
+                "random budget": a["budget_within_1pt"]["random"],
+                "interactions": a["interactions"],
+            }
+            for action, a in headline["per_action"].items()
+        }
+    ).T
 
 
 def curiosity(metrics: dict, live: dict | None = None) -> str:

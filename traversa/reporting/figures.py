@@ -978,6 +978,25 @@ def plot_real_scans(images: dict, labels, max_range_m: float):
     return fig
 
 
+def office_objects_table(office_objects: dict) -> pd.DataFrame:
+    """The office objects (``sim_to_real.OFFICE_OBJECTS``): name, shape and description."""
+    return pd.DataFrame(
+        [
+            {"object": name, "shape": spec.shape, "description": text}
+            for name, (text, spec) in office_objects.items()
+        ]
+    )
+
+
+def plot_accuracy_by_group(table: pd.DataFrame, groups=("fig6", "office")):
+    """``plot_accuracy_by_action`` side by side, one panel per placement group."""
+    fig, axes = plt.subplots(1, len(groups), figsize=(5.5 * len(groups), 3.4), sharey=True)
+    for ax, group in zip(np.atleast_1d(axes), groups, strict=True):
+        plot_accuracy_by_action(table[table["group"] == group], ax=ax)
+        ax.set_title(f"{group}: accuracy per action")
+    return fig
+
+
 # -- wandering (Sec. V-B, Fig. 5) ---------------------------------------------------------
 
 CONTROLLER_COLOURS = {
