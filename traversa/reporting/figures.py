@@ -898,6 +898,8 @@ def plot_fig6_table(rows: pd.DataFrame, worlds, kinds):
         layout="constrained",
     )
     cmap = plt.get_cmap("Oranges")
+    # One scale for every panel, at least to a half wrong, so that no cell saturates.
+    top = max(0.5, float((counts["wrong"] / counts["runs"]).max()) if len(counts) else 0.0)
     for (kind, world), ax in zip(
         [(k, w) for k in kinds for w in worlds], axes.ravel(), strict=True
     ):
@@ -906,7 +908,7 @@ def plot_fig6_table(rows: pd.DataFrame, worlds, kinds):
         runs = here.pivot(index="distance_m", columns="bearing_deg", values="runs")
         wrong, runs = wrong.reindex(distances)[bearings], runs.reindex(distances)[bearings]
         share = (wrong / runs).to_numpy(dtype=float)
-        image = ax.imshow(share, cmap=cmap, vmin=0.0, vmax=0.5, aspect="auto")
+        image = ax.imshow(share, cmap=cmap, vmin=0.0, vmax=top, aspect="auto")
         for (r, c), n in np.ndenumerate(wrong.to_numpy()):
             if not np.isnan(share[r, c]):
                 ax.text(
@@ -916,7 +918,7 @@ def plot_fig6_table(rows: pd.DataFrame, worlds, kinds):
                     ha="center",
                     va="center",
                     fontsize=9,
-                    color="white" if share[r, c] > 0.3 else "black",
+                    color="white" if share[r, c] > 0.6 * top else "black",
                 )
         ax.set_xticks(range(len(bearings)), [f"{b:+.0f}°" for b in bearings])
         ax.set_yticks(range(len(distances)), [f"{d:.2f}" for d in distances])
