@@ -359,6 +359,7 @@ stages:
       - traversa/perception/scanner.py
       - traversa/reporting/figures.py
       - traversa/reporting/verdicts.py
+      - traversa/reporting/wandering_views.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/storage/recordings.py
@@ -602,6 +603,8 @@ stages:
       - reports/06_sim_to_real.ipynb:
           cache: false
       - reports/figures/fig6_sim_to_real.png:
+          cache: false
+      - reports/figures/fig6_placements.png:
           cache: false
       - reports/figures/sim_to_real_office.png:
           cache: false

@@ -19,10 +19,12 @@ def test_the_style_is_applied_at_import():
 
 
 def test_a_wide_figure_is_saved_within_2000_px(tmp_path):
-    fig, ax = plt.subplots(figsize=(30, 3))
-    ax.plot([0, 1], [0, 1])
-    ax.set_xlabel("x (m)")
-    figures.save_figure(fig, tmp_path / "wide.png")
+    big = {k: 16 for k in ("font.size", "axes.labelsize", "xtick.labelsize", "ytick.labelsize")}
+    with plt.rc_context(big):  # large enough to read at the capped dpi (about 65)
+        fig, ax = plt.subplots(figsize=(30, 3))
+        ax.plot([0, 1], [0, 1])
+        ax.set_xlabel("x (m)")
+        figures.save_figure(fig, tmp_path / "wide.png")
     with Image.open(tmp_path / "wide.png") as image:
         assert 1500 < image.width <= figures.MAX_WIDTH_PX
     plt.close(fig)
@@ -97,3 +99,133 @@ def test_figures_keep_their_text_at_9_pt_or_more():
         "random",
     ]
     assert all(ax.get_xlabel() for ax in made[0].axes)  # every axis says what it counts
+
+
+def _placements(distances, bearings, kind="box"):
+    from traversa.experiments.sim_to_real import Placement
+
+    return [Placement("fig6", kind, d, b, ()) for d in distances for b in bearings]
+
+
+def test_fig6_shows_the_nearest_distances_at_the_ends_and_centre_of_the_bearings():
+    placements = _placements([1.3, 0.5, 0.9, 0.7, 1.1], [-60, -40, -20, 0, 20, 40, 60])
+    placements += _placements([0.2], [0], kind="sphere")  # another kind: not counted
+    distances, bearings = figures.fig6_selection(placements, ["box"])
+    assert distances == [0.5, 0.7, 0.9]
+    assert bearings == [-60, 0, 60]
+
+
+def test_fig6_table_counts_the_wrong_runs_of_every_draw():
+    rows = pd.DataFrame(
+        {
+            "kind": ["box"] * 4,
+            "world": ["reality"] * 4,
+            "distance_m": [0.5, 0.5, 0.5, 0.7],
+            "bearing_deg": [0.0, 0.0, 0.0, 0.0],
+            "repeat": [0, 1, 1, 0],
+            "predicted": [True, True, False, False],
+            "truth": [True, False, True, False],
+        }
+    )
+    counts = figures.fig6_wrong_counts(rows).set_index("distance_m")
+    assert counts.loc[0.5, "runs"] == 3 and counts.loc[0.5, "wrong"] == 2
+    assert counts.loc[0.7, "wrong"] == 0
+    fig = figures.plot_fig6_table(rows, ["reality"], ["box"])
+    shown = [t.get_text() for t in fig.axes[0].texts]
+    assert shown == ["0", "2"]  # far at the top: 0.7 m, then 0.5 m
+    assert figures.smallest_font_pt(fig) >= figures.MIN_FONT_PT
+    plt.close(fig)
+
+
+def test_save_figure_refuses_text_that_reads_under_9_pt(tmp_path):
+    """Read at 100% (``READ_DPI``), 9 pt saved at 110 dpi is 9.9 pt; at 90 dpi, 8.1 pt;
+    8 pt at 110 dpi, 8.8 pt; a figure squeezed by the width cap reads smaller too."""
+    fig, ax = plt.subplots(figsize=(4, 3))
+    ax.set_xlabel("x (m)", fontsize=9)
+    figures.save_figure(fig, tmp_path / "ok.png")
+    with pytest.raises(ValueError, match=r"low\.png: .* 8\.1 pt at 90 dpi"):
+        figures.save_figure(fig, tmp_path / "low.png", dpi=90)
+    ax.set_title("a note", fontsize=8)
+    with pytest.raises(ValueError, match="small.png"):
+        figures.save_figure(fig, tmp_path / "small.png")
+    plt.close(fig)
+    wide, ax = plt.subplots(figsize=(40, 3))  # capped to 2000 px: about 49 dpi
+    ax.set_xlabel("x (m)")
+    with pytest.raises(ValueError, match="wide.png"):
+        figures.save_figure(wide, tmp_path / "wide.png")
+    plt.close(wide)
+    assert not (tmp_path / "low.png").exists() and not (tmp_path / "wide.png").exists()
+
+
+def test_every_figure_function_is_saved_through_the_check():
+    """Each figure-making function of the reporting package is called by a notebook, and
+    notebooks write figures only through ``save_figure``: so the notebook tests put every
+    figure through its text-size check."""
+    import inspect
+    import json
+    from pathlib import Path
+
+    from traversa.reporting import curiosity_verdict
+
+    notebooks = sorted((Path(__file__).parent.parent / "notebooks").glob("*.ipynb"))
+    code = "\n".join(
+        "".join(cell["source"])
+        for notebook in notebooks
+        for cell in json.loads(notebook.read_text())["cells"]
+        if cell["cell_type"] == "code"
+    )
+    makers = {
+        name: inspect.getsource(f)
+        for module in (figures, curiosity_verdict)
+        for name, f in inspect.getmembers(module, inspect.isfunction)
+        if name.startswith("plot_") and f.__module__ == module.__name__
+    }
+    assert len(makers) > 15
+
+    def drawn(name):  # by a notebook, or as a panel of a figure another maker draws
+        return f".{name}(" in code or any(
+            f"{name}(" in source.split("\n", 1)[1]
+            for other, source in makers.items()
+            if other != name
+        )
+
+    assert not [name for name in makers if not drawn(name)], "not drawn by a notebook"
+    assert ".savefig(" not in code and "save_figure(" in code
+
+
+def test_the_real_scan_table_folds_formats_that_read_alike():
+    table = pd.DataFrame(
+        {
+            "placement": [0, 0, 1, 1],
+            "label": ["a", "a", "b", "b"],
+            "kind": ["box"] * 4,
+            "format": ["uos .3d", ".npy"] * 2,
+            "points": [10, 10, 12, 12],
+            "height_error_mm": [0.01, 0.01, 0.02, 0.02],
+        }
+    )
+    view = figures.real_scan_view(table)
+    assert view.index.tolist() == ["a", "b"]
+    assert view["formats_read_alike"].tolist() == [2, 2] and view["points"].tolist() == [10, 12]
+    table.loc[3, "points"] = 13  # one format reads otherwise: every format shown
+    assert len(figures.real_scan_view(table)) == 4
+
+
+def test_the_accuracy_figure_has_a_panel_per_group():
+    table = pd.DataFrame(
+        {
+            "group": ["fig6", "fig6", "office", "office"],
+            "kind": ["all"] * 4,
+            "world": ["training", "reality"] * 2,
+            "action": ["forward"] * 4,
+            "accuracy": [0.9, 0.8, 0.7, 0.6],
+        }
+    )
+    fig = figures.plot_accuracy_by_group(table)
+    assert [ax.get_title() for ax in fig.axes] == [
+        "fig6: accuracy per action",
+        "office: accuracy per action",
+    ]
+    heights = [sorted(round(p.get_height(), 2) for p in ax.patches) for ax in fig.axes]
+    assert heights == [[0.8, 0.9], [0.6, 0.7]]
+    plt.close(fig)

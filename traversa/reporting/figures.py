@@ -61,6 +61,11 @@ for _option, _value in TABLE_STYLE.items():
 #: The smallest font any figure uses (pt at the saved size) and the widest saved figure.
 MIN_FONT_PT = 9
 MAX_WIDTH_PX = 2000
+#: The pixels per inch at which a saved PNG is read: one image pixel per screen pixel, as
+#: JupyterLab and GitHub show a PNG at 100%, on a screen of matplotlib's 100 px per inch.
+#: A font of ``s`` pt saved at ``dpi`` reads as ``s * dpi / READ_DPI`` pt: 9 pt text saved
+#: at 110 dpi reads as 9.9 pt; saved at 80 dpi (or squeezed there by the width cap), 7.2 pt.
+READ_DPI = 100
 #: Afforded and not afforded, everywhere (blue and vermillion: safe for colour blindness).
 AFFORDED_COLOUR, STOPPED_COLOUR = OKABE_ITO["blue"], OKABE_ITO["vermillion"]
 
@@ -113,20 +118,33 @@ def save_dpi(fig, dpi: int = 110) -> float:
     return min(float(dpi), (MAX_WIDTH_PX - 10) / width_in)
 
 
+def read_font_pt(fig, dpi: float) -> float:
+    """The smallest font of ``fig`` as it reads when saved at ``dpi`` (see ``READ_DPI``)."""
+    return smallest_font_pt(fig) * dpi / READ_DPI
+
+
 def save_figure(fig, path: str | Path, dpi: int = 110) -> None:
-    """Write ``fig`` as PNG, at most ``MAX_WIDTH_PX`` wide; returns nothing, so a notebook
-    cell ending with it shows the figure inline rather than the path (matplotlib picks the
-    notebook's backend itself: the module sets none, which would hide figures from the
-    executed notebooks)."""
+    """Write ``fig`` as PNG, at most ``MAX_WIDTH_PX`` wide, refusing (``ValueError``) text
+    that would read under ``MIN_FONT_PT`` at the saved size, so that every figure the
+    notebooks write is checked. Returns nothing, so a notebook cell ending with it shows the
+    figure inline rather than the path (matplotlib picks the notebook's backend itself: the
+    module sets none, which would hide figures from the executed notebooks)."""
     path = Path(path)
     dpi = save_dpi(fig, dpi)
+    read_pt = read_font_pt(fig, dpi)
+    if read_pt < MIN_FONT_PT - 1e-9:
+        raise ValueError(
+            f"{path.name}: its smallest text would read as {read_pt:.1f} pt at {dpi:.0f} dpi "
+            f"(at least {MIN_FONT_PT} pt): larger fonts, or fewer or smaller panels"
+        )
     atomic_write(
         path, lambda tmp: fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=path.suffix[1:])
     )
 
 
 def smallest_font_pt(fig) -> float:
-    """The smallest font size (pt) of any visible text of ``fig``."""
+    """The smallest font size (pt, as set) of any visible, non-empty text of ``fig``: titles,
+    labels, tick labels, legends, annotations (tick labels exist once the figure is drawn)."""
     sizes = [
         t.get_fontsize()
         for t in fig.findobj(lambda a: hasattr(a, "get_fontsize") and hasattr(a, "get_text"))
@@ -377,6 +395,15 @@ def outcome_table(actions, outcomes) -> pd.DataFrame:
 PAPER_ACCURACY_RANGE = (0.930, 0.951)
 PAPER_SELECTED_RANGE = (100, 400)
 PAPER_MAX_SHARE = 0.011
+
+
+def paper_learning_claims() -> dict:
+    """The paper's Sec. V-A figures, as ``learning.json`` keeps them beside ours."""
+    return {
+        "accuracy_range": list(PAPER_ACCURACY_RANGE),
+        "n_selected_range": list(PAPER_SELECTED_RANGE),
+        "max_share_selected": PAPER_MAX_SHARE,
+    }
 
 
 def by_heading(names, headings) -> list[int]:
@@ -695,7 +722,8 @@ def plot_table1_heatmap(mean: pd.DataFrame, std: pd.DataFrame, paper: pd.DataFra
 
 def plot_single_object_scenes(episodes: pd.DataFrame, labels, robot: RobotParams, per_shape=40):
     """Table I's scenes, top-down: the first ``per_shape`` objects of each shape over the
-    robot at the origin; outlined green where the forward action was afforded, red if not."""
+    robot at the origin; its centre a blue dot where the forward action was afforded,
+    vermillion if not."""
     from traversa.world.scene import scene_from_dict
 
     shapes = list(SHAPE_SHORT)
@@ -730,8 +758,8 @@ AGREE_COLOUR, DISAGREE_COLOUR = OKABE_ITO["blue"], OKABE_ITO["vermillion"]
 
 def _fig6_panel(ax, placement, rows, robot: RobotParams, ray_m: float, limits) -> None:
     """One placement, the robot facing up (plot x = -y, plot y = x): robot, object, and a
-    ray per action the models afford (solid) or eliminate (dotted, from the front); green
-    where the physics agrees, red where not."""
+    ray per action the models afford (solid) or eliminate (dotted, from the front); blue
+    where the physics agrees, vermillion where not."""
     for o in placement.objects:
         draw_object(ax, dataclasses.replace(o, x=-o.y, y=o.x, yaw_deg=o.yaw_deg + 90.0))
     draw_robot(ax, robot, pose=(0.0, 0.0, math.pi / 2))
@@ -745,7 +773,7 @@ def _fig6_panel(ax, placement, rows, robot: RobotParams, ray_m: float, limits) -
             [start * math.sin(h), end * math.sin(h)],
             style,
             color=colour,
-            lw=1.4,
+            lw=1.8,
         )
     ax.set_xlim(*limits[0])
     ax.set_ylim(*limits[1])
@@ -754,16 +782,44 @@ def _fig6_panel(ax, placement, rows, robot: RobotParams, ray_m: float, limits) -
     ax.set_yticks([])
 
 
-def plot_fig6(rows: pd.DataFrame, placements, robot: RobotParams, worlds, kinds, ray_m=0.6):
+def fig6_selection(placements, kinds, n_distances: int = 3, n_bearings: int = 3):
+    """The distances and bearings Fig. 6 shows: the ``n_distances`` nearest (where the
+    models' answers change) and ``n_bearings`` bearings spread over the grid (its ends and
+    centre), so that few panels are large enough to read; the full grid is
+    ``plot_fig6_table``'s."""
+    mine = [p for p in placements if p.kind in kinds]
+    distances = sorted({p.distance_m for p in mine})[:n_distances]
+    bearings = sorted({p.bearing_deg for p in mine})
+    picks = np.unique(np.round(np.linspace(0, len(bearings) - 1, n_bearings)).astype(int))
+    return distances, [bearings[i] for i in picks]
+
+
+def plot_fig6(
+    rows: pd.DataFrame,
+    placements,
+    robot: RobotParams,
+    worlds,
+    kinds,
+    ray_m=0.6,
+    distances=None,
+    bearings=None,
+    panel_in: float = 0.95,
+):
     """A block of panels per (kind, world): rows are distances (far at the top), columns
     bearings (left, +, on the left), the robot facing up in each panel. Rows of ``rows``
     for one repeat only (the first draw of a reality placement); ``placements`` is the
-    list the rows' ``placement`` indices point into."""
+    list the rows' ``placement`` indices point into; ``distances`` and ``bearings`` (default:
+    all) the placements shown, each panel ``panel_in`` inches wide."""
     rows = rows[rows["repeat"] == 0]
     grid = {}
     for i, p in enumerate(placements):
-        if p.kind in kinds:
-            grid.setdefault(p.kind, []).append((i, p))
+        if p.kind not in kinds:
+            continue
+        if distances is not None and p.distance_m not in distances:
+            continue
+        if bearings is not None and p.bearing_deg not in bearings:
+            continue
+        grid.setdefault(p.kind, []).append((i, p))
     mine = [p for items in grid.values() for _, p in items]
     distances = sorted({p.distance_m for p in mine}, reverse=True)
     bearings = sorted({p.bearing_deg for p in mine}, reverse=True)
@@ -773,10 +829,9 @@ def plot_fig6(rows: pd.DataFrame, placements, robot: RobotParams, worlds, kinds,
     limits = ((-side, side), (-0.35, reach))
     n_r, n_c = len(distances), len(bearings)
     block_rows, block_cols = len(kinds), len(worlds)
-    panel_w = 0.95
-    panel_h = panel_w * (reach + 0.35) / (2 * side)
+    panel_h = panel_in * (reach + 0.35) / (2 * side)
     fig = plt.figure(
-        figsize=(panel_w * n_c * block_cols + 0.8, (panel_h * n_r + 0.6) * block_rows + 0.6)
+        figsize=(panel_in * n_c * block_cols + 0.8, (panel_h * n_r + 0.6) * block_rows + 0.6)
     )
     outer = fig.add_gridspec(block_rows, block_cols, wspace=0.12, hspace=0.35)
     for bi, kind in enumerate(kinds):
@@ -784,6 +839,7 @@ def plot_fig6(rows: pd.DataFrame, placements, robot: RobotParams, worlds, kinds,
             inner = outer[bi, bj].subgridspec(n_r, n_c, wspace=0.04, hspace=0.04)
             here = rows[(rows["world"] == world) & (rows["kind"] == kind)]
             right = float((here["predicted"] == here["truth"]).mean()) if len(here) else math.nan
+            n_placements = here["placement"].nunique()
             for i, p in grid.get(kind, []):
                 r, c = distances.index(p.distance_m), bearings.index(p.bearing_deg)
                 ax = fig.add_subplot(inner[r, c])
@@ -796,7 +852,8 @@ def plot_fig6(rows: pd.DataFrame, placements, robot: RobotParams, worlds, kinds,
             top.set_xticks([])
             top.set_yticks([])
             top.set_title(
-                f"{kind.replace('_', ' ')}\n{world} world: {right:.0%} of actions right",
+                f"{kind.replace('_', ' ')}, {world} world\n"
+                f"{right:.0%} of actions right over its {n_placements} placements",
                 fontsize=9,
             )
     handles = [
@@ -805,7 +862,73 @@ def plot_fig6(rows: pd.DataFrame, placements, robot: RobotParams, worlds, kinds,
         plt.Line2D([], [], color=AGREE_COLOUR, ls=":", label="eliminated, physics agrees"),
         plt.Line2D([], [], color=DISAGREE_COLOUR, ls=":", label="eliminated, physics: afforded"),
     ]
-    fig.legend(handles=handles, loc="lower center", ncol=4, frameon=False)
+    fig.legend(handles=handles, loc="lower center", ncol=2, frameon=False)
+    return fig
+
+
+def fig6_wrong_counts(rows: pd.DataFrame) -> pd.DataFrame:
+    """Per kind, world, distance and bearing: the action runs (actions x draws) and how many
+    the models got wrong, over every draw."""
+    rows = rows.assign(wrong=rows["predicted"] != rows["truth"])
+    keys = ["kind", "world", "distance_m", "bearing_deg"]
+    return (
+        rows.groupby(keys, sort=False)["wrong"]
+        .agg(runs="size", wrong="sum")
+        .reset_index()
+        .astype({"wrong": int})
+    )
+
+
+def plot_fig6_table(rows: pd.DataFrame, worlds, kinds):
+    """Every placement of ``kinds`` at once: a grid of distance (far at the top) x bearing
+    (left, +, on the left) per kind and world, each cell the number of wrong action runs,
+    shaded by their share."""
+    counts = fig6_wrong_counts(rows[rows["kind"].isin(kinds)])
+    distances = sorted(counts["distance_m"].unique(), reverse=True)
+    bearings = sorted(counts["bearing_deg"].unique(), reverse=True)
+    cell_in = 0.5
+    fig, axes = plt.subplots(
+        len(kinds),
+        len(worlds),
+        figsize=(
+            cell_in * len(bearings) * len(worlds) + 2.4,
+            cell_in * len(distances) * len(kinds) + 1.6,
+        ),
+        squeeze=False,
+        layout="constrained",
+    )
+    cmap = plt.get_cmap("Oranges")
+    # One scale for every panel, at least to a half wrong, so that no cell saturates.
+    top = max(0.5, float((counts["wrong"] / counts["runs"]).max()) if len(counts) else 0.0)
+    for (kind, world), ax in zip(
+        [(k, w) for k in kinds for w in worlds], axes.ravel(), strict=True
+    ):
+        here = counts[(counts["kind"] == kind) & (counts["world"] == world)]
+        wrong = here.pivot(index="distance_m", columns="bearing_deg", values="wrong")
+        runs = here.pivot(index="distance_m", columns="bearing_deg", values="runs")
+        wrong, runs = wrong.reindex(distances)[bearings], runs.reindex(distances)[bearings]
+        share = (wrong / runs).to_numpy(dtype=float)
+        image = ax.imshow(share, cmap=cmap, vmin=0.0, vmax=top, aspect="auto")
+        for (r, c), n in np.ndenumerate(wrong.to_numpy()):
+            if not np.isnan(share[r, c]):
+                ax.text(
+                    c,
+                    r,
+                    f"{int(n)}",
+                    ha="center",
+                    va="center",
+                    fontsize=9,
+                    color="white" if share[r, c] > 0.6 * top else "black",
+                )
+        ax.set_xticks(range(len(bearings)), [f"{b:+.0f}°" for b in bearings])
+        ax.set_yticks(range(len(distances)), [f"{d:.2f}" for d in distances])
+        n_runs = int(runs.max().max()) if runs.size else 0
+        ax.set_title(
+            f"{kind.replace('_', ' ')}, {world} world\nwrong runs of {n_runs} per placement"
+        )
+        ax.set_xlabel("bearing")
+        ax.set_ylabel("distance (m)")
+    fig.colorbar(image, ax=axes, label="share of runs wrong", shrink=0.8)
     return fig
 
 
@@ -822,6 +945,58 @@ def plot_accuracy_by_action(table: pd.DataFrame, ax=None):
     ax.set_ylabel("accuracy (share of placements)")
     ax.grid(axis="y", alpha=0.3)
     return ax
+
+
+def real_scan_view(table: pd.DataFrame, decimals: int = 4) -> pd.DataFrame:
+    """The real-scan study's table (``synthetic.real_scan_study``), one row per placement
+    when every format read back the same values (at ``decimals``), the formats counted in a
+    column rather than repeated as rows; the table by format otherwise."""
+    values = [c for c in table.columns if c not in ("placement", "kind", "label", "format")]
+    rounded = table.round(decimals)
+    grouped = rounded.groupby("label", sort=False)
+    if not bool(grouped[values].nunique(dropna=False).le(1).all(axis=None)):
+        return rounded.drop(columns=["placement", "kind"]).set_index(["label", "format"])
+    view = grouped[values].first()
+    view.insert(0, "formats_read_alike", grouped.size())
+    return view
+
+
+def plot_real_scans(images: dict, labels, max_range_m: float):
+    """Per placement (a row), its range images side by side (``images``: placement ->
+    name -> image, as ``synthetic.real_scan_study`` keeps them), on one grey scale from 0 to
+    ``max_range_m``; ``labels``: placement -> its name."""
+    indices = list(images)
+    n_cols = max(len(v) for v in images.values())
+    fig, axes = plt.subplots(
+        len(indices), n_cols, figsize=(3.6 * n_cols, 3.4 * len(indices)), squeeze=False
+    )
+    for ax in axes.ravel():
+        ax.set_axis_off()
+    for ax_row, i in zip(axes, indices, strict=True):
+        for ax, (name, image) in zip(ax_row, images[i].items(), strict=False):
+            shown = ax.imshow(image, cmap="gray", vmin=0, vmax=max_range_m)
+            ax.set_title(f"{labels[i]}\n{name}")
+    fig.colorbar(shown, ax=axes, fraction=0.02, label="range (m)")
+    return fig
+
+
+def office_objects_table(office_objects: dict) -> pd.DataFrame:
+    """The office objects (``sim_to_real.OFFICE_OBJECTS``): name, shape and description."""
+    return pd.DataFrame(
+        [
+            {"object": name, "shape": spec.shape, "description": text}
+            for name, (text, spec) in office_objects.items()
+        ]
+    )
+
+
+def plot_accuracy_by_group(table: pd.DataFrame, groups=("fig6", "office")):
+    """``plot_accuracy_by_action`` side by side, one panel per placement group."""
+    fig, axes = plt.subplots(1, len(groups), figsize=(5.5 * len(groups), 3.4), sharey=True)
+    for ax, group in zip(np.atleast_1d(axes), groups, strict=True):
+        plot_accuracy_by_action(table[table["group"] == group], ax=ax)
+        ax.set_title(f"{group}: accuracy per action")
+    return fig
 
 
 # -- wandering (Sec. V-B, Fig. 5) ---------------------------------------------------------
@@ -980,6 +1155,22 @@ def plot_controller_comparison(
     first.set_ylabel("controller")
     fig.suptitle("controllers compared: mean ± std over rooms")
     return fig
+
+
+def channel_share_table(shares: pd.DataFrame) -> pd.DataFrame:
+    """Per channel, over all actions: the selected features, their share of the selected
+    and the channel's share of all features (from ``channel_shares``), in percent; the two
+    shares side by side show which channels ReliefF favours."""
+    counts = pd.Series(channel_counts(shares))
+    return pd.DataFrame(
+        {
+            "selected_features": counts,
+            "share_of_selected_%": (100 * counts / max(counts.sum(), 1)).round(1),
+            "share_of_all_features_%": (
+                100 * pd.Series(shares.attrs["share_of_all_features"])
+            ).round(1),
+        }
+    ).rename_axis("channel (all actions)")
 
 
 def channel_counts(shares: pd.DataFrame) -> dict:
