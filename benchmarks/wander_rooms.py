@@ -2,10 +2,13 @@
 margins with a smaller standard error (5 rooms: about 3 stops). Prints per room and the
 mean +- standard error; asserts nothing.
 
-    .venv/bin/python benchmarks/wander_rooms.py [--rooms 20] [--controller affordance]
-        [--margin 0.5] [--models data/models_experienced/affordances.json]
+    .venv/bin/python benchmarks/wander_rooms.py [--rooms 20] [--first 0]
+        [--controller affordance] [--margin 1.0]
+        [--models data/models_experienced/affordances.json]
 
-The first rooms are the pipeline's (rooms are spawned from ``wandering.seed`` by index).
+Rooms are spawned from ``wandering.seed`` by index and the first ``wandering.n_rooms`` are
+the pipeline's; ``--first 5`` starts after them, so a choice made on these rooms is not
+made on the rooms it is reported on.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ def _run(task) -> dict:
     from traversa.experiments import wandering
     from traversa.learning import models
 
-    index, n_rooms, name, margin, models_path = task
+    index, n_rooms, name, margin, models_path = task  # n_rooms: all rooms drawn
     params = load_params("params.yaml")
     w = params.wandering
     w = dataclasses.replace(
@@ -42,20 +45,23 @@ def _run(task) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rooms", type=int, default=20)
+    parser.add_argument("--first", type=int, default=0, help="index of the first room")
     parser.add_argument("--controller", default="affordance")
     parser.add_argument("--margin", type=float, default=None, help="default: params.yaml's")
     parser.add_argument("--models", default="data/models_experienced/affordances.json")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
-    tasks = [(i, args.rooms, args.controller, args.margin, args.models) for i in range(args.rooms)]
+    end = args.first + args.rooms
+    tasks = [(i, end, args.controller, args.margin, args.models) for i in range(args.first, end)]
     with ProcessPoolExecutor(args.workers) as pool:
         summaries = list(pool.map(_run, tasks))
-    for i, s in enumerate(summaries):
+    for i, s in enumerate(summaries, start=args.first):
         print(i, {k: round(float(s[k]), 3) for k in KEYS})
     stops = np.array([s["stops"] for s in summaries], dtype=float)
     means = {k: round(float(np.nanmean([s[k] for s in summaries])), 3) for k in KEYS}
     se = stops.std(ddof=1) / np.sqrt(len(stops)) if len(stops) > 1 else float("nan")
-    print(f"{args.controller} over {args.rooms} rooms: {means}; stops SE {se:.2f}")
+    rooms = f"rooms {args.first}-{end - 1}"
+    print(f"{args.controller} over {args.rooms} rooms ({rooms}): {means}; stops SE {se:.2f}")
 
 
 if __name__ == "__main__":
