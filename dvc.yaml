@@ -8,6 +8,7 @@ stages:
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/perception/features.py
@@ -44,6 +45,7 @@ stages:
       - data/episodes
       - traversa/blas.py
       - traversa/config.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/perception/features.py
@@ -89,6 +91,7 @@ stages:
       - traversa/cli.py
       - traversa/config.py
       - traversa/control/priorities.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
@@ -117,6 +120,7 @@ stages:
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/sweep.py
@@ -159,6 +163,7 @@ stages:
       - data/scene_sweep
       - traversa/blas.py
       - traversa/config.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/label_noise.py
@@ -260,6 +265,7 @@ stages:
       - traversa/cli.py
       - traversa/config.py
       - traversa/control/priorities.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
@@ -301,6 +307,7 @@ stages:
       - traversa/cli.py
       - traversa/config.py
       - traversa/control/priorities.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
@@ -347,6 +354,7 @@ stages:
       - traversa/control/baselines.py
       - traversa/control/controller.py
       - traversa/control/priorities.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
@@ -412,6 +420,7 @@ stages:
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/single_object.py
@@ -454,6 +463,7 @@ stages:
       - data/generalization
       - traversa/blas.py
       - traversa/config.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/generalization.py
@@ -505,6 +515,7 @@ stages:
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/perception_study.py
       - traversa/experiments/reality.py
@@ -558,6 +569,7 @@ stages:
       - traversa/blas.py
       - traversa/config.py
       - traversa/control/priorities.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
@@ -640,6 +652,7 @@ stages:
       - data/episodes
       - traversa/blas.py
       - traversa/config.py
+      - traversa/engine.py
       - traversa/envs/source.py
       - traversa/envs/world_envs.py
       - traversa/errors.py
@@ -704,6 +717,7 @@ stages:
       - reports/metrics/wandering.json
       - traversa/blas.py
       - traversa/config.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/perception_study.py
       - traversa/experiments/reality.py

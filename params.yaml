@@ -180,3 +180,6 @@ curiosity:                    # beyond the paper: curiosity-driven learning (ICD
   budgets: [50, 100, 150, 200, 300, 400, 600, 800, 1000, 1500, 2000]   # interactions per action scored
   live_scenes: 60             # the live demo against traversa/Scene-v0: scenes of the stream ...
   live_bootstrap: 10          # ... the first 10 with every action tried
+
+engine:                       # where the parallel loops run (docs/cluster.md); no result depends on it
+  scheduler: null             # tcp://HOST:PORT of a running dask scheduler; null: a LocalCluster of each section's workers

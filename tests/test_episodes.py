@@ -74,16 +74,16 @@ def test_resume_after_interruption_loses_and_duplicates_nothing(tiny_params, tmp
     generate(tiny_params, out_dir=reference, workers=2, progress=False)
 
     out = tmp_path / "interrupted"
-    real_run_chunk = episodes._run_chunk
+    real_run_chunk = episodes._chunk_arrays
     calls = []
 
-    def run_chunk_then_die(task):
+    def run_chunk_then_die(runner, task):
         if len(calls) == 2:
             raise KeyboardInterrupt  # killed while on the third chunk
         calls.append(task[0])
-        return real_run_chunk(task)
+        return real_run_chunk(runner, task)
 
-    monkeypatch.setattr(episodes, "_run_chunk", run_chunk_then_die)
+    monkeypatch.setattr(episodes, "_chunk_arrays", run_chunk_then_die)
     with pytest.raises(KeyboardInterrupt):
         generate(tiny_params, out_dir=out, workers=1, progress=False)
     assert sorted(p.name for p in (out / "partial").glob("chunk_*.npz")) == [
@@ -96,7 +96,9 @@ def test_resume_after_interruption_loses_and_duplicates_nothing(tiny_params, tmp
 
     calls.clear()
     monkeypatch.setattr(
-        episodes, "_run_chunk", lambda task: calls.append(task[0]) or real_run_chunk(task)
+        episodes,
+        "_chunk_arrays",
+        lambda runner, task: calls.append(task[0]) or real_run_chunk(runner, task),
     )
     generate(tiny_params, out_dir=out, workers=1, progress=False)
     assert calls == [2]  # only the unfinished chunk ran again

@@ -19,7 +19,7 @@ PACKAGE = ROOT / "traversa"
 
 # Lowest first: a module may import its own layer and the layers before it, never after.
 LAYERS = (
-    ("config", "blas", "errors"),
+    ("config", "blas", "errors", "engine"),
     ("world",),
     ("perception",),
     ("storage",),

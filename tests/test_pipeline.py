@@ -30,9 +30,14 @@ def test_every_stage_parameter_is_in_params_yaml(name):
             node = node[part]
 
 
+#: Sections that say where the work runs, never what it computes: no stage reruns for them.
+RUN_ONLY = {"engine"}
+
+
 def test_every_params_section_is_read_by_a_stage():
     read = {key.split(".")[0] for stage in STAGES.values() for key in stage_params(stage)}
-    assert set(PARAMS) <= read, sorted(set(PARAMS) - read)
+    assert set(PARAMS) - RUN_ONLY <= read, sorted(set(PARAMS) - RUN_ONLY - read)
+    assert not RUN_ONLY & read, "a run-only section changes no result; no stage lists it"
 
 
 def test_params_yaml_is_valid_and_complete():

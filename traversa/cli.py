@@ -18,16 +18,26 @@ EXIT_USAGE = 2
 PARAMS_HELP = "parameter file (default: ./params.yaml; without one, an error)"
 
 
-def _params(path: str | None):
+def _params(path: str | None, scheduler: str | None = None):
     """The given params file, else ./params.yaml; there are no built-in defaults, so a
-    missing file is an error, never a silent fallback."""
+    missing file is an error, never a silent fallback. ``scheduler`` (``--scheduler``)
+    replaces ``engine.scheduler``."""
     if path is None and not Path("params.yaml").exists():
         raise ConfigError(f"no --params given and no params.yaml in {Path.cwd()}")
-    return load_params(path or "params.yaml")
+    params = load_params(path or "params.yaml")
+    if scheduler is None:
+        return params
+    import dataclasses
+
+    from traversa.config import EngineParams, is_scheduler_address
+
+    if not is_scheduler_address(scheduler):
+        raise ConfigError(f"--scheduler {scheduler!r}: expected tcp://HOST:PORT")
+    return dataclasses.replace(params, engine=EngineParams(scheduler=scheduler))
 
 
 def _cmd_generate(args) -> int:
-    params = _params(args.params)
+    params = _params(args.params, args.scheduler)
     if args.section == "generalization":
         return _generate_generalization(params, args)
     if args.section == "experience":
@@ -150,7 +160,7 @@ def _cmd_learn(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    params = _params(args.params)
+    params = _params(args.params, args.scheduler)
     from traversa.experiments import sweep
 
     results = sweep.run_sweep(params, workers=args.workers, progress=not args.quiet)
@@ -169,7 +179,7 @@ def _cmd_study(args) -> int:
     """The perception study: normal estimator x training noise, side by side."""
     import dataclasses
 
-    params = _params(args.params)
+    params = _params(args.params, args.scheduler)
     if args.workers is not None:
         study = dataclasses.replace(params.perception_study, workers=args.workers)
         params = dataclasses.replace(params, perception_study=study)
@@ -281,6 +291,13 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument(
         "--workers", type=int, default=None, help="processes (default: the section's workers)"
     )
+    gen.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="tcp://HOST:PORT",
+        help="run the tasks on this dask scheduler's workers (default: engine.scheduler;"
+        " null there: a LocalCluster of --workers processes)",
+    )
     gen.add_argument("--quiet", action="store_true", help="no progress bar")
     gen.set_defaults(func=_cmd_generate)
 
@@ -316,6 +333,13 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument(
         "--workers", type=int, default=None, help="processes (default: episodes.workers)"
     )
+    sweep.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="tcp://HOST:PORT",
+        help="run the tasks on this dask scheduler's workers (default: engine.scheduler;"
+        " null there: a LocalCluster of --workers processes)",
+    )
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     sweep.set_defaults(func=_cmd_sweep)
 
@@ -327,6 +351,13 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--params", default=None, help=PARAMS_HELP)
     study.add_argument(
         "--workers", type=int, default=None, help="processes (default: perception_study.workers)"
+    )
+    study.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="tcp://HOST:PORT",
+        help="run the tasks on this dask scheduler's workers (default: engine.scheduler;"
+        " null there: a LocalCluster of --workers processes)",
     )
     study.add_argument("--quiet", action="store_true", help="no progress bar")
     study.set_defaults(func=_cmd_study)

@@ -15,6 +15,7 @@ so real frozen dataclasses: ``dataclasses.replace`` (which validates again), ``a
 import dataclasses
 import difflib
 import operator
+import re
 import typing
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -590,6 +591,25 @@ class CuriosityParams:
         _require(self.live_bootstrap < self.live_scenes, "live_bootstrap", "must be < live_scenes")
 
 
+#: A dask scheduler's address (``traversa.engine`` checks ``--scheduler`` with it too).
+SCHEDULER_ADDRESS = re.compile(r"^(tcp|tls)://(\[[0-9a-fA-F:]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
+
+
+def is_scheduler_address(value: str) -> bool:
+    match = SCHEDULER_ADDRESS.match(value)
+    return match is not None and 0 < int(match.group(3)) < 65536
+
+
+@_section
+class EngineParams:
+    """Where parallel loops run (``traversa.engine``); no result depends on it, so no
+    stage lists this section."""
+
+    scheduler: Annotated[Str, _rule(is_scheduler_address, "expected tcp://HOST:PORT")] | None
+    """A running dask scheduler (``tcp://HOST:PORT``) whose workers take the tasks; null: a
+    LocalCluster of the section's ``workers`` on this machine (one: no cluster at all)."""
+
+
 @_section
 class Params:
     """All of ``params.yaml``; the checks here are the ones across sections."""
@@ -611,6 +631,7 @@ class Params:
     experience: ExperienceParams
     perception_study: PerceptionStudyParams
     curiosity: CuriosityParams
+    engine: EngineParams
 
     def __post_init__(self):
         img, f = self.scanner, self.features

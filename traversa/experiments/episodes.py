@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import json
 import math
-import multiprocessing
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from traversa import blas
+from traversa import engine
 from traversa.config import Params, RobotParams, SceneParams
 from traversa.perception import features as feature_module
 from traversa.perception import scanner
@@ -183,26 +182,13 @@ def make_runner(params: Params, sampler=None):
 
 # -- the parallel generation of a dataset ---------------------------------------------
 
-_worker_runner = None
 
-
-def _init_worker(params: Params, sampler=None) -> None:
-    global _worker_runner
-    _worker_runner = make_runner(params, sampler)
-
-
-def _init_pool_worker(params: Params, sampler=None) -> None:
-    """A pool process: one BLAS thread for its whole life, then a runner."""
-    blas.one_thread()
-    _init_worker(params, sampler)
-
-
-def _run_chunk(task: tuple[int, np.ndarray, np.ndarray, str]) -> tuple[int, int]:
-    """Run one chunk of episodes and store it; returns (chunk index, episodes run)."""
+def _chunk_arrays(runner, task: tuple[int, np.ndarray, np.ndarray]) -> tuple[int, dict]:
+    """Run one chunk of episodes (on a worker); its index and the arrays of its file, which
+    the caller writes (workers need no shared file system)."""
     from traversa.storage import dataset
 
-    index, episode_ids, seeds, path = task
-    runner = _worker_runner
+    index, episode_ids, seeds = task
     results = runner.run_chunk(seeds)
     dist_idx, hist_idx = dataset.storage_layout(runner.params.scanner, runner.params.features)
     vectors = np.stack([r.features for r in results])
@@ -219,8 +205,7 @@ def _run_chunk(task: tuple[int, np.ndarray, np.ndarray, str]) -> tuple[int, int]
         "max_object_shift_m": np.stack([r.max_object_shift_m for r in results]),
         "steps": np.stack([r.steps for r in results]),
     }
-    dataset.save_chunk(Path(path), arrays)
-    return index, len(seeds)
+    return index, arrays
 
 
 def generate(
@@ -230,15 +215,16 @@ def generate(
     progress: bool = True,
     sampler=None,
     desc: str = "episodes",
+    client=None,
 ) -> dict:
     """Make (or finish) the dataset of ``params.episodes``; returns its metadata.
 
     Chunks already on disk from an interrupted run with the same parameters are kept;
-    the result is the same bytes whatever the number of workers. ``sampler`` replaces the
-    scenes of ``params.scenes`` (see :class:`EpisodeRunner`); ``desc`` labels the progress bar.
+    the result is the same bytes whatever the number of workers, or the scheduler
+    (``params.engine.scheduler``; ``client``, an open dask Client, is used instead if
+    given). ``sampler`` replaces the scenes of ``params.scenes`` (see :class:`EpisodeRunner`);
+    ``desc`` labels the progress bar.
     """
-    from tqdm import tqdm
-
     from traversa.storage import dataset
 
     ep = params.episodes
@@ -259,24 +245,28 @@ def generate(
     tasks, done = [], 0
     for index, lo in enumerate(range(0, ep.n_episodes, ep.chunk_size)):
         hi = min(lo + ep.chunk_size, ep.n_episodes)
-        path = dataset.chunk_path(partial, index)
-        if dataset.chunk_is_complete(path, ids[lo:hi]):
+        if dataset.chunk_is_complete(dataset.chunk_path(partial, index), ids[lo:hi]):
             done += hi - lo
         else:
-            tasks.append((index, ids[lo:hi], seeds[lo:hi], str(path)))
+            tasks.append((index, ids[lo:hi], seeds[lo:hi]))
 
-    bar = tqdm(total=ep.n_episodes, initial=done, unit="episode", desc=desc, disable=not progress)
-    if workers == 1 or len(tasks) <= 1:
-        _init_worker(params, sampler)
-        with blas.one_thread():  # restored afterwards: the caller's process keeps its BLAS
-            for task in tasks:
-                bar.update(_run_chunk(task)[1])
-    else:
-        context = multiprocessing.get_context("spawn")
-        with context.Pool(min(workers, len(tasks)), _init_pool_worker, (params, sampler)) as pool:
-            for _, n in pool.imap_unordered(_run_chunk, tasks):
-                bar.update(n)
-    bar.close()
+    results = engine.run(
+        make_runner,
+        (params, sampler),
+        _chunk_arrays,
+        tasks,
+        workers=workers,
+        scheduler=params.engine.scheduler,
+        progress=progress,
+        desc=desc,
+        unit="episode",
+        weight=lambda result: len(result[1]["episode"]),
+        total=ep.n_episodes,
+        initial=done,
+        client=client,
+    )
+    for index, arrays in results:
+        dataset.save_chunk(dataset.chunk_path(partial, index), arrays)
 
     n_chunks = -(-ep.n_episodes // ep.chunk_size)
     chunks = [dataset.load_chunk(dataset.chunk_path(partial, i)) for i in range(n_chunks)]

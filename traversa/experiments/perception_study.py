@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import multiprocessing
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from traversa import blas
+from traversa import engine
 from traversa.config import FeatureParams, Params
 from traversa.perception import scanner
 from traversa.perception.features import compute_features, normal_bin_maps
@@ -88,24 +87,31 @@ def floor_bin_share(params: Params, fp: FeatureParams, noise_std_m: float, draws
 
 # -- rescanning the episodes' scenes, in worker processes --------------------------------
 
-_worker: dict = {}
+
+@dataclass
+class _Worker:
+    """What a worker process keeps between its tasks: the parameters and one world."""
+
+    params: Params
+    feature_sets: list[FeatureParams]
+    world: object
+
+    def close(self) -> None:
+        self.world.close()
 
 
-def _init_worker(params: Params, feature_sets: list[FeatureParams]) -> None:
+def _make_worker(params: Params, feature_sets: list[FeatureParams]) -> _Worker:
     from traversa.world.sim import World
 
-    blas.one_thread()
-    _worker.update(
-        params=params, feature_sets=feature_sets, world=World(params.world, params.robot)
-    )
+    return _Worker(params, feature_sets, World(params.world, params.robot))
 
 
-def _rescan_chunk(task) -> tuple[list[np.ndarray], np.ndarray]:
+def _rescan_chunk(worker: _Worker, task) -> tuple[list[np.ndarray], np.ndarray]:
     """Features of each variant for one chunk of scenes, and each variant's seconds."""
     from traversa.world.scene import scene_from_dict
 
     scenes, keys, noise_std_m = task
-    params, feature_sets, world = _worker["params"], _worker["feature_sets"], _worker["world"]
+    params, feature_sets, world = worker.params, worker.feature_sets, worker.world
     scan_params = dataclasses.replace(params.scanner, noise_std_m=noise_std_m)
     rows = [[] for _ in feature_sets]
     seconds = np.zeros(len(feature_sets))
@@ -123,27 +129,21 @@ def _rescan_chunk(task) -> tuple[list[np.ndarray], np.ndarray]:
 
 
 def _pool_map(params: Params, feature_sets, function, tasks, workers: int, progress, desc, unit):
-    """``function`` over ``tasks`` in order, in ``workers`` processes (or this one)."""
-    from tqdm import tqdm
-
-    bar = tqdm(total=len(tasks), desc=desc, unit=unit, disable=not progress)
-    results = []
-    if workers == 1 or len(tasks) <= 1:
-        _init_worker(params, feature_sets)
-        try:
-            for task in tasks:
-                results.append(function(task))
-                bar.update()
-        finally:
-            _worker.pop("world").close()
-    else:
-        context = multiprocessing.get_context("spawn")
-        with context.Pool(workers, _init_worker, (params, feature_sets)) as pool:
-            for result in pool.imap(function, tasks):  # in task order, whatever finishes first
-                results.append(result)
-                bar.update()
-    bar.close()
-    return results
+    """``function`` over ``tasks``, results in task order, in ``workers`` processes (or
+    this one) or on ``params.engine.scheduler``."""
+    return list(
+        engine.run(
+            _make_worker,
+            (params, feature_sets),
+            function,
+            tasks,
+            workers=workers,
+            scheduler=params.engine.scheduler,
+            progress=progress,
+            desc=desc,
+            unit=unit,
+        )
+    )
 
 
 def rescan(
@@ -182,13 +182,13 @@ def rescan(
     return matrices, seconds
 
 
-def _observe(task):
+def _observe(worker: _Worker, task):
     from traversa.experiments import sim_to_real
 
     group, index, repeat, placement, profile = task
-    params = _worker["params"]
+    params = worker.params
     rng = sim_to_real.placement_rng(params.sim_to_real.seed, "reality", index, repeat)
-    seen = sim_to_real.observe_placement(_worker["world"], params, placement, profile, rng)
+    seen = sim_to_real.observe_placement(worker.world, params, placement, profile, rng)
     return group, seen.image, seen.truth
 
 
@@ -218,14 +218,14 @@ def observe_reality(params: Params, profile=None, progress: bool = True):
     return _pool_map(params, [], _observe, tasks, workers, progress, "placements", "placement")
 
 
-def _learn(task):
+def _learn(worker: _Worker, task):
     """The protocol on one variant's features; the model set and what the rows need."""
     from traversa.learning import training
     from traversa.world.robot import make_actions
 
     X, labels, names, protocol, seed = task
     result = training.run_protocol(X, labels, names, protocol, seed)
-    headings = [a.heading_deg for a in make_actions(_worker["params"].actions)]
+    headings = [a.heading_deg for a in make_actions(worker.params.actions)]
     summary = [
         (r.name, r.test_accuracy, r.balanced_accuracy, r.n_selected, r.train_afforded_share)
         for r in result.actions
