@@ -104,9 +104,10 @@ def connect(workers: int, scheduler: str | None = None):
             check_address(scheduler)
             try:
                 c = Client(scheduler, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
-            except (OSError, TimeoutError) as exc:
+            except OSError:  # TimeoutError included
                 raise EngineError(
-                    f"scheduler {scheduler}: cannot connect ({type(exc).__name__})"
+                    f"scheduler {scheduler}: cannot connect (no answer within "
+                    f"{CONNECT_TIMEOUT_S} s)"
                 ) from None
             try:
                 yield c
@@ -129,6 +130,17 @@ def connect(workers: int, scheduler: str | None = None):
         finally:
             c.close()
             cluster.close()
+
+
+@contextmanager
+def session(workers: int, scheduler: str | None = None):
+    """One client for several loops (a cluster started once, not per loop), or None where
+    :func:`run` would run in this process (one worker, no scheduler)."""
+    if workers == 1 and scheduler is None:
+        yield None
+        return
+    with connect(workers, scheduler) as c:
+        yield c
 
 
 def run(

@@ -7,6 +7,7 @@ its own 64-bit seed, from which its scene, scan noise and outcomes replay exactl
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 from dataclasses import dataclass, field
@@ -265,8 +266,9 @@ def generate(
         initial=done,
         client=client,
     )
-    for index, arrays in results:
-        dataset.save_chunk(dataset.chunk_path(partial, index), arrays)
+    with contextlib.closing(results):  # interrupted: the tasks not yet back are cancelled
+        for index, arrays in results:
+            dataset.save_chunk(dataset.chunk_path(partial, index), arrays)
 
     n_chunks = -(-ep.n_episodes // ep.chunk_size)
     chunks = [dataset.load_chunk(dataset.chunk_path(partial, i)) for i in range(n_chunks)]

@@ -128,9 +128,11 @@ def _rescan_chunk(worker: _Worker, task) -> tuple[list[np.ndarray], np.ndarray]:
     return [np.stack(r) for r in rows], seconds
 
 
-def _pool_map(params: Params, feature_sets, function, tasks, workers: int, progress, desc, unit):
+def _pool_map(
+    params: Params, feature_sets, function, tasks, workers: int, progress, desc, unit, client=None
+):
     """``function`` over ``tasks``, results in task order, in ``workers`` processes (or
-    this one) or on ``params.engine.scheduler``."""
+    this one), on ``params.engine.scheduler`` or on ``client`` (an open dask Client)."""
     return list(
         engine.run(
             _make_worker,
@@ -142,6 +144,7 @@ def _pool_map(params: Params, feature_sets, function, tasks, workers: int, progr
             progress=progress,
             desc=desc,
             unit=unit,
+            client=client,
         )
     )
 
@@ -154,6 +157,7 @@ def rescan(
     feature_sets: list[FeatureParams],
     progress: bool = True,
     chunk: int = 25,
+    client=None,
 ) -> tuple[list[np.ndarray], np.ndarray]:
     """(per variant the (n, features) matrix, per variant mean seconds per image) of the
     scenes (JSON) scanned with ``noise_std_m``; episode k's noise comes from the spawn key
@@ -176,6 +180,7 @@ def rescan(
         progress,
         f"rescan {noise_std_m * 1000:g} mm",
         "chunk",
+        client,
     )
     matrices = [np.concatenate([r[0][k] for r in results]) for k in range(len(feature_sets))]
     seconds = np.sum([r[1] for r in results], axis=0) / len(scenes)
@@ -202,7 +207,7 @@ def profiles(params: Params) -> dict:
     return {"reality": params.reality, "harsh": harsh}
 
 
-def observe_reality(params: Params, profile=None, progress: bool = True):
+def observe_reality(params: Params, profile=None, progress: bool = True, client=None):
     """The scans and outcomes of notebook 06's Fig. 6 and office placements in
     ``profile`` (default: the reality profile), with 06's draws: (group, image, truth)s."""
     from traversa.experiments import sim_to_real
@@ -215,7 +220,9 @@ def observe_reality(params: Params, profile=None, progress: bool = True):
         for r in range(params.sim_to_real.repeats)
     ]
     workers = params.perception_study.workers
-    return _pool_map(params, [], _observe, tasks, workers, progress, "placements", "placement")
+    return _pool_map(
+        params, [], _observe, tasks, workers, progress, "placements", "placement", client
+    )
 
 
 def _learn(worker: _Worker, task):
@@ -260,6 +267,11 @@ def run_study(params: Params, data, progress: bool = True) -> pd.DataFrame:
     labels are used, never its features. Noise levels already done by an interrupted run
     with the same parameters are kept (``partial/``).
     """
+    with engine.session(params.perception_study.workers, params.engine.scheduler) as client:
+        return _run_study(params, data, progress, client)  # one cluster for every loop
+
+
+def _run_study(params: Params, data, progress: bool, client) -> pd.DataFrame:
     from traversa.storage import dataset
 
     study = params.perception_study
@@ -294,11 +306,15 @@ def run_study(params: Params, data, progress: bool = True) -> pd.DataFrame:
             tables.append(pd.read_csv(done))
             continue
         if met is None:
-            met = {k: observe_reality(params, p, progress) for k, p in profiles(params).items()}
-        matrices, seconds = rescan(params, scenes, noise, noise_index, feature_sets, progress)
+            met = {
+                k: observe_reality(params, p, progress, client) for k, p in profiles(params).items()
+            }
+        matrices, seconds = rescan(
+            params, scenes, noise, noise_index, feature_sets, progress, client=client
+        )
         tasks = [(X, labels, names, protocol, study.split_seed) for X in matrices]
         learned = _pool_map(
-            params, [], _learn, tasks, study.workers, progress, "protocols", "variant"
+            params, [], _learn, tasks, study.workers, progress, "protocols", "variant", client
         )
         del matrices, tasks
         rows = []

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from traversa import engine
 from traversa.config import SHAPES, ActionParams, EpisodeParams, Params
 from traversa.world.scene import ObjectSpec
 
@@ -105,16 +106,19 @@ def generate_all(
     from traversa.experiments.episodes import generate  # imports Bullet: only when generating
 
     metas = {}
-    for shape in SHAPES:
-        p = shape_params(params, shape)
-        metas[shape] = generate(
-            p,
-            out_dir=Path(root) / p.episodes.out_dir,
-            workers=workers or p.episodes.workers,
-            progress=progress,
-            sampler=scene_sampler(params, shape),
-            desc=shape,
-        )
+    workers = workers or params.generalization.workers
+    with engine.session(workers, params.engine.scheduler) as client:  # one cluster, 4 datasets
+        for shape in SHAPES:
+            p = shape_params(params, shape)
+            metas[shape] = generate(
+                p,
+                out_dir=Path(root) / p.episodes.out_dir,
+                workers=workers,
+                progress=progress,
+                sampler=scene_sampler(params, shape),
+                desc=shape,
+                client=client,
+            )
     return metas
 
 

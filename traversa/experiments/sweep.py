@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from traversa import engine
 from traversa.config import Params
 
 
@@ -71,19 +72,21 @@ def run_sweep(params: Params, workers: int | None = None, progress: bool = True)
     from traversa.storage import dataset
 
     tables = []
-    for d in params.scene_sweep.distance_max_m:
-        p = sweep_params(params, d)
-        out = dataset_dir(params, d)
-        try:
-            data = dataset.load_dataset(out, p)
-            if data.features.shape[0] != p.episodes.n_episodes:
-                raise dataset.DatasetError("other size")
-        except dataset.DatasetError:
-            if progress:
-                print(f"scenes out to {d} m: generating {p.episodes.n_episodes} episodes")
-            generate(p, out_dir=out, workers=workers, progress=progress)
-            data = dataset.load_dataset(out, p)
-        tables.append(evaluate(data, params, d))
+    workers = workers or params.episodes.workers
+    with engine.session(workers, params.engine.scheduler) as client:  # one cluster, every reach
+        for d in params.scene_sweep.distance_max_m:
+            p = sweep_params(params, d)
+            out = dataset_dir(params, d)
+            try:
+                data = dataset.load_dataset(out, p)
+                if data.features.shape[0] != p.episodes.n_episodes:
+                    raise dataset.DatasetError("other size")
+            except dataset.DatasetError:
+                if progress:
+                    print(f"scenes out to {d} m: generating {p.episodes.n_episodes} episodes")
+                generate(p, out_dir=out, workers=workers, progress=progress, client=client)
+                data = dataset.load_dataset(out, p)
+            tables.append(evaluate(data, params, d))
     results = pd.concat(tables, ignore_index=True)
     target = Path(params.scene_sweep.out_dir) / "results.csv"
     dataset.atomic_write(target, lambda t: results.to_csv(t, index=False))
