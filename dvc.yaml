@@ -8,6 +8,7 @@ stages:
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/perception/features.py
@@ -44,6 +45,7 @@ stages:
       - data/episodes
       - traversa/blas.py
       - traversa/config.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/perception/features.py
@@ -89,6 +91,7 @@ stages:
       - traversa/cli.py
       - traversa/config.py
       - traversa/control/priorities.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
@@ -117,6 +120,7 @@ stages:
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/sweep.py
@@ -159,6 +163,7 @@ stages:
       - data/scene_sweep
       - traversa/blas.py
       - traversa/config.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/label_noise.py
@@ -260,6 +265,7 @@ stages:
       - traversa/cli.py
       - traversa/config.py
       - traversa/control/priorities.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
@@ -301,6 +307,7 @@ stages:
       - traversa/cli.py
       - traversa/config.py
       - traversa/control/priorities.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
@@ -347,6 +354,7 @@ stages:
       - traversa/control/baselines.py
       - traversa/control/controller.py
       - traversa/control/priorities.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
@@ -413,6 +421,7 @@ stages:
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/single_object.py
@@ -455,6 +464,7 @@ stages:
       - data/generalization
       - traversa/blas.py
       - traversa/config.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/generalization.py
@@ -506,6 +516,7 @@ stages:
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/perception_study.py
       - traversa/experiments/reality.py
@@ -559,6 +570,7 @@ stages:
       - traversa/blas.py
       - traversa/config.py
       - traversa/control/priorities.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
@@ -643,6 +655,7 @@ stages:
       - data/episodes
       - traversa/blas.py
       - traversa/config.py
+      - traversa/engine.py
       - traversa/envs/source.py
       - traversa/envs/world_envs.py
       - traversa/errors.py
@@ -707,6 +720,7 @@ stages:
       - reports/metrics/wandering.json
       - traversa/blas.py
       - traversa/config.py
+      - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/perception_study.py
       - traversa/experiments/reality.py

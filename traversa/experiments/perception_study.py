@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import multiprocessing
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from traversa import blas
+from traversa import engine
 from traversa.config import FeatureParams, Params
 from traversa.perception import scanner
 from traversa.perception.features import compute_features, normal_bin_maps
@@ -88,24 +87,31 @@ def floor_bin_share(params: Params, fp: FeatureParams, noise_std_m: float, draws
 
 # -- rescanning the episodes' scenes, in worker processes --------------------------------
 
-_worker: dict = {}
+
+@dataclass
+class _Worker:
+    """What a worker process keeps between its tasks: the parameters and one world."""
+
+    params: Params
+    feature_sets: list[FeatureParams]
+    world: object
+
+    def close(self) -> None:
+        self.world.close()
 
 
-def _init_worker(params: Params, feature_sets: list[FeatureParams]) -> None:
+def _make_worker(params: Params, feature_sets: list[FeatureParams]) -> _Worker:
     from traversa.world.sim import World
 
-    blas.one_thread()
-    _worker.update(
-        params=params, feature_sets=feature_sets, world=World(params.world, params.robot)
-    )
+    return _Worker(params, feature_sets, World(params.world, params.robot))
 
 
-def _rescan_chunk(task) -> tuple[list[np.ndarray], np.ndarray]:
+def _rescan_chunk(worker: _Worker, task) -> tuple[list[np.ndarray], np.ndarray]:
     """Features of each variant for one chunk of scenes, and each variant's seconds."""
     from traversa.world.scene import scene_from_dict
 
     scenes, keys, noise_std_m = task
-    params, feature_sets, world = _worker["params"], _worker["feature_sets"], _worker["world"]
+    params, feature_sets, world = worker.params, worker.feature_sets, worker.world
     scan_params = dataclasses.replace(params.scanner, noise_std_m=noise_std_m)
     rows = [[] for _ in feature_sets]
     seconds = np.zeros(len(feature_sets))
@@ -122,28 +128,25 @@ def _rescan_chunk(task) -> tuple[list[np.ndarray], np.ndarray]:
     return [np.stack(r) for r in rows], seconds
 
 
-def _pool_map(params: Params, feature_sets, function, tasks, workers: int, progress, desc, unit):
-    """``function`` over ``tasks`` in order, in ``workers`` processes (or this one)."""
-    from tqdm import tqdm
-
-    bar = tqdm(total=len(tasks), desc=desc, unit=unit, disable=not progress)
-    results = []
-    if workers == 1 or len(tasks) <= 1:
-        _init_worker(params, feature_sets)
-        try:
-            for task in tasks:
-                results.append(function(task))
-                bar.update()
-        finally:
-            _worker.pop("world").close()
-    else:
-        context = multiprocessing.get_context("spawn")
-        with context.Pool(workers, _init_worker, (params, feature_sets)) as pool:
-            for result in pool.imap(function, tasks):  # in task order, whatever finishes first
-                results.append(result)
-                bar.update()
-    bar.close()
-    return results
+def _pool_map(
+    params: Params, feature_sets, function, tasks, workers: int, progress, desc, unit, client=None
+):
+    """``function`` over ``tasks``, results in task order, in ``workers`` processes (or
+    this one), on ``params.engine.scheduler`` or on ``client`` (an open dask Client)."""
+    return list(
+        engine.run(
+            _make_worker,
+            (params, feature_sets),
+            function,
+            tasks,
+            workers=workers,
+            scheduler=params.engine.scheduler,
+            progress=progress,
+            desc=desc,
+            unit=unit,
+            client=client,
+        )
+    )
 
 
 def rescan(
@@ -154,6 +157,7 @@ def rescan(
     feature_sets: list[FeatureParams],
     progress: bool = True,
     chunk: int = 25,
+    client=None,
 ) -> tuple[list[np.ndarray], np.ndarray]:
     """(per variant the (n, features) matrix, per variant mean seconds per image) of the
     scenes (JSON) scanned with ``noise_std_m``; episode k's noise comes from the spawn key
@@ -176,19 +180,20 @@ def rescan(
         progress,
         f"rescan {noise_std_m * 1000:g} mm",
         "chunk",
+        client,
     )
     matrices = [np.concatenate([r[0][k] for r in results]) for k in range(len(feature_sets))]
     seconds = np.sum([r[1] for r in results], axis=0) / len(scenes)
     return matrices, seconds
 
 
-def _observe(task):
+def _observe(worker: _Worker, task):
     from traversa.experiments import sim_to_real
 
     group, index, repeat, placement, profile = task
-    params = _worker["params"]
+    params = worker.params
     rng = sim_to_real.placement_rng(params.sim_to_real.seed, "reality", index, repeat)
-    seen = sim_to_real.observe_placement(_worker["world"], params, placement, profile, rng)
+    seen = sim_to_real.observe_placement(worker.world, params, placement, profile, rng)
     return group, seen.image, seen.truth
 
 
@@ -202,7 +207,7 @@ def profiles(params: Params) -> dict:
     return {"reality": params.reality, "harsh": harsh}
 
 
-def observe_reality(params: Params, profile=None, progress: bool = True):
+def observe_reality(params: Params, profile=None, progress: bool = True, client=None):
     """The scans and outcomes of notebook 06's Fig. 6 and office placements in
     ``profile`` (default: the reality profile), with 06's draws: (group, image, truth)s."""
     from traversa.experiments import sim_to_real
@@ -215,17 +220,19 @@ def observe_reality(params: Params, profile=None, progress: bool = True):
         for r in range(params.sim_to_real.repeats)
     ]
     workers = params.perception_study.workers
-    return _pool_map(params, [], _observe, tasks, workers, progress, "placements", "placement")
+    return _pool_map(
+        params, [], _observe, tasks, workers, progress, "placements", "placement", client
+    )
 
 
-def _learn(task):
+def _learn(worker: _Worker, task):
     """The protocol on one variant's features; the model set and what the rows need."""
     from traversa.learning import training
     from traversa.world.robot import make_actions
 
     X, labels, names, protocol, seed = task
     result = training.run_protocol(X, labels, names, protocol, seed)
-    headings = [a.heading_deg for a in make_actions(_worker["params"].actions)]
+    headings = [a.heading_deg for a in make_actions(worker.params.actions)]
     summary = [
         (r.name, r.test_accuracy, r.balanced_accuracy, r.n_selected, r.train_afforded_share)
         for r in result.actions
@@ -260,6 +267,11 @@ def run_study(params: Params, data, progress: bool = True) -> pd.DataFrame:
     labels are used, never its features. Noise levels already done by an interrupted run
     with the same parameters are kept (``partial/``).
     """
+    with engine.session(params.perception_study.workers, params.engine.scheduler) as client:
+        return _run_study(params, data, progress, client)  # one cluster for every loop
+
+
+def _run_study(params: Params, data, progress: bool, client) -> pd.DataFrame:
     from traversa.storage import dataset
 
     study = params.perception_study
@@ -294,11 +306,15 @@ def run_study(params: Params, data, progress: bool = True) -> pd.DataFrame:
             tables.append(pd.read_csv(done))
             continue
         if met is None:
-            met = {k: observe_reality(params, p, progress) for k, p in profiles(params).items()}
-        matrices, seconds = rescan(params, scenes, noise, noise_index, feature_sets, progress)
+            met = {
+                k: observe_reality(params, p, progress, client) for k, p in profiles(params).items()
+            }
+        matrices, seconds = rescan(
+            params, scenes, noise, noise_index, feature_sets, progress, client=client
+        )
         tasks = [(X, labels, names, protocol, study.split_seed) for X in matrices]
         learned = _pool_map(
-            params, [], _learn, tasks, study.workers, progress, "protocols", "variant"
+            params, [], _learn, tasks, study.workers, progress, "protocols", "variant", client
         )
         del matrices, tasks
         rows = []
