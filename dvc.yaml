@@ -117,6 +117,7 @@ stages:
   scene_sweep:
     cmd: traversa sweep --params params.yaml --quiet
     deps:
+      - data/episodes
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py

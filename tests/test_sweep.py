@@ -71,3 +71,41 @@ def test_a_reach_inside_the_inner_radius_is_refused(tmp_path):
     bad.write_text("scene_sweep:\n  distance_max_m: [0.2, 1.0]\n")
     with pytest.raises(ConfigError, match="scene_sweep.distance_max_m"):
         load_params(PARAMS_YAML, overlay=bad)
+
+
+def test_a_reach_of_the_main_scenes_is_the_main_datasets_head(tiny_params, tmp_path, monkeypatch):
+    """A sweep point that makes the main dataset's episodes is not generated again: its
+    rows are the main dataset's first ones, equal to a generation of its own."""
+    from traversa.experiments.episodes import generate
+
+    reach = tiny_params.scenes.distance_max_m
+    params = dataclasses.replace(
+        tiny_params,
+        episodes=dataclasses.replace(tiny_params.episodes, out_dir=str(tmp_path / "main")),
+        scene_sweep=dataclasses.replace(
+            tiny_params.scene_sweep,
+            distance_max_m=(reach,),
+            n_episodes=tiny_params.episodes.n_episodes - 4,
+            out_dir=str(tmp_path / "sweep"),
+        ),
+    )
+    generate(params, out_dir=params.episodes.out_dir, workers=1, progress=False)
+    p = sweep.sweep_params(params, reach)
+    own = tmp_path / "own"
+    generate(p, out_dir=own, workers=1, progress=False)
+    head = sweep.main_dataset_head(params, p)
+    generated = dataset.load_dataset(own, p)
+    np.testing.assert_array_equal(head.features, generated.features)
+    np.testing.assert_array_equal(head.labels, generated.labels)
+    assert head.episodes["episode"].tolist() == generated.episodes["episode"].tolist()
+
+    def no_generation(*args, **kwargs):
+        raise AssertionError("the main dataset's reach was generated again")
+
+    monkeypatch.setattr("traversa.experiments.episodes.generate", no_generation)
+    results = sweep.run_sweep(params, workers=1, progress=False)
+    assert not sweep.dataset_dir(params, reach).exists()
+    expected = sweep.evaluate(generated, params, reach)
+    np.testing.assert_array_equal(results.test_accuracy, expected.test_accuracy)
+    other = dataclasses.replace(p, scenes=dataclasses.replace(p.scenes, distance_max_m=reach - 0.1))
+    assert sweep.main_dataset_head(params, other) is None

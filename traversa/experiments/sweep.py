@@ -62,11 +62,29 @@ def evaluate(data, params: Params, distance_max_m: float) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def main_dataset_head(params: Params, p: Params):
+    """The main dataset's first episodes if the sweep point ``p`` makes exactly them (the
+    same scenes and seed, no more episodes), else None: episode seeds are spawned by index,
+    so that reach is never generated twice. None too if the main dataset is not there."""
+    from traversa.storage import dataset
+
+    if dataset.fingerprint(p) != dataset.fingerprint(params):
+        return None
+    if p.episodes.n_episodes > params.episodes.n_episodes:
+        return None
+    try:
+        main = dataset.load_dataset(params.episodes.out_dir, params)
+    except dataset.DatasetError:
+        return None
+    return main.head(p.episodes.n_episodes)
+
+
 def run_sweep(params: Params, workers: int | None = None, progress: bool = True) -> pd.DataFrame:
     """Make (or finish) every sweep dataset, evaluate each, write ``results.csv``.
 
     Datasets already complete are loaded, not regenerated; an interrupted generation
-    resumes from its chunks, as ``traversa generate`` does.
+    resumes from its chunks, as ``traversa generate`` does. A reach equal to the main
+    scenes' takes the main dataset's first episodes (``main_dataset_head``).
     """
     from traversa.experiments.episodes import generate
     from traversa.storage import dataset
@@ -77,6 +95,12 @@ def run_sweep(params: Params, workers: int | None = None, progress: bool = True)
         for d in params.scene_sweep.distance_max_m:
             p = sweep_params(params, d)
             out = dataset_dir(params, d)
+            data = main_dataset_head(params, p)
+            if data is not None:
+                if progress:
+                    print(f"scenes out to {d} m: the main dataset's first episodes")
+                tables.append(evaluate(data, params, d))
+                continue
             try:
                 data = dataset.load_dataset(out, p)
                 if data.features.shape[0] != p.episodes.n_episodes:

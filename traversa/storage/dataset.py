@@ -231,6 +231,29 @@ class Dataset:
     def actions(self) -> list[str]:
         return self.meta["actions"]
 
+    def head(self, n: int) -> Dataset:
+        """The first ``n`` episodes: the dataset that the same parameters with
+        ``n_episodes: n`` make, since each episode's seed is spawned by its index."""
+        total = len(self.features)
+        if not 0 < n <= total:
+            raise DatasetError(f"head: {n} episodes asked of a dataset of {total}")
+        labels = self.labels[:n]
+        share = labels.mean(axis=0)
+        meta = {
+            **self.meta,
+            "n_episodes": int(n),
+            "traversable_share": {
+                a: round(float(s), 4) for a, s in zip(self.actions, share, strict=True)
+            },
+        }
+        return Dataset(
+            features=self.features[:n],
+            labels=labels,
+            episodes=self.episodes.iloc[:n],
+            outcomes=self.outcomes.iloc[: n * len(self.actions)],
+            meta=meta,
+        )
+
 
 def load_dataset(out_dir: str | Path, params: Params, sampler=None) -> Dataset:
     """Load and check a complete dataset made with ``params``' perception settings (and
