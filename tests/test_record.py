@@ -1,5 +1,5 @@
 """Recordings: a real two-action episode (notebook 01's), two sim-to-real placements (06's)
-and a three-decision wander (04's) are written, read back and compared with the
+and a four-decision wander (04's) are written, read back and compared with the
 simulator's outcomes and the scenes; every file holds its blueprint and is compacted;
 failed writes leave nothing behind."""
 
@@ -18,7 +18,7 @@ import pytest
 from tests.conftest import committed_params
 from traversa.experiments.sim_to_real import Placement, PlacementResult
 from traversa.storage import recordings
-from traversa.world.robot import make_actions
+from traversa.world.robot import make_actions, turn_in_place
 from traversa.world.scene import ObjectSpec
 from traversa.world.sim import World
 
@@ -506,12 +506,14 @@ def test_placement_range_images_keep_no_returns_as_no_data(placements):
 
 # -- wandering (notebook 04) -------------------------------------------------------------
 
-#: Three decisions: forward asked and afforded; forward refused, then left_20 afforded;
-#: nothing afforded (a random turn to right_60).
+#: Four decisions: forward asked and afforded; forward refused, then left_20 afforded;
+#: nothing afforded (a random turn to right_60); nothing afforded (a turn in place).
+TURN = turn_in_place(math.radians(135.0), PARAMS.actions.duration_s)
 DECISIONS = [
     (["forward"], [0.8], "forward", False),
     (["forward", "left_20"], [-0.4, 0.3], "left_20", False),
     (["forward", "left_20", "right_20"], [-0.2, -0.1, -0.6], "right_60", True),
+    (["forward"], [-0.3], "turn_in_place", True),
 ]
 
 
@@ -530,6 +532,7 @@ def wander(tmp_path_factory):
             rec, OBJECTS, [], PARAMS.robot, PARAMS.scanner, actions=actions
         )
         for step, (requested, values, executed, random_turn) in enumerate(DECISIONS):
+            turn = TURN if executed == TURN.name else None
             decision = SimpleNamespace(
                 requested=requested,
                 values=values,
@@ -537,9 +540,11 @@ def wander(tmp_path_factory):
                 random_turn=random_turn,
                 rays=0,
                 time_s=0.0,
+                turn=turn,
             )
             recorder.before_action(world, step, decision)
-            outcome = world.run_action(by_name[executed], PARAMS.actions.success_fraction, 8)
+            action = turn or by_name[executed]
+            outcome = world.run_action(action, PARAMS.actions.success_fraction, 8)
             recorder.after_action(world, step, decision, outcome)
             outcomes.append(outcome)
     return {"path": path, "outcomes": outcomes, "actions": actions}
@@ -591,17 +596,67 @@ def test_requested_and_executed_actions_are_drawn(wander):
     labels = recordings.read_column(path, recordings.REQUESTED, "Arrows3D:labels")
     assert labels[1] == ["forward -0.40", "left_20 +0.30"]
     executed = recordings.read_column(path, recordings.EXECUTED, "Arrows3D:labels")
-    assert executed == [["executed: forward"], ["executed: left_20"], ["random turn: right_60"]]
+    assert executed == [
+        ["executed: forward"],
+        ["executed: left_20"],
+        ["random turn: right_60"],
+        ["random turn: turn in place +135°"],
+    ]
     colours = recordings.read_column(path, recordings.EXECUTED, "Arrows3D:colors")
     assert [_rgb(c) for (c,) in colours] == [
         recordings.ACTION_COLORS[n] for n in ("forward", "left_20", "right_60")
-    ]
+    ] + [recordings.TURN_IN_PLACE_COLOR]
+
+
+def test_turn_in_place_is_an_arc_by_its_angle_in_its_own_colour(wander):
+    path = wander["path"]
+    colour = recordings.TURN_IN_PLACE_COLOR
+    assert colour not in recordings.ACTION_COLORS.values()
+    # The arc is drawn at the turn's decision only.
+    ((t, (strip,)),) = recordings.read_rows(
+        path, recordings.TURN, "LineStrips3D:strips", recordings.DECISION
+    )
+    assert t == 3
+    strip = np.array(strip)
+    yaw = np.unwrap(np.arctan2(strip[:, 1], strip[:, 0]))
+    assert yaw[0] == pytest.approx(0.0, abs=1e-6)
+    assert np.all(np.diff(yaw) > 0)  # + is left: counter-clockwise
+    # The arrowhead carries the arc on to the turn's angle.
+    ((origin,),) = recordings.read_column(path, recordings.EXECUTED, "Arrows3D:origins")[-1:]
+    ((vector,),) = recordings.read_column(path, recordings.EXECUTED, "Arrows3D:vectors")[-1:]
+    tip = np.add(origin, vector)
+    assert math.degrees(math.atan2(tip[1], tip[0])) == pytest.approx(135.0, abs=1e-3)
+    np.testing.assert_allclose(origin, strip[-1], atol=1e-6)
+    radius = np.hypot(strip[:, 0], strip[:, 1])
+    footprint = math.hypot(PARAMS.robot.length_m / 2, PARAMS.robot.width_m / 2)
+    assert np.all(radius > footprint)
+    # One colour for the arc, the trail's stretch and both log lines, which name the angle.
+    ((rgba,),) = recordings.read_column(path, recordings.TURN, "LineStrips3D:colors")
+    assert _rgb(rgba) == colour
+    assert _rgb(recordings.read_column(path, recordings.TRAIL, "LineStrips3D:colors")[-1][-1]) == (
+        colour
+    )
+    for entity in (recordings.DECISION_LOG, recordings.LOG):
+        texts = recordings.read_column(path, entity, "TextLog:text")
+        colours = recordings.read_column(path, entity, "TextLog:color")
+        assert "turn in place +135°" in texts[-1][0]
+        assert all("turn in place" not in t for (t,) in texts[:-1])
+        assert [c and _rgb(c[0]) for c in colours] == [None] * (len(texts) - 1) + [colour]
+
+
+def test_turn_arc_turns_right_for_a_negative_angle():
+    arc, origin, vector = recordings.turn_arc(PARAMS.robot, math.radians(-100.0))
+    yaw = np.unwrap(np.arctan2(arc[:, 1], arc[:, 0]))
+    assert np.all(np.diff(yaw) < 0)
+    tip = np.add(origin, vector)
+    assert math.degrees(math.atan2(tip[1], tip[0])) == pytest.approx(-100.0, abs=1e-3)
+    assert recordings.turn_label(math.radians(-100.0)) == "turn in place -100°"
 
 
 def test_trail_grows_along_the_path_in_action_colours(wander):
     path, outcomes = wander["path"], wander["outcomes"]
     trails = recordings.read_column(path, recordings.TRAIL, "LineStrips3D:strips")
-    assert [len(t) for t in trails] == [1, 2, 3]
+    assert [len(t) for t in trails] == [1, 2, 3, 4]
     for strip, outcome in zip(trails[-1], outcomes, strict=True):
         assert len(strip) <= recordings.TRAIL_POINTS_PER_ACTION
         np.testing.assert_allclose(np.array(strip)[-1, :2], outcome.end_pose[:2], atol=1e-6)
@@ -610,4 +665,4 @@ def test_trail_grows_along_the_path_in_action_colours(wander):
     colours = recordings.read_column(path, recordings.TRAIL, "LineStrips3D:colors")[-1]
     assert [_rgb(c) for c in colours] == [
         recordings.ACTION_COLORS[n] for n in ("forward", "left_20", "right_60")
-    ]
+    ] + [recordings.TURN_IN_PLACE_COLOR]

@@ -813,6 +813,11 @@ WALLS = "/world/walls"
 TRAIL = "/world/trail"
 REQUESTED = "/world/robot/requested"
 EXECUTED = "/world/robot/executed"
+#: A turn in place's arc (its arrowhead and label are on EXECUTED).
+TURN = "/world/robot/turn"
+#: The turn in place's colour, for its arc, arrowhead, trail stretch and log lines: white
+#: is no action's (the palette's black would be invisible on the dark background).
+TURN_IN_PLACE_COLOR = (255, 255, 255)
 DECISION_LOG = "/log/decision"
 #: A wander's scans are logged small: every k-th pixel of the range image, few points.
 WANDER_IMAGE_STRIDE = 4
@@ -822,6 +827,35 @@ TRAIL_POINTS_PER_ACTION = 8
 _WALL_COLOR = (95, 95, 95)
 _REQUESTED_M = 0.25
 _EXECUTED_M = 0.6
+#: A turn in place's arc: its radius beyond the arrows' start, its points per radian and
+#: the length of its arrowhead.
+_TURN_RADIUS_EXTRA_M = 0.1
+_TURN_POINTS_PER_RAD = 12
+_TURN_HEAD_M = 0.08
+
+
+def turn_label(spin_rad: float) -> str:
+    """A turn in place named with its angle, signed (+ is left): "turn in place +135°"."""
+    return f"turn in place {math.degrees(spin_rad):+.0f}°"
+
+
+def turn_arc(robot: RobotParams, spin_rad: float) -> tuple[np.ndarray, list[float], list[float]]:
+    """A turn in place drawn in the robot's frame: the arc (points, z-up) from straight
+    ahead round by ``spin_rad`` (+ is left) just outside the footprint, and the arrowhead
+    (origin, vector) at its end along the direction of turning, so the angle and its side
+    read off the drawing."""
+    radius = math.hypot(robot.length_m / 2, robot.width_m / 2) + _ARROW_CLEARANCE_M
+    radius += _TURN_RADIUS_EXTRA_M
+    head = min(_TURN_HEAD_M / radius, abs(spin_rad))
+    end = spin_rad - math.copysign(head, spin_rad)
+    n = max(2, math.ceil(abs(end) * _TURN_POINTS_PER_RAD) + 1)
+    angles = np.linspace(0.0, end, n)
+    arc = np.column_stack(
+        [radius * np.cos(angles), radius * np.sin(angles), np.full(n, _ARROW_Z_M)]
+    )
+    tip = [radius * math.cos(spin_rad), radius * math.sin(spin_rad), _ARROW_Z_M]
+    origin = arc[-1].tolist()
+    return arc, origin, [tip[0] - origin[0], tip[1] - origin[1], 0.0]
 
 
 def log_walls(rec: rr.RecordingStream, walls) -> None:
@@ -881,7 +915,8 @@ class WanderRecorder:
     log) and on SIM_TIME: a full scan (downsampled: every WANDER_IMAGE_STRIDE-th pixel,
     WANDER_CLOUD_POINTS points), the robot and the objects that moved, the requested
     actions as short arrows and the executed one as a long arrow (each in its action's
-    colour), each action's decision value (a gap where it was not requested, so the plot
+    colour; a random turn in place as an arc round the robot by its angle, with an
+    arrowhead, in TURN_IN_PLACE_COLOR, as its trail stretch and log lines), each action's decision value (a gap where it was not requested, so the plot
     never joins decisions far apart; a zero line) and a text line. Then, on SIM_TIME
     only, the robot's and the objects' recorded samples; at the action's end, on both,
     the trail of the path so far (each action's stretch in its colour) and the outcome.
@@ -907,6 +942,7 @@ class WanderRecorder:
         self._trail: list[np.ndarray] = []
         self._trail_colors: list[tuple[int, int, int]] = []
         self._start = (0.0, 0.0, 0.0)
+        self._turn_drawn = False
         log_object_shapes(rec, self.objects)
         log_walls(rec, walls)
         log_robot_shape(rec, robot_params)
@@ -975,8 +1011,40 @@ class WanderRecorder:
                     radii=0.02,
                 ),
             )
+            self._clear_turn()
+        elif _turn(decision) is not None:
+            spin = _turn(decision).spin_rad
+            arc, origin, vector = turn_arc(self.robot_params, spin)
+            self.rec.log(TURN, rr.LineStrips3D([arc], colors=[TURN_IN_PLACE_COLOR], radii=0.012))
+            self._turn_drawn = True
+            self.rec.log(
+                EXECUTED,
+                rr.Arrows3D(
+                    origins=[origin],
+                    vectors=[vector],
+                    colors=[TURN_IN_PLACE_COLOR],
+                    labels=[f"random turn: {turn_label(spin)}"],
+                    radii=0.02,
+                ),
+            )
         else:
             self.rec.log(EXECUTED, rr.Clear(recursive=False))
+            self._clear_turn()
+
+    def _clear_turn(self) -> None:
+        """Clear the last turn in place's arc, if one is drawn."""
+        if self._turn_drawn:
+            self.rec.log(TURN, rr.Clear(recursive=False))
+            self._turn_drawn = False
+
+    def _name(self, decision) -> str:
+        """What was executed, for the log: a turn in place with its angle."""
+        turn = _turn(decision)
+        return decision.executed if turn is None else turn_label(turn.spin_rad)
+
+    def _log_color(self, decision) -> tuple[int, int, int] | None:
+        """The log line's colour: the turn in place's own, else the viewer's (by level)."""
+        return TURN_IN_PLACE_COLOR if _turn(decision) is not None else None
 
     def before_action(self, world, step: int, decision) -> None:
         rec = self.rec
@@ -1001,9 +1069,10 @@ class WanderRecorder:
         rec.log(
             DECISION_LOG,
             rr.TextLog(
-                f"decision {step}: asked [{asked}] -> {decision.executed} ({verdict}), "
+                f"decision {step}: asked [{asked}] -> {self._name(decision)} ({verdict}), "
                 f"{decision.rays} rays, {decision.time_s * 1e3:.1f} ms",
                 level=rr.TextLogLevel.WARN if decision.random_turn else rr.TextLogLevel.INFO,
+                color=self._log_color(decision),
             ),
         )
 
@@ -1020,14 +1089,22 @@ class WanderRecorder:
         xy = np.vstack([self._start[:2], outcome.trajectory[:, 1:3].reshape(-1, 2), end[:2]])
         xy = _decimate(xy, TRAIL_POINTS_PER_ACTION)
         self._trail.append(np.column_stack([xy, np.full(len(xy), _TRAJECTORY_Z_M)]))
-        self._trail_colors.append(self._color(decision.executed))
+        turn = _turn(decision) is not None
+        self._trail_colors.append(TURN_IN_PLACE_COLOR if turn else self._color(decision.executed))
         set_time(rec, world.time_s, **{DECISION: step})
         rec.log(TRAIL, rr.LineStrips3D(self._trail, colors=self._trail_colors, radii=0.01))
         verdict = "success" if outcome.success else "stopped"
         text = (
-            f"decision {step}: {decision.executed} {verdict}, progress {outcome.progress_m:.3f} m"
+            f"decision {step}: {self._name(decision)} {verdict}, "
+            f"progress {outcome.progress_m:.3f} m"
         )
         if outcome.touched:
             text += f", touched {list(outcome.touched)}"
         level = rr.TextLogLevel.INFO if outcome.success else rr.TextLogLevel.WARN
-        rec.log(LOG, rr.TextLog(text, level=level))
+        rec.log(LOG, rr.TextLog(text, level=level, color=self._log_color(decision)))
+
+
+def _turn(decision) -> Action | None:
+    """The decision's turn in place, or None (``Decision.turn``; stand-ins may lack it)."""
+    turn = getattr(decision, "turn", None)
+    return turn if turn is not None and turn.spin_rad != 0.0 else None
