@@ -1061,7 +1061,10 @@ class WanderRecorder:
         values = dict(zip(decision.requested, decision.values, strict=True))
         for name in self.actions:
             value = values.get(name)
-            # An empty row is a gap in the plot: this action was not asked this time.
+            # An empty row is a gap in the plot: this action was not asked this time. The
+            # time series view marks a point of any empty row as cleared and breaks its line
+            # there, exactly as at an rr.Clear (which a range query also returns as an empty
+            # row: rerun's re_view_time_series collect_scalars; issue #6136, PR #4957).
             rec.log(f"{VALUES}/{name}", rr.Scalars([] if value is None else [float(value)]))
         rec.log(f"{VALUES}/{ZERO}", rr.Scalars(0.0))
         asked = ", ".join(f"{n} {v:+.2f}" for n, v in values.items())
