@@ -229,3 +229,33 @@ def test_the_accuracy_figure_has_a_panel_per_group():
     heights = [sorted(round(p.get_height(), 2) for p in ax.patches) for ax in fig.axes]
     assert heights == [[0.8, 0.9], [0.6, 0.7]]
     plt.close(fig)
+
+
+def _scan(first_hit_row: int, last_hit_row: int, shape=(360, 360), max_range=4.0):
+    """A range image of misses with hits (1.5 m) on rows first..last, NaN in a corner."""
+    image = np.full(shape, max_range, np.float32)
+    image[first_hit_row : last_hit_row + 1, 100:200] = 1.5
+    image[0, 0] = np.nan
+    return image
+
+
+def test_hit_rows_spans_the_rows_with_hits_of_every_image():
+    rows = figures.hit_rows([_scan(200, 300), _scan(190, 280)], 4.0)
+    assert rows == slice(190, 301)
+    assert figures.hit_rows([np.full((5, 5), 4.0)], 4.0) == slice(None)  # no hit: all rows
+
+
+def test_real_scans_panels_are_cropped_to_the_rows_with_hits(tmp_path):
+    images = {
+        3: {"level scan": _scan(200, 300), "real": _scan(210, 330)},
+        7: {"level scan": _scan(220, 300), "real": _scan(205, 300)},
+    }
+    fig = figures.plot_real_scans(images, {3: "box", 7: "sphere"}, 4.0)
+    shown = [ax.get_images()[0].get_array() for ax in fig.axes if ax.get_images()]
+    assert len(shown) == 4
+    assert all(a.shape == (131, 360) for a in shown)  # rows 200 to 330
+    np.testing.assert_array_equal(shown[1], images[3]["real"][200:331])
+    width, height = fig.get_size_inches()
+    assert height < width  # two rows of short panels, not two rows of squares
+    figures.save_figure(fig, tmp_path / "real_scans.png")  # every font reads >= 9 pt
+    plt.close(fig)

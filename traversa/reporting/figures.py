@@ -961,21 +961,44 @@ def real_scan_view(table: pd.DataFrame, decimals: int = 4) -> pd.DataFrame:
     return view
 
 
+def hit_rows(images, max_range_m: float) -> slice:
+    """The rows from the first to the last that hold a hit (a finite range short of
+    ``max_range_m``) in any of ``images``; all rows if none does. A level scan's upper
+    rows look at the sky and hold no hit: cropped, the panels show what the scans saw."""
+    images = list(images)
+    hits = np.zeros(images[0].shape[0], bool)
+    for image in images:
+        image = np.asarray(image, float)
+        hits |= (np.isfinite(image) & (image < max_range_m * (1.0 - 1e-6))).any(axis=1)
+    rows = np.flatnonzero(hits)
+    return slice(None) if len(rows) == 0 else slice(int(rows[0]), int(rows[-1]) + 1)
+
+
 def plot_real_scans(images: dict, labels, max_range_m: float):
     """Per placement (a row), its range images side by side (``images``: placement ->
     name -> image, as ``synthetic.real_scan_study`` keeps them), on one grey scale from 0 to
-    ``max_range_m``; ``labels``: placement -> its name."""
+    ``max_range_m``, every panel cropped to the same rows, those holding hits
+    (``hit_rows``); ``labels``: placement -> its name."""
     indices = list(images)
     n_cols = max(len(v) for v in images.values())
+    every = [image for i in indices for image in images[i].values()]
+    rows = hit_rows(every, max_range_m)
+    height_px, width_px = every[0][rows].shape[:2]
+    panel_w = 3.6
     fig, axes = plt.subplots(
-        len(indices), n_cols, figsize=(3.6 * n_cols, 3.4 * len(indices)), squeeze=False
+        len(indices),
+        n_cols,
+        figsize=(panel_w * n_cols, (panel_w * height_px / width_px + 0.8) * len(indices)),
+        squeeze=False,
     )
     for ax in axes.ravel():
         ax.set_axis_off()
     for ax_row, i in zip(axes, indices, strict=True):
         for ax, (name, image) in zip(ax_row, images[i].items(), strict=False):
-            shown = ax.imshow(image, cmap="gray", vmin=0, vmax=max_range_m)
+            shown = ax.imshow(image[rows], cmap="gray", vmin=0, vmax=max_range_m)
             ax.set_title(f"{labels[i]}\n{name}")
+    start, stop, _ = rows.indices(len(every[0]))
+    fig.suptitle(f"rows {start} to {stop - 1} of {len(every[0])}: those with hits", y=1.0)
     fig.colorbar(shown, ax=axes, fraction=0.02, label="range (m)")
     return fig
 
