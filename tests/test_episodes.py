@@ -125,7 +125,7 @@ def test_class_balance_is_reported(tiny_params, tmp_path):
     meta = generate(tiny_params, out_dir=tmp_path, workers=1, progress=False)
     data = dataset.load_dataset(tmp_path, tiny_params)
     for i, name in enumerate(data.actions):
-        assert meta["traversable_share"][name] == pytest.approx(data.labels[:, i].mean(), abs=1e-4)
+        assert meta["afforded_share"][name] == pytest.approx(data.labels[:, i].mean(), abs=1e-4)
 
 
 def test_a_one_worker_generation_gives_the_callers_blas_threads_back(tiny_params, tmp_path):

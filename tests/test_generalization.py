@@ -79,7 +79,7 @@ def test_one_dataset_per_shape_with_the_action_alone(data, tiny_params, tiny_roo
     seeds = single_object.shape_seeds(g.seed)
     assert len(set(seeds.values())) == 4
     # The physics labels the placements as the paper's semantics say.
-    share = data.traversable_share()
+    share = data.afforded_share()
     assert share["box"] == 0.0 and share["cylinder_upright"] == 0.0
     assert share["sphere"] == 1.0
 
@@ -180,7 +180,7 @@ def test_table_is_deterministic_and_shaped_like_the_papers(data, tiny_params):
     assert not math.isnan(metrics["mean_abs_difference_to_paper_pct_points"])
     band = generalization.lying_cylinder_band(data)
     assert band["episodes"].sum() == tiny_params.generalization.episodes_per_shape
-    shares = band["traversable_share"].dropna()
+    shares = band["afforded_share"].dropna()
     assert ((0 <= shares) & (shares <= 1)).all()
     text = generalization.table1_markdown(first, data, tiny_params)
     assert "(53.4)" in text and "± " in text

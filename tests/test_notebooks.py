@@ -135,7 +135,7 @@ def test_01_perception(workspace):
         assert (reports / "figures" / figure).stat().st_size > 5_000
     metrics = json.loads((reports / "metrics" / "class_balance.json").read_text())
     assert metrics["replay_exact"] is True
-    assert set(metrics["traversable_share"]) >= {"forward", "left_60", "right_60"}
+    assert set(metrics["afforded_share"]) >= {"forward", "left_60", "right_60"}
     assert (reports / "recordings" / "01_episode.rrd").stat().st_size > 10_000
 
 

@@ -90,7 +90,7 @@ def test_perception_verdicts_move_with_the_numbers():
         "n_episodes": 3000,
         "episode": 4,
         "replay_exact": True,
-        "traversable_share": shares,
+        "afforded_share": shares,
     }
     text = verdicts.perception(metrics)
     features, actions, balance, replay = verdict_column(text)
@@ -98,7 +98,7 @@ def test_perception_verdicts_move_with_the_numbers():
     assert balance.startswith("holds, with a caveat") and "80.0%-86.0%" in balance
     assert "80.0%-86.0% afforded over 3000 episodes" in text
     worse = verdicts.perception(
-        {**metrics, "n_features": 3510, "replay_exact": False, "traversable_share": {"a": 0.3}}
+        {**metrics, "n_features": 3510, "replay_exact": False, "afforded_share": {"a": 0.3}}
     )
     features, actions, _, replay = verdict_column(worse)
     assert features.startswith("fails") and actions.startswith("fails")

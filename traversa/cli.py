@@ -36,8 +36,8 @@ def _cmd_generate(args) -> int:
 
     meta = generate(params, out_dir=args.out, workers=args.workers, progress=not args.quiet)
     print(f"{meta['n_episodes']} episodes, {meta['n_features']} features each")
-    print("traversable share per action:")
-    for name, share in meta["traversable_share"].items():
+    print("afforded share per action:")
+    for name, share in meta["afforded_share"].items():
         print(f"  {name:<10} {share:6.1%}")
     return 0
 
@@ -53,9 +53,9 @@ def _generate_generalization(params, args) -> int:
         params = dataclasses.replace(params, generalization=g)
     metas = single_object.generate_all(params, workers=args.workers, progress=not args.quiet)
     action = params.generalization.action
-    print(f"{action} action, one object ahead; traversable share per shape:")
+    print(f"{action} action, one object ahead; afforded share per shape:")
     for shape, meta in metas.items():
-        share = meta["traversable_share"][action]
+        share = meta["afforded_share"][action]
         print(f"  {shape:<17} {meta['n_episodes']:>5} episodes {share:6.1%}")
     print(f"written to {params.generalization.out_dir}/")
     return 0
@@ -77,8 +77,8 @@ def _generate_experience(params, args) -> int:
     )
     e = params.experience
     print(f"{e.n_rooms} walks of {e.steps_per_room} states ({e.policy} moves), every action tried")
-    print("traversable share per action:")
-    for name, share in meta["traversable_share"].items():
+    print("afforded share per action:")
+    for name, share in meta["afforded_share"].items():
         print(f"  {name:<10} {share:6.1%}")
     print(f"written to {args.out or e.out_dir}/")
     return 0
@@ -99,7 +99,7 @@ def _cmd_scene_run(args) -> int:
     else:
         print(f"{'action':<10} {'heading':>8} {'outcome':<13} {'moved':>7} {'expected':>8}")
         for row in result:
-            outcome = "traversable" if row["success"] else "stopped"
+            outcome = "afforded" if row["success"] else "stopped"
             print(
                 f"{row['name']:<10} {row['heading_deg']:>7.0f}° {outcome:<13} "
                 f"{row['displacement_m']:>6.2f}m {row['expected_m']:>7.2f}m"

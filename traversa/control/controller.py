@@ -422,7 +422,8 @@ class WanderLog:
         ``confirmed``: share of afforded decisions (not random turns) whose executed action
         the physics let through (random turns are scored in ``random_turn_success``).
         ``repeat_stops`` counts stops right after a stop, ``longest_stop_streak`` the most
-        stops in a row: a robot stuck against an object it keeps calling traversable."""
+        stops in a row: a robot stuck against an object, predicting afforded the action that
+        pushes it."""
         s = self.steps
         if not len(s):
             return {"actions": 0, "distance_m": 0.0}

@@ -198,7 +198,7 @@ def pattern(result: TableResult, data: GeneralizationData) -> dict:
     """The paper's claims, measured: which cases saw one class only and predicted it
     everywhere, and how well the others did on the types they never saw."""
     runs = result.runs
-    share = data.traversable_share()
+    share = data.afforded_share()
     cases = training_cases()
     one_class, novel = [], []
     for number, case in enumerate(cases, start=1):
@@ -210,7 +210,7 @@ def pattern(result: TableResult, data: GeneralizationData) -> dict:
                 if shape not in case:
                     novel.append(100 * of_case[shape].mean())
     return {
-        "traversable_share_%": {s: round(100 * v, 1) for s, v in share.items()},
+        "afforded_share_%": {s: round(100 * v, 1) for s, v in share.items()},
         "one_class_cases": one_class,
         "paper_one_class_cases": [1, 2, 3, 6],
         "novel_type_accuracy_%": {
@@ -264,7 +264,7 @@ def metrics(result: TableResult, data: GeneralizationData, params: Params) -> di
 def table1_markdown(result: TableResult, data: GeneralizationData, params: Params) -> str:
     """``reports/table1.md``: Table I, ours (mean +- std over splits) beside the paper's."""
     g = params.generalization
-    share = data.traversable_share()
+    share = data.afforded_share()
     n_seeds = result.runs["seed"].nunique()
     lines = [
         "# Table I: generalization to novel objects (paper Sec. V-C)",
@@ -276,7 +276,7 @@ def table1_markdown(result: TableResult, data: GeneralizationData, params: Param
         "",
         comparison_table(result).to_markdown(index=False),
         "",
-        "Traversable share of each type over all its episodes: "
+        f"Afforded share of the `{g.action}` action over each type's episodes: "
         + ", ".join(f"{s} {100 * v:.1f}%" for s, v in share.items())
         + " (the paper's lying cylinders: 46.6%, from its cases 1 and 2).",
         "",
@@ -287,7 +287,7 @@ def table1_markdown(result: TableResult, data: GeneralizationData, params: Param
 
 
 def lying_cylinder_band(data: GeneralizationData, bin_deg: float = 15.0) -> pd.DataFrame:
-    """Traversable share of the lying cylinders by the angle between their axis and the
+    """Afforded share of the lying-cylinder episodes by the angle between their axis and the
     normal to the push (|yaw - 90| deg): where the physics lets them roll."""
     rows = data.indices("cylinder_lying")
     scenes = data.episodes["scene"].to_numpy()[rows]
@@ -300,7 +300,7 @@ def lying_cylinder_band(data: GeneralizationData, bin_deg: float = 15.0) -> pd.D
         {
             "off_axis_deg": [f"{edges[b]:.0f}-{edges[b + 1]:.0f}" for b in bins],
             "episodes": [int(np.sum(which == b)) for b in bins],
-            "traversable_share": [
+            "afforded_share": [
                 float(labels[which == b].mean()) if np.any(which == b) else float("nan")
                 for b in bins
             ],
@@ -308,18 +308,18 @@ def lying_cylinder_band(data: GeneralizationData, bin_deg: float = 15.0) -> pd.D
     )
 
 
-def band_sentence(band: pd.DataFrame, traversable_share: float) -> str:
+def band_sentence(band: pd.DataFrame, afforded_share: float) -> str:
     """Notebook 05's reading of ``lying_cylinder_band``, in a sentence from its numbers."""
-    rolls = band[band["traversable_share"] >= 0.5]["off_axis_deg"].tolist()
+    rolls = band[band["afforded_share"] >= 0.5]["off_axis_deg"].tolist()
     span = f"{rolls[0].split('-')[0]}-{rolls[-1].split('-')[1]} deg" if rolls else "no band"
     return (
         f"Our lying cylinders roll (half or more traversable) within {span} off the normal to"
-        f" the push; {100 * traversable_share:.1f}% of them are traversable against the"
+        f" the push; {100 * afforded_share:.1f}% of them are traversable against the"
         f" paper's 46.6% (cases 1 and 2 of its Table I): "
         + (
             "more of ours roll, which moves the lying-cylinder column of the one-class cases"
             " (a constant model scores the share of its class)."
-            if traversable_share > 0.466
+            if afforded_share > 0.466
             else "no more of ours roll than the paper's."
         )
     )

@@ -135,7 +135,7 @@ class GeneralizationData:
     def indices(self, shape: str) -> np.ndarray:
         return np.flatnonzero(self.shape == shape)
 
-    def traversable_share(self) -> dict[str, float]:
+    def afforded_share(self) -> dict[str, float]:
         return {s: float(self.labels[self.indices(s)].mean()) for s in SHAPES}
 
 

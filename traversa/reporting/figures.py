@@ -240,14 +240,14 @@ def plot_range_image(image: np.ndarray, max_range_m: float, ax=None, title="rang
 
 
 def class_balance(labels: np.ndarray, action_names, headings) -> pd.DataFrame:
-    """Per action, the number and share of traversable outcomes."""
+    """Per action, the number and share of episodes where it was afforded."""
     return pd.DataFrame(
         {
             "action": list(action_names),
             "heading_deg": list(headings),
             "episodes": labels.shape[0],
-            "traversable": labels.sum(axis=0),
-            "traversable_share": labels.mean(axis=0).round(4),
+            "afforded": labels.sum(axis=0),
+            "afforded_share": labels.mean(axis=0).round(4),
         }
     )
 
@@ -257,11 +257,11 @@ def plot_class_balance(table: pd.DataFrame, ax=None):
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 3))
     order = table.sort_values("heading_deg", ascending=False)
-    ax.bar(order["action"], order["traversable_share"], color=AFFORDED_COLOUR, label="afforded")
+    ax.bar(order["action"], order["afforded_share"], color=AFFORDED_COLOUR, label="afforded")
     ax.bar(
         order["action"],
-        1 - order["traversable_share"],
-        bottom=order["traversable_share"],
+        1 - order["afforded_share"],
+        bottom=order["afforded_share"],
         color=STOPPED_COLOUR,
         label="not afforded",
     )

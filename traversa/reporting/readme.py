@@ -45,9 +45,9 @@ def results_table(m: dict) -> str:
     rows = [
         ("", "paper", "traversa"),
         (
-            "traversable share per action",
+            "afforded share per action",
             "not given",
-            _range(m["class_balance"]["traversable_share"].values()),
+            _range(m["class_balance"]["afforded_share"].values()),
         ),
         (
             "test accuracy per action (one split)",

@@ -34,7 +34,7 @@ PAPER_N_ACTIONS = 7
 def perception(metrics: dict) -> str:
     """Notebook 01 (Sec. III, IV-A): the features per image, the actions, the class
     balance (the paper gives none), and the replay of a stored episode."""
-    shares = metrics["traversable_share"]
+    shares = metrics["afforded_share"]
     n_features, n_actions = metrics["n_features"], len(shares)
     majority = [max(v, 1 - v) for v in shares.values()]
     return _rows(
@@ -231,10 +231,10 @@ def generalization(metrics: dict) -> str:
                 "holds, with a caveat: "
                 + (
                     "more lying cylinders roll here"
-                    if pattern["traversable_share_%"]["cylinder_lying"] > 46.6
+                    if pattern["afforded_share_%"]["cylinder_lying"] > 46.6
                     else "fewer or as many lying cylinders roll here"
                 )
-                + f" ({pattern['traversable_share_%']['cylinder_lying']:.0f}% against 46.6%)",
+                + f" ({pattern['afforded_share_%']['cylinder_lying']:.0f}% against 46.6%)",
             ),
         ]
     )

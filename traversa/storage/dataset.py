@@ -200,9 +200,7 @@ def write_final(
         ),
         "actions": list(action_names),
         "headings_deg": [float(h) for h in headings],
-        "traversable_share": {
-            a: round(float(s), 4) for a, s in zip(action_names, share, strict=True)
-        },
+        "afforded_share": {a: round(float(s), 4) for a, s in zip(action_names, share, strict=True)},
     }
     if sampler is not None:
         meta["scene_sampler"] = sampler_description(sampler)
@@ -222,7 +220,7 @@ class Dataset:
     features: np.ndarray
     """(episodes, 35100) float32, in the feature module's canonical order."""
     labels: np.ndarray
-    """(episodes, actions) bool: True where the action was afforded (traversable)."""
+    """(episodes, actions) bool: True where the action was afforded."""
     episodes: pd.DataFrame
     outcomes: pd.DataFrame
     meta: dict
