@@ -234,3 +234,14 @@ def test_the_budget_tables_come_from_the_metrics():
     view = curiosity_verdict.curves_view(lines)
     assert view.loc[50, (20, "random")] == "90.0 ± 1.0"
     assert view.loc[50, (20, "band 1.0")] == "92.0 ± 2.0"
+
+
+def test_live_metrics_say_whether_every_action_replayed_as_recorded():
+    import pandas as pd
+
+    view = pd.DataFrame({"action": ["forward", "left_20"], "as_recorded": [True, True]})
+    live = curiosity.live_metrics(np.array([4, 9, 2]), np.int64(57), view, 12.345)
+    assert live == {"scenes": 3, "interactions": 57, "as_recorded": True, "seconds": 12.3}
+    assert all(type(v) in (int, bool, float) for v in live.values())  # JSON-ready
+    view.loc[1, "as_recorded"] = False
+    assert curiosity.live_metrics([4], 1, view, 0.0)["as_recorded"] is False

@@ -183,3 +183,29 @@ def test_accuracy_table_scores_each_model_set_on_each_part():
 def test_bad_experience_params_are_named(section, message):
     with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace(")", r"\)")):
         load_params(PARAMS_YAML, overlay={"experience": section})
+
+
+def test_held_out_parts_take_each_datasets_own_held_out_rows():
+    from types import SimpleNamespace
+
+    from traversa.learning.training import Split
+
+    n_ep, n_states = 6, 4
+    episodes = SimpleNamespace(
+        features=np.arange(n_ep * 2, dtype=np.float32).reshape(n_ep, 2),
+        labels=np.arange(n_ep)[:, None] % 2 == 0,
+    )
+    walks = SimpleNamespace(
+        features=100 + np.arange(n_states * 2, dtype=np.float32).reshape(n_states, 2),
+        labels=np.arange(n_states)[:, None] % 3 == 0,
+    )
+    # Combined indices: episodes first, then the walk states (as combined_split numbers them).
+    split = Split(np.array([0, 1, 6]), np.array([2, 7]), np.array([9, 4, 3, 8]))
+    parts = experience.held_out_parts(episodes, walks, experience.test_parts(split, n_ep))
+    assert list(parts) == ["episodes", "walks"]
+    np.testing.assert_array_equal(parts["episodes"][0], episodes.features[[3, 4]])
+    np.testing.assert_array_equal(parts["episodes"][1], episodes.labels[[3, 4]])
+    np.testing.assert_array_equal(parts["walks"][0], walks.features[[2, 3]])
+    np.testing.assert_array_equal(parts["walks"][1], walks.labels[[2, 3]])
+    episodes.features[:] = -1  # the parts are copies: the full datasets can be freed
+    assert parts["episodes"][0].min() >= 0

@@ -74,3 +74,33 @@ def test_scene_classifier_learns_a_rule_the_scene_decides():
         scenes, labels, [0.0], ["forward"], idx[:200], idx[200:], 0
     )
     assert table.scene_accuracy.iloc[0] > 0.95
+
+
+def test_hardness_sets_each_actions_label_noise_beside_its_accuracy():
+    import pandas as pd
+
+    stability = pd.DataFrame(
+        {"action": ["forward", "left_20", "right_20"], "stable": [0.9, 0.8, 0.7]}
+    )
+    ceiling = pd.DataFrame(
+        {"action": ["left_20", "forward", "right_20"], "ceiling": [0.85, 0.95, 0.6]}
+    )
+    summary = pd.DataFrame(
+        {
+            "action": ["forward", "left_20"],
+            "test_accuracy": [0.88, 0.81],
+            "balanced_accuracy": [0.8, 0.7],
+            "n_selected": [10, 20],
+        }
+    )
+    table = label_noise.hardness(stability, ceiling, summary)
+    assert list(table.columns) == [
+        "action",
+        "stable",
+        "ceiling",
+        "test_accuracy",
+        "balanced_accuracy",
+    ]
+    assert table["action"].tolist() == ["forward", "left_20"]  # only actions in all three
+    row = table.set_index("action").loc["left_20"]
+    assert (row["stable"], row["ceiling"], row["test_accuracy"]) == (0.8, 0.85, 0.81)

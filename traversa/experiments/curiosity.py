@@ -428,6 +428,20 @@ def live_table(
     return pd.DataFrame(rows)
 
 
+def live_metrics(
+    episodes: np.ndarray, interactions: int, view: pd.DataFrame, seconds: float
+) -> dict:
+    """``curiosity.json``'s ``live``: a live run's scenes, its environment steps, whether
+    every action's live outcomes equal the recorded ones (``live_table``'s
+    ``as_recorded``: the live source and the dataset are one experiment), its wall time."""
+    return {
+        "scenes": int(np.asarray(episodes).size),
+        "interactions": int(interactions),
+        "as_recorded": bool(view["as_recorded"].all()),
+        "seconds": round(float(seconds), 1),
+    }
+
+
 def budget_within(curve: pd.Series, target: float, tolerance: float = 0.01):
     """The smallest budget (index of ``curve``) whose accuracy is within ``tolerance`` of
     ``target`` (or above it); None when none is."""

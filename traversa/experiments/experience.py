@@ -267,6 +267,19 @@ def test_parts(split: Split, n_episodes: int) -> dict[str, np.ndarray]:
     }
 
 
+def held_out_parts(episodes, walks, held_out: dict[str, np.ndarray]) -> dict:
+    """The held-out rows (``test_parts``) of the episodes and of the walks, as
+    ``accuracy_table``'s parts: name -> (features, labels). Copies, so that the full
+    datasets can be freed once the rows are taken."""
+    return {
+        "episodes": (
+            episodes.features[held_out["episodes"]],
+            episodes.labels[held_out["episodes"]],
+        ),
+        "walks": (walks.features[held_out["walks"]], walks.labels[held_out["walks"]]),
+    }
+
+
 def accuracy_table(model_sets: dict, parts: dict) -> pd.DataFrame:
     """Accuracy and balanced accuracy of each model set on each held-out part, per action.
 

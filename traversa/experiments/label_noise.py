@@ -139,3 +139,12 @@ def scene_classifier(
             {"action": name, "scene_accuracy": float(np.mean(model.predict(X[test]) == y[test]))}
         )
     return pd.DataFrame(rows)
+
+
+def hardness(stability: pd.DataFrame, ceiling: pd.DataFrame, summary: pd.DataFrame) -> pd.DataFrame:
+    """``reports/tables/label_noise.csv``: per action, the label's stability under small
+    moves (``label_stability``), the scene classifier's ceiling (``scene_classifier``) and
+    the learned model's test and balanced accuracy (``summary``), side by side, so a model
+    is read against how learnable its label is. Only actions in all three are kept."""
+    accuracy = summary[["action", "test_accuracy", "balanced_accuracy"]]
+    return stability.merge(ceiling, on="action").merge(accuracy, on="action")
