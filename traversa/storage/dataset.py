@@ -240,7 +240,7 @@ class Dataset:
         meta = {
             **self.meta,
             "n_episodes": int(n),
-            "traversable_share": {
+            "afforded_share": {
                 a: round(float(s), 4) for a, s in zip(self.actions, share, strict=True)
             },
         }
