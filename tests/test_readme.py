@@ -40,3 +40,9 @@ def test_a_stale_table_is_rewritten(tmp_path):
     with pytest.raises(SystemExit):
         (tmp_path / "README.md").write_text("no markers\n")
         readme.rewrite(tmp_path / "README.md", tmp_path)
+
+
+def test_the_readme_stays_one_screen_or_two():
+    """Details belong in docs/: the README is what it is, the commands, the results and a
+    map, under 12 KB."""
+    assert len((ROOT / "README.md").read_bytes()) < 12 * 1024

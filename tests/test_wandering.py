@@ -34,6 +34,11 @@ def small(params):
     )
 
 
+def sure(p) -> float:
+    """A stub decision value above the margin, whatever params.yaml sets it to."""
+    return p.wandering.decision_margin + 1.0
+
+
 def obstacle_controller(p, rng=0):
     return ObstacleAvoidanceController(
         make_actions(p.actions),
@@ -135,7 +140,7 @@ def log_columns(log):
 
 @pytest.mark.parametrize("name", ["affordance", "oracle", "obstacle_avoidance", "random"])
 def test_same_seed_gives_the_same_wander_log(small, name):
-    models = stubs({"forward": -1.0, "left_20": -1.0, "right_20": 2.0}, [5, 300])
+    models = stubs({"forward": -1.0, "left_20": -1.0, "right_20": sure(small)}, [5, 300])
     room, seed = wandering.rooms(small)[0]
     a, final_a = wandering.run_room(small, models, room, seed, name)
     b, final_b = wandering.run_room(small, models, room, seed, name)
@@ -149,7 +154,7 @@ def test_a_plain_controller_that_affords_forward_stays_stuck_against_a_box(small
     stopped by the box again and again, and the stuck streak says so."""
     box = [ObjectSpec("box", 0.4, 0.75, 0.0)]
     actions = make_actions(small.actions)
-    models = stubs(dict.fromkeys(ORDER, 2.0), [5])
+    models = stubs(dict.fromkeys(ORDER, sure(small)), [5])
     world.reset(box, room_walls(small.room))
     c = Controller(models, actions, small.scanner, small.features, rng=0)
     log = wander(world, c, actions, 4, small.actions.success_fraction)
@@ -164,7 +169,7 @@ def test_a_plain_controller_that_affords_forward_stays_stuck_against_a_box(small
 def test_each_learned_controller_runs_its_own_models_and_veto(small):
     """A mapping gives each learned controller its model set; a plain model set serves
     every one; the default runs take the variants whose models are given."""
-    yes = stubs(dict.fromkeys(ORDER, 2.0), [5])
+    yes = stubs(dict.fromkeys(ORDER, sure(small)), [5])
     no = stubs(dict.fromkeys(ORDER, -1.0), [5])
     mapping = {"experienced": yes, "scenes_only": no}
     for name, (model_set, veto, margin, in_place) in wandering.LEARNED.items():
@@ -193,7 +198,7 @@ def test_each_learned_controller_runs_its_own_models_and_veto(small):
 def test_decision_economy_times_the_same_run_beside_the_full_perception(small):
     """The replay with the timer is the run without it, one row per decision, with the
     decision's own rays and grids (each once) and both perceptions' times."""
-    models = stubs({"forward": -1.0, "left_20": -1.0, "right_20": 2.0}, [5, 300])
+    models = stubs({"forward": -1.0, "left_20": -1.0, "right_20": sure(small)}, [5, 300])
     room_list = wandering.rooms(small)
     table, logs = wandering.decision_economy(small, models, room_list)
     for (room, seed), log in zip(room_list, logs, strict=True):
@@ -214,7 +219,7 @@ def test_decision_economy_times_the_same_run_beside_the_full_perception(small):
 
 
 def test_metrics_have_mean_and_std_per_controller(small):
-    models = StubModels([StubModel(n, [5], 2.0 if n == "forward" else -1.0) for n in ORDER])
+    models = StubModels([StubModel(n, [5], sure(small) if n == "forward" else -1.0) for n in ORDER])
     runs = wandering.run_rooms(small, models)
     metrics = wandering.wandering_metrics(small, runs)
     assert list(metrics["controllers"]) == list(wandering.CONTROLLERS)
@@ -237,7 +242,7 @@ def test_veto_remedy_never_asks_an_action_stopped_since_the_last_success(small, 
     again until an action succeeds; off by default."""
     box = [ObjectSpec("box", 0.4, 0.75, 0.0), ObjectSpec("box", 0.4, 0.6, 0.45)]
     actions = make_actions(small.actions)
-    models = stubs(dict.fromkeys(ORDER, 2.0), [5])
+    models = stubs(dict.fromkeys(ORDER, sure(small)), [5])
     world.reset(box, room_walls(small.room))
     c = Controller(models, actions, small.scanner, small.features, rng=0, veto_stopped=True)
     log = wander(world, c, actions, 6, small.actions.success_fraction)
