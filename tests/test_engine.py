@@ -33,6 +33,25 @@ def same_files(a, b) -> None:
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
 
 
+def _worker_settings() -> tuple:
+    import dask
+
+    return (
+        os.environ.get("MALLOC_TRIM_THRESHOLD_"),
+        os.environ.get("OPENBLAS_NUM_THREADS"),
+        dask.config.get("distributed.worker.profile.enabled"),
+    )
+
+
+def test_local_workers_keep_glibcs_dynamic_mmap_threshold(cluster):
+    """dask's default MALLOC_TRIM_THRESHOLD_ made every episode 40% slower: the local
+    workers start without it (BLAS still on one thread, no statistical profiler)."""
+    settings = cluster.run(_worker_settings)
+    assert len(settings) == 2
+    assert all(s == (None, "1", False) for s in settings.values()), settings
+    assert "MALLOC_TRIM_THRESHOLD_" not in os.environ
+
+
 def test_a_cluster_makes_the_bytes_of_one_worker(tiny_params, tmp_path, cluster):
     generate(tiny_params, out_dir=tmp_path / "one", workers=1, progress=False)
     generate(tiny_params, out_dir=tmp_path / "two", progress=False, client=cluster)

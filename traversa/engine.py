@@ -30,6 +30,20 @@ from traversa.errors import TraversaError
 RETRIES = 2
 #: Seconds to wait for a given scheduler before calling it unreachable.
 CONNECT_TIMEOUT_S = 10
+#: The local workers' dask settings. A nanny starts its worker with the environment of
+#: ``distributed.nanny.pre-spawn-environ``, whose default sets MALLOC_TRIM_THRESHOLD_:
+#: any explicit value turns off glibc's dynamic mmap threshold, so every array over
+#: 128 KB is mapped and faulted in afresh, and an episode took 127 ms instead of 92 ms
+#: (one process, the same episodes, measured side by side: docs/cluster.md). Only the BLAS
+#: threads are set. The statistical profiler (a stack sample every 10 ms) is off too.
+_WORKER_CONFIG = {
+    "distributed.nanny.pre-spawn-environ": {
+        "OMP_NUM_THREADS": 1,
+        "MKL_NUM_THREADS": 1,
+        "OPENBLAS_NUM_THREADS": 1,
+    },
+    "distributed.worker.profile.enabled": False,
+}
 
 
 class EngineError(TraversaError):
@@ -97,6 +111,7 @@ def _quiet_logs():
 def connect(workers: int, scheduler: str | None = None):
     """A dask Client: on ``scheduler`` if given, else on a new LocalCluster of ``workers``
     single-threaded processes (closed on exit)."""
+    import dask
     from distributed import Client, LocalCluster
 
     with _quiet_logs():
@@ -114,16 +129,17 @@ def connect(workers: int, scheduler: str | None = None):
             finally:
                 c.close()
             return
-        cluster = LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            # no dashboard; the scheduler's health routes on a free port, not 8787
-            scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
-            silence_logs=logging.CRITICAL,
-            worker_dashboard_address=None,
-        )
+        with dask.config.set(_WORKER_CONFIG):
+            cluster = LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                # no dashboard; the scheduler's health routes on a free port, not 8787
+                scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
+                silence_logs=logging.CRITICAL,
+                worker_dashboard_address=None,
+            )
         c = Client(cluster, set_as_default=False)
         try:
             yield c
