@@ -68,7 +68,9 @@ def worker(params_path: str, n_rooms: int, n_actions: int, repeats: int) -> None
                 }
                 print(json.dumps(answer), flush=True)
                 sys.stdin.readline()
-                controller.step(world, actions[decision.executed], params.actions.success_fraction)
+                # A turn in place is the decision's own action (older revisions have none).
+                action = getattr(decision, "turn", None) or actions[decision.executed]
+                controller.step(world, action, params.actions.success_fraction)
 
 
 def start_worker(source: Path, args) -> subprocess.Popen:
