@@ -13,12 +13,11 @@ contacts (docs/performance.md), so the runs are like the pipeline's, not the sam
 
 from __future__ import annotations
 
-import argparse
 import collections
-import dataclasses
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
+from wander_rooms import room_arguments, room_params
 
 
 class TruthObserver:
@@ -43,18 +42,12 @@ class TruthObserver:
 
 def _run(task) -> list[dict]:
     from traversa import blas
-    from traversa.config import load_params
     from traversa.experiments import experience, wandering
     from traversa.learning import models
     from traversa.world.robot import make_actions
 
     index, n_rooms, name, margin = task
-    params = load_params("params.yaml")
-    w = params.wandering
-    w = dataclasses.replace(
-        w, n_rooms=n_rooms, decision_margin=w.decision_margin if margin is None else margin
-    )
-    params = dataclasses.replace(params, wandering=w)
+    params = room_params(n_rooms, margin)
     learned = {
         "experienced": experience.load_experienced_models(params),
         "scenes_only": models.load_models(params.learning.models_path, params),
@@ -67,13 +60,7 @@ def _run(task) -> list[dict]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--rooms", type=int, default=20)
-    parser.add_argument("--first", type=int, default=0, help="index of the first room")
-    parser.add_argument("--controller", default="affordance")
-    parser.add_argument("--margin", type=float, default=None, help="default: params.yaml's")
-    parser.add_argument("--workers", type=int, default=2)
-    args = parser.parse_args()
+    args = room_arguments(__doc__.splitlines()[0]).parse_args()
     end = args.first + args.rooms
     tasks = [(i, end, args.controller, args.margin) for i in range(args.first, end)]
     with ProcessPoolExecutor(args.workers) as pool:

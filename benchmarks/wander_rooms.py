@@ -22,19 +22,37 @@ import numpy as np
 KEYS = ("stops", "failures", "random_turns", "confirmed", "pushes", "distance_m", "wall_stops")
 
 
-def _run(task) -> dict:
-    from traversa import blas
+def room_params(n_rooms: int, margin: float | None):
+    """params.yaml with ``n_rooms`` rooms drawn and the learned robot's margin (None:
+    params.yaml's); also for ``wander_dead_ends.py``."""
     from traversa.config import load_params
-    from traversa.experiments import wandering
-    from traversa.learning import models
 
-    index, n_rooms, name, margin, models_path = task  # n_rooms: all rooms drawn
     params = load_params("params.yaml")
     w = params.wandering
     w = dataclasses.replace(
         w, n_rooms=n_rooms, decision_margin=w.decision_margin if margin is None else margin
     )
-    params = dataclasses.replace(params, wandering=w)
+    return dataclasses.replace(params, wandering=w)
+
+
+def room_arguments(description: str) -> argparse.ArgumentParser:
+    """The rooms, controller, margin and workers of a run over rooms."""
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--rooms", type=int, default=20)
+    parser.add_argument("--first", type=int, default=0, help="index of the first room")
+    parser.add_argument("--controller", default="affordance")
+    parser.add_argument("--margin", type=float, default=None, help="default: params.yaml's")
+    parser.add_argument("--workers", type=int, default=2)
+    return parser
+
+
+def _run(task) -> dict:
+    from traversa import blas
+    from traversa.experiments import wandering
+    from traversa.learning import models
+
+    index, n_rooms, name, margin, models_path = task  # n_rooms: all rooms drawn
+    params = room_params(n_rooms, margin)
     model_set = models.load_models(models_path) if name in wandering.LEARNED else None
     room, run_seed = wandering.rooms(params)[index]
     with blas.one_thread():
@@ -43,13 +61,8 @@ def _run(task) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--rooms", type=int, default=20)
-    parser.add_argument("--first", type=int, default=0, help="index of the first room")
-    parser.add_argument("--controller", default="affordance")
-    parser.add_argument("--margin", type=float, default=None, help="default: params.yaml's")
+    parser = room_arguments(__doc__.splitlines()[0])
     parser.add_argument("--models", default="data/models_experienced/affordances.json")
-    parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
     end = args.first + args.rooms
     tasks = [(i, end, args.controller, args.margin, args.models) for i in range(args.first, end)]
