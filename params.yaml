@@ -125,6 +125,7 @@ sim_to_real:                  # Fig. 6: one object over a grid of placements
   seed: 2007
   record_placements: 4
   ablation_every: 2           # the profile's ablation on every 2nd Fig. 6 placement
+  workers: 2
 
 
 room:                         # the walled room of Sec. V-B, centred on the robot's start

@@ -54,6 +54,7 @@ sim_to_real:
   repeats: 1
   record_placements: 1
   ablation_every: 1
+  workers: 1
 
 room:
   size_m: 2.5

@@ -101,6 +101,43 @@ def test_rebuilt_world_replays_bit_for_bit(params, actions):
     assert np.array_equal(results[0][1], results[1][1])
 
 
+def _with_renderer(make):
+    from unittest import mock
+
+    from traversa.world import sim
+
+    with mock.patch.object(sim, "_drop_renderer", lambda client: None):
+        return make()
+
+
+def test_the_renderer_left_out_changes_no_outcome(params, actions):
+    """World drops pybullet's software renderer (a render mesh per body, half a rebuild's
+    cost); with it loaded again, every action replays the same bits."""
+    objects = [
+        ObjectSpec("sphere", 0.3, 0.7, 0.05),
+        ObjectSpec("cylinder_lying", 0.3, 0.9, -0.3, 40),
+        ObjectSpec("box", 0.25, 0.6, -0.35, 10),
+        ObjectSpec("cylinder_upright", 0.2, 1.0, 0.4),
+    ]
+    runs = []
+    for world in (
+        World(params.world, params.robot),
+        _with_renderer(lambda: World(params.world, params.robot)),
+    ):
+        with world as w:
+            for action in actions.values():
+                w.reset(objects)
+                out = w.run_action(action, 0.9, record_every=8)
+                runs.append((out.trajectory, out.touched, w.object_states()))
+    half = len(runs) // 2
+    for (a_traj, a_touched, a_objects), (b_traj, b_touched, b_objects) in zip(
+        runs[:half], runs[half:], strict=True
+    ):
+        assert np.array_equal(a_traj, b_traj) and a_touched == b_touched
+        assert np.array_equal(a_objects, b_objects)
+    assert any(touched for _, touched, _ in runs)  # something was pushed
+
+
 @pytest.mark.parametrize("angle_deg", [-170.0, -90.0, 100.0, 180.0])
 def test_a_turn_in_place_turns_on_the_spot(world, params, angle_deg):
     """In free space the robot turns by the angle (not by it modulo 360) and hardly moves."""

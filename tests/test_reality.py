@@ -320,3 +320,39 @@ def test_a_box_of_three_extents_reads_the_same_analytically_and_in_bullet(world)
     assert agree.mean() > 0.98
     on_case = origin[2] + analytic * SCAN.max_range_m * d[:, 2] > 0.01  # above the floor
     assert on_case.sum() > 50 and agree[on_case].mean() > 0.95
+
+
+def test_same_physics_only_where_the_draws_after_the_scan_line_up(params):
+    noisy, quiet = params.scanner, dataclasses.replace(params.scanner, noise_std_m=0.0)
+    profile = params.reality
+    harsher = dataclasses.replace(profile, range_noise_std_m=3 * profile.range_noise_std_m)
+    assert reality.same_physics(profile, harsher, quiet)
+    assert not reality.same_physics(profile, dataclasses.replace(harsher, pose_std_m=0.0), quiet)
+    assert not reality.same_physics(profile, dataclasses.replace(profile, dropout_share=0.5), quiet)
+    silent = dataclasses.replace(profile, range_noise_std_m=0.0)
+    assert not reality.same_physics(profile, silent, quiet)  # the noiseless scan draws nothing
+    assert reality.same_physics(profile, silent, noisy) == (noisy.noise_std_m > 0)
+
+
+def test_profiles_of_the_same_physics_meet_the_same_outcomes(world, tiny_params):
+    """What the perception study relies on to scan its harsh profile without its runs."""
+    from traversa.experiments import sim_to_real
+
+    placements = sim_to_real.fig6_placements(tiny_params)[:3]
+    profile = tiny_params.reality
+    harsh = dataclasses.replace(profile, range_noise_std_m=4 * profile.range_noise_std_m)
+    assert reality.same_physics(profile, harsh, tiny_params.scanner)
+    for i, placement in enumerate(placements):
+        seen = [
+            sim_to_real.observe_placement(
+                world, tiny_params, placement, p, sim_to_real.placement_rng(7, "reality", i, 0)
+            )
+            for p in (profile, harsh)
+        ]
+        assert [o.progress_m for o in seen[0].outcomes] == [o.progress_m for o in seen[1].outcomes]
+        assert seen[0].run_objects == seen[1].run_objects
+        assert not np.array_equal(seen[0].image, seen[1].image)
+        *_, image = sim_to_real.scan_placement(
+            world, tiny_params, placement, harsh, sim_to_real.placement_rng(7, "reality", i, 0)
+        )
+        assert np.array_equal(image.view(np.uint32), seen[1].image.view(np.uint32))

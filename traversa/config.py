@@ -443,6 +443,8 @@ class SimToRealParams:
     """Reality-profile placements written to the rerun recording."""
     ablation_every: Count
     """The ablation of the profile runs every this-many-th Fig. 6 placement, one draw each."""
+    workers: Count
+    """Processes the placements run on (``traversa.engine``); no result depends on it."""
 
 
 @_section

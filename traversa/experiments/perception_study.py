@@ -32,7 +32,8 @@ __all__ = [
     "variants",
     "floor_bin_share",
     "rescan",
-    "observe_reality",
+    "observe_profiles",
+    "placement_features",
     "profiles",
     "default_variant",
     "mark_default",
@@ -197,6 +198,23 @@ def _observe(worker: _Worker, task):
     return group, seen.image, seen.truth
 
 
+def _scan_only(worker: _Worker, task):
+    """``_observe``'s scan, without the actions' runs."""
+    from traversa.experiments import sim_to_real
+
+    group, index, repeat, placement, profile = task
+    params = worker.params
+    rng = sim_to_real.placement_rng(params.sim_to_real.seed, "reality", index, repeat)
+    *_, image = sim_to_real.scan_placement(worker.world, params, placement, profile, rng)
+    return group, image
+
+
+def _features_of(worker: _Worker, images) -> list[np.ndarray]:
+    """Per feature set, the (n, features) matrix of ``images``."""
+    p = worker.params.scanner
+    return [np.stack([compute_features(im, p, fp) for im in images]) for fp in worker.feature_sets]
+
+
 def profiles(params: Params) -> dict:
     """The profiles each variant meets: notebook 06's reality profile, and the same with
     ``perception_study.harsh_range_noise_std_m`` of range noise per reading (a scanner
@@ -207,22 +225,77 @@ def profiles(params: Params) -> dict:
     return {"reality": params.reality, "harsh": harsh}
 
 
-def observe_reality(params: Params, profile=None, progress: bool = True, client=None):
-    """The scans and outcomes of notebook 06's Fig. 6 and office placements in
-    ``profile`` (default: the reality profile), with 06's draws: (group, image, truth)s."""
-    from traversa.experiments import sim_to_real
+def observe_profiles(params: Params, progress: bool = True, client=None) -> dict:
+    """Per profile of :func:`profiles`, the scans and outcomes of notebook 06's Fig. 6 and
+    office placements with 06's draws: a list of (group, image, truth).
 
-    profile = params.reality if profile is None else profile
+    A profile with the physics of an earlier one (``reality.same_physics``: the same draws
+    give the same outcomes) is only scanned; its outcomes are the earlier one's.
+    """
+    from traversa.experiments import reality, sim_to_real
+
     placements = sim_to_real.fig6_placements(params) + sim_to_real.office_placements(params)
-    tasks = [  # numbered as notebook 06 numbers them, so the draws are its draws
-        (placement.group, i, r, placement, profile)
-        for i, placement in enumerate(placements)
-        for r in range(params.sim_to_real.repeats)
-    ]
     workers = params.perception_study.workers
-    return _pool_map(
-        params, [], _observe, tasks, workers, progress, "placements", "placement", client
+    seen: dict[str, list] = {}
+    for name, profile in profiles(params).items():
+        tasks = [  # numbered as notebook 06 numbers them, so the draws are its draws
+            (placement.group, i, r, placement, profile)
+            for i, placement in enumerate(placements)
+            for r in range(params.sim_to_real.repeats)
+        ]
+        twin = next(
+            (
+                k
+                for k, p in profiles(params).items()
+                if k in seen and reality.same_physics(p, profile, params.scanner)
+            ),
+            None,
+        )
+        if twin is None:
+            seen[name] = _pool_map(
+                params,
+                [],
+                _observe,
+                tasks,
+                workers,
+                progress,
+                f"placements {name}",
+                "placement",
+                client,
+            )
+            continue
+        scans = _pool_map(
+            params, [], _scan_only, tasks, workers, progress, f"scans {name}", "placement", client
+        )
+        seen[name] = [
+            (g, image, t) for (g, image), (_, _, t) in zip(scans, seen[twin], strict=True)
+        ]
+    return seen
+
+
+def placement_features(
+    params: Params,
+    feature_sets: list[FeatureParams],
+    images,
+    progress: bool = True,
+    client=None,
+    chunk: int = 25,
+) -> list[np.ndarray]:
+    """Per feature set, the (n, features) matrix of ``images``, computed in chunks on the
+    engine's workers."""
+    chunks = [images[lo : lo + chunk] for lo in range(0, len(images), chunk)]
+    results = _pool_map(
+        params,
+        feature_sets,
+        _features_of,
+        chunks,
+        params.perception_study.workers,
+        progress,
+        "placement features",
+        "chunk",
+        client,
     )
+    return [np.concatenate([r[k] for r in results]) for k in range(len(feature_sets))]
 
 
 def _learn(worker: _Worker, task):
@@ -298,6 +371,7 @@ def _run_study(params: Params, data, progress: bool, client) -> pd.DataFrame:
     protocol = dataclasses.replace(params.learning, n_test=n // 3, n_relief=n // 3)
 
     met = None  # per profile, the placements' (group, image, truth)
+    met_vectors = None
     variant_rows = []
     tables = []
     for noise_index, noise in enumerate(study.noise_std_m):
@@ -306,8 +380,12 @@ def _run_study(params: Params, data, progress: bool, client) -> pd.DataFrame:
             tables.append(pd.read_csv(done))
             continue
         if met is None:
-            met = {
-                k: observe_reality(params, p, progress, client) for k, p in profiles(params).items()
+            met = observe_profiles(params, progress, client)
+            met_vectors = {  # per profile and variant: the same images whatever the noise
+                k: placement_features(
+                    params, feature_sets, [image for _, image, _ in seen], progress, client
+                )
+                for k, seen in met.items()
             }
         matrices, seconds = rescan(
             params, scenes, noise, noise_index, feature_sets, progress, client=client
@@ -318,17 +396,14 @@ def _run_study(params: Params, data, progress: bool, client) -> pd.DataFrame:
         )
         del matrices, tasks
         rows = []
-        for variant, (models, summary_rows, test), sec in zip(kinds, learned, seconds, strict=True):
+        for k, (variant, (models, summary_rows, test), sec) in enumerate(
+            zip(kinds, learned, seconds, strict=True)
+        ):
             accuracy = {}
             for profile, seen in met.items():
                 groups = np.array([g for g, _, _ in seen])
                 truth = np.stack([t for _, _, t in seen])
-                vectors = np.stack(
-                    [
-                        compute_features(image, params.scanner, variant.features)
-                        for _, image, _ in seen
-                    ]
-                )
+                vectors = met_vectors[profile][k]
                 right = (models.decisions(vectors) > 0) == truth
                 for group in ("fig6", "office"):
                     accuracy[f"{group}_{profile}_accuracy"] = right[groups == group].mean(axis=0)

@@ -25,6 +25,7 @@ __all__ = [
     "draw_dynamics",
     "draw_pose_error",
     "draw_tilt",
+    "same_physics",
     "scan",
     "tilt_rotation",
 ]
@@ -115,6 +116,19 @@ def scan(
     if k > 1:
         image = _downscale(image, k, read)
     return image
+
+
+def same_physics(a: RealityParams, b: RealityParams, scanner_params: ScannerParams) -> bool:
+    """Whether one Generator gives the same physics under profiles ``a`` and ``b``: they
+    differ in range noise at most, and :func:`scan` draws as many values under each
+    (noise drawn under both or under neither), so every draw after the scan (the
+    actions' pose errors) is the same, and so is every outcome."""
+
+    def drawn(p: RealityParams) -> bool:
+        return math.hypot(scanner_params.noise_std_m, p.range_noise_std_m) > 0
+
+    quiet = dataclasses.replace(a, range_noise_std_m=0.0)
+    return quiet == dataclasses.replace(b, range_noise_std_m=0.0) and drawn(a) == drawn(b)
 
 
 def _downscale(image: np.ndarray, k: int, params: ScannerParams) -> np.ndarray:

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from traversa import engine
 from traversa.config import Params, RealityParams
 from traversa.experiments import reality
 from traversa.learning.models import ModelSet
@@ -140,9 +141,14 @@ class PlacementResult:
         return np.array([o.success for o in self.outcomes])
 
 
+def placement_key(world: str, placement_index: int, repeat: int) -> tuple[int, int, int]:
+    """The spawn key of one (world, placement, repeat)'s draws."""
+    return (WORLDS.index(world), placement_index, repeat)
+
+
 def placement_rng(seed: int, world: str, placement_index: int, repeat: int):
     """The Generator of one (world, placement, repeat): independent of the run order."""
-    key = (WORLDS.index(world), placement_index, repeat)
+    key = placement_key(world, placement_index, repeat)
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
 
 
@@ -161,6 +167,24 @@ class Observation:
         return np.array([o.success for o in self.outcomes])
 
 
+def scan_placement(
+    world: World,
+    params: Params,
+    placement: Placement,
+    profile: RealityParams,
+    rng: np.random.Generator,
+):
+    """The first half of :func:`observe_placement`, with its draws from ``rng``: the
+    object's dynamics, the scan's pose error and tilt, and the scan. Returns (objects with
+    their dynamics, the objects as scanned, tilt, image); the actions' runs draw next."""
+    objects = reality.draw_dynamics(list(placement.objects), profile, params.world, rng)
+    scan_objects = reality.displace(objects, reality.draw_pose_error(profile, rng))
+    world.reset(scan_objects)
+    tilt = reality.draw_tilt(profile, rng)
+    image = reality.scan(world, params.scanner, profile, rng, tilt_deg=tilt)
+    return objects, scan_objects, tilt, image
+
+
 def observe_placement(
     world: World,
     params: Params,
@@ -176,11 +200,7 @@ def observe_placement(
     robot put back at its mark starts each trial a little elsewhere.
     """
     actions = make_actions(params.actions)
-    objects = reality.draw_dynamics(list(placement.objects), profile, params.world, rng)
-    scan_objects = reality.displace(objects, reality.draw_pose_error(profile, rng))
-    world.reset(scan_objects)
-    tilt = reality.draw_tilt(profile, rng)
-    image = reality.scan(world, params.scanner, profile, rng, tilt_deg=tilt)
+    objects, scan_objects, tilt, image = scan_placement(world, params, placement, profile, rng)
     outcomes, run_objects = [], []
     for action in actions:
         run = reality.displace(objects, reality.draw_pose_error(profile, rng))
@@ -229,22 +249,62 @@ def run_experiment(params: Params, model_set: ModelSet, placements: list[Placeme
         raise ValueError(
             f"models are for {model_set.names}, actions are {[a.name for a in actions]}"
         )
-    rows = []
-    world = World(params.world, params.robot)
-    try:
-        for world_name in WORLDS:
-            profile = profile_of(world_name, params)
-            repeats = 1 if world_name == "training" else params.sim_to_real.repeats
-            for i, placement in enumerate(placements):
-                for r in range(repeats):
-                    rng = placement_rng(params.sim_to_real.seed, world_name, i, r)
-                    result = run_placement(
-                        world, params, model_set, placement, profile, rng, world_name, r
-                    )
-                    rows.extend(result_rows(result, i, actions))
-    finally:
-        world.close()
-    return pd.DataFrame(rows)
+    tasks = [
+        (
+            placement,
+            i,
+            profile_of(world_name, params),
+            world_name,
+            r,
+            placement_key(world_name, i, r),
+        )
+        for world_name in WORLDS
+        for i, placement in enumerate(placements)
+        for r in range(1 if world_name == "training" else params.sim_to_real.repeats)
+    ]
+    return pd.DataFrame([row for rows in _run_placements(params, model_set, tasks) for row in rows])
+
+
+@dataclass
+class _PlacementWorker:
+    """What an engine worker keeps between placements: the parameters, models and a world."""
+
+    params: Params
+    model_set: ModelSet
+    world: World
+
+    def close(self) -> None:
+        self.world.close()
+
+
+def _placement_worker(params: Params, model_set: ModelSet) -> _PlacementWorker:
+    return _PlacementWorker(params, model_set, World(params.world, params.robot))
+
+
+def _placement_rows(worker: _PlacementWorker, task) -> list[dict]:
+    placement, index, profile, world_name, repeat, key = task
+    params = worker.params
+    rng = np.random.default_rng(np.random.SeedSequence(params.sim_to_real.seed, spawn_key=key))
+    result = run_placement(
+        worker.world, params, worker.model_set, placement, profile, rng, world_name, repeat
+    )
+    return result_rows(result, index, make_actions(params.actions))
+
+
+def _run_placements(params: Params, model_set: ModelSet, tasks) -> list[list[dict]]:
+    """Each task's rows, in task order, on ``sim_to_real.workers`` processes (each
+    placement draws from its own key, so the rows do not depend on the workers)."""
+    return list(
+        engine.run(
+            _placement_worker,
+            (params, model_set),
+            _placement_rows,
+            tasks,
+            workers=params.sim_to_real.workers,
+            scheduler=params.engine.scheduler,
+            progress=False,
+        )
+    )
 
 
 def result_rows(result: PlacementResult, index: int, actions) -> list[dict]:
@@ -357,31 +417,25 @@ def ablation_profiles(profile: RealityParams) -> dict[str, RealityParams]:
 
 def run_ablation(params: Params, model_set: ModelSet, placements: list[Placement]):
     """Accuracy over ``placements`` (one draw each) under each ablation profile."""
-    actions = make_actions(params.actions)
+    profiles = ablation_profiles(params.reality)
+    tasks = [
+        (placement, i, profile, name, 0, (len(WORLDS) + v, i, 0))
+        for v, (name, profile) in enumerate(profiles.items())
+        for i, placement in enumerate(placements)
+    ]
+    done = iter(_run_placements(params, model_set, tasks))
     records = []
-    world = World(params.world, params.robot)
-    try:
-        for v, (name, profile) in enumerate(ablation_profiles(params.reality).items()):
-            rows = []
-            for i, placement in enumerate(placements):
-                key = (len(WORLDS) + v, i, 0)
-                rng = np.random.default_rng(
-                    np.random.SeedSequence(params.sim_to_real.seed, spawn_key=key)
-                )
-                result = run_placement(world, params, model_set, placement, profile, rng, name)
-                rows.extend(result_rows(result, i, actions))
-            frame = pd.DataFrame(rows)
-            records.append(
-                {
-                    "profile": name,
-                    "n": len(frame),
-                    "accuracy": float((frame["predicted"] == frame["truth"]).mean()),
-                    "afforded_share": float(frame["truth"].mean()),
-                    "predicted_afforded_share": float(frame["predicted"].mean()),
-                }
-            )
-    finally:
-        world.close()
+    for name in profiles:
+        frame = pd.DataFrame([row for _ in placements for row in next(done)])
+        records.append(
+            {
+                "profile": name,
+                "n": len(frame),
+                "accuracy": float((frame["predicted"] == frame["truth"]).mean()),
+                "afforded_share": float(frame["truth"].mean()),
+                "predicted_afforded_share": float(frame["predicted"].mean()),
+            }
+        )
     return pd.DataFrame(records)
 
 

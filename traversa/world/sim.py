@@ -104,6 +104,14 @@ def _wrap(angle: float) -> float:
 _NOT_READ = object()
 
 
+def _drop_renderer(client) -> None:
+    """Unload pybullet's built-in software renderer (``getCameraImage``'s TinyRenderer) from
+    ``client``: it turns every new body's shapes into a render mesh (a convex hull each),
+    half the cost of a rebuild, and nothing here renders. The physics is untouched
+    (tests/test_physics.py); a static plugin once unloaded cannot be loaded again."""
+    client.unloadPlugin(client.loadPlugin("tinyRendererPlugin"))
+
+
 class World:
     """A floor, the robot at the origin facing +x, and the scene's objects."""
 
@@ -112,6 +120,7 @@ class World:
         self.robot_params = robot
         with _silenced_c_output():
             self._bullet = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
+        _drop_renderer(self._bullet)
         self.object_ids: list[int] = []
         self.wall_ids: list[int] = []
         self.robot_id = -1
