@@ -3,6 +3,7 @@
 import dataclasses
 
 import numpy as np
+import pandas as pd
 import pytest
 from sklearn.svm import SVC
 
@@ -213,6 +214,11 @@ def test_learning_curve_largest_size_is_the_main_run(data, result):
     assert full.tolist() == [a.test_accuracy for a in result.actions]
     with pytest.raises(ValueError, match="needs"):
         learning_curve(X, Y, NAMES, SMALL, sizes=(1000,), seed=0)
+    reused = learning_curve(X, Y, NAMES, SMALL, sizes=(40, 300), seed=0, protocol=result)
+    pd.testing.assert_frame_equal(curve.drop(columns="seconds"), reused.drop(columns="seconds"))
+    assert (reused[reused["size"] == 300]["seconds"] == result.total_s).all()
+    with pytest.raises(ValueError, match="another split"):
+        learning_curve(X, Y, NAMES, SMALL, sizes=(300,), seed=1, protocol=result)
 
 
 def test_ablation_compares_feature_sets_and_classifiers(data, result):

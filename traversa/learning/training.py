@@ -494,12 +494,15 @@ def learning_curve(
     params: LearningParams,
     sizes: Sequence[int] | None = None,
     seed: int | None = None,
+    *,
+    protocol: ProtocolResult | None = None,
 ) -> pd.DataFrame:
     """The whole protocol with n training episodes (n/2 ReliefF, n/2 selection), same test.
 
     The split is the one of ``run_protocol(..., seed)``; size n takes the first n // 2 of
     its ReliefF part and the first n - n // 2 of its selection part, so training sets are
-    nested and the largest size of the default grid is exactly the main run.
+    nested and the largest size of the default grid is exactly the main run: pass
+    ``protocol`` (``run_protocol`` with the same seed) to reuse it there.
     """
     sizes = list(params.curve_sizes if sizes is None else sizes)
     seed = params.split_seed if seed is None else seed
@@ -514,7 +517,13 @@ def learning_curve(
                 f"the split has {split.relief.size} and {split.select.size}"
             )
         sub = Split(split.relief[:n_relief], split.select[:n_select], split.test)
-        result = _run_on_split(features, labels, names, params, sub, seed)
+        whole = n_relief == split.relief.size and n_select == split.select.size
+        if protocol is not None and whole:
+            if not all(np.array_equal(a, b) for a, b in zip(split, protocol.split, strict=True)):
+                raise ValueError("protocol was run on another split than this seed's")
+            result = protocol
+        else:
+            result = _run_on_split(features, labels, names, params, sub, seed)
         for a in result.actions:
             rows.append(
                 {
