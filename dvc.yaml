@@ -384,7 +384,17 @@ stages:
       - scanner
       - features
       - room
-      - wandering
+      # wandering but its workers: no result depends on them
+      - wandering.n_rooms
+      - wandering.n_actions
+      - wandering.seed
+      - wandering.obstacle_margin_m
+      - wandering.obstacle_floor_m
+      - wandering.decision_margin
+      - wandering.turn_in_place_deg
+      - wandering.variants_run
+      - wandering.record_every
+      - wandering.economy_repeats
       # load_models checks the models' fingerprint of the dataset and learning parameters
       - scenes
       - episodes.seed

@@ -62,6 +62,7 @@ wandering:
   n_rooms: 2
   n_actions: 3
   economy_repeats: 1
+  workers: 1
 
 experience:
   n_rooms: 3

@@ -104,3 +104,30 @@ def test_hardness_sets_each_actions_label_noise_beside_its_accuracy():
     assert table["action"].tolist() == ["forward", "left_20"]  # only actions in all three
     row = table.set_index("action").loc["left_20"]
     assert (row["stable"], row["ceiling"], row["test_accuracy"]) == (0.8, 0.85, 0.81)
+
+
+def test_two_workers_replay_the_jittered_scenes_of_one_loop(
+    tiny_params, tiny_episodes, monkeypatch
+):
+    """The jitter drawn in scene order from one generator, then replayed on a 2-process
+    cluster, one scene per task: every outcome the bit of a plain sequential loop (the
+    loop's outcomes as labels flip nothing), and the generator left where it leaves it."""
+    scenes, _ = tiny_episodes
+    rng = np.random.default_rng(3)
+    runner = EpisodeRunner(tiny_params)
+    loop = np.array(
+        [
+            [o.success for o in runner.try_actions(label_noise.jittered(s, rng, 0.005, 0.5))]
+            for s in scenes
+        ]
+    )
+    runner.close()
+    monkeypatch.setattr(label_noise, "REPLAY_CHUNK", 1)
+    drawn = np.random.default_rng(3)
+    table = label_noise.label_stability(tiny_params, scenes, loop, drawn, 0.005, 0.5, workers=2)
+    assert (table.flip_rate == 0).all()
+    assert drawn.bit_generator.state == rng.bit_generator.state
+    one = label_noise.label_stability(
+        tiny_params, scenes, ~loop, np.random.default_rng(3), 0.005, 0.5, workers=1
+    )
+    assert (one.flip_rate == 1).all()

@@ -4,7 +4,9 @@ metrics are computed."""
 
 import dataclasses
 import math
+import sys
 
+import cloudpickle
 import numpy as np
 import pandas as pd
 import pytest
@@ -22,15 +24,19 @@ from traversa.world.room import room_walls
 from traversa.world.scene import ObjectSpec
 from traversa.world.sim import World
 
+# The workers are other processes: they get the stub models by value.
+cloudpickle.register_pickle_by_value(sys.modules[StubModels.__module__])
+
 
 @pytest.fixture(scope="module")
 def small(params):
-    """A 60 x 60 image, a 2.5 m room of 6 objects, 6 actions per run, 2 rooms."""
+    """A 60 x 60 image, a 2.5 m room of 6 objects, 6 actions per run, 2 rooms, every run
+    in this process."""
     return dataclasses.replace(
         params,
         scanner=dataclasses.replace(params.scanner, rows=60, cols=60),
         room=dataclasses.replace(params.room, size_m=2.5, n_objects=6),
-        wandering=dataclasses.replace(params.wandering, n_rooms=2, n_actions=6),
+        wandering=dataclasses.replace(params.wandering, n_rooms=2, n_actions=6, workers=1),
     )
 
 
@@ -256,3 +262,35 @@ def test_veto_remedy_never_asks_an_action_stopped_since_the_last_success(small, 
     assert s["requested"].iloc[2][0] == "right_20"
     assert Controller(models, actions, small.scanner, small.features).veto_stopped is False
     assert wandering.make_controller("affordance", small, models, 0).veto_stopped
+
+
+def test_two_workers_make_the_runs_of_one_and_the_timed_runs_stay_here(small):
+    """The untimed runs on a 2-process cluster are the bits of the runs made here, in the
+    same order; the ``affordance`` runs are made in this process, after the others: only
+    they asked this process's models (a worker asks its own copy)."""
+    names = ["oracle", "affordance", "random", "affordance_sign", "obstacle_avoidance"]
+    values = {"forward": -1.0, "left_20": -1.0, "right_20": sure(small)}
+    one = wandering.run_rooms(small, stubs(values, [5, 300]), names)
+    two_params = dataclasses.replace(
+        small, wandering=dataclasses.replace(small.wandering, workers=2)
+    )
+    models, called = stubs(values, [5, 300]), []
+    two = wandering.run_rooms(two_params, models, names, lambda i, n: called.append((i, n)))
+    keys = [(i, n) for i in range(2) for n in names]
+    assert [(r.room_index, r.controller) for r in one] == keys
+    assert [(r.room_index, r.controller) for r in two] == keys
+    for a, b in zip(one, two, strict=True):
+        # Exact reprs: a NaN in a tuple (the random controller's values) equals itself
+        # only as the same object, which a pickled copy is not.
+        same = log_columns(a.log).map(repr).equals(log_columns(b.log).map(repr))
+        assert same, (a.room_index, a.controller)
+        np.testing.assert_array_equal(a.log.trajectory, b.log.trajectory)
+        np.testing.assert_array_equal(a.final_states, b.final_states)
+    untimed = [wandering.run_table(r).drop(columns="mean_decide_ms") for r in (one, two)]
+    assert untimed[0].equals(untimed[1])
+    timed = [k for k in keys if k[1] in wandering.TIMED]
+    assert called == [k for k in keys if k not in timed] + timed
+    asked = sum(len(models[n].seen) for n in models.names)
+    here = [r for r in two if r.controller in wandering.TIMED]
+    assert asked == sum(r.log.steps["requested"].map(len).sum() for r in here) > 0
+    assert wandering.decision_times(two)["decisions"] == 2 * small.wandering.n_actions

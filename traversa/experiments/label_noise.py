@@ -14,11 +14,13 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Sequence
+from contextlib import closing
 from dataclasses import replace
 
 import numpy as np
 import pandas as pd
 
+from traversa import engine
 from traversa.config import SHAPES, Params
 from traversa.experiments.episodes import EpisodeRunner
 from traversa.world.scene import ObjectSpec, scene_from_dict
@@ -48,6 +50,15 @@ def jittered(
     return out
 
 
+#: Jittered scenes replayed per engine task: about a second of physics each, many tasks
+#: per worker so the workers finish together.
+REPLAY_CHUNK = 10
+
+
+def _replay_chunk(runner: EpisodeRunner, chunk) -> list[list[bool]]:
+    return [[o.success for o in runner.try_actions(objs)] for objs in chunk]
+
+
 def label_stability(
     params: Params,
     scenes: Sequence[Sequence[ObjectSpec]],
@@ -55,11 +66,18 @@ def label_stability(
     rng: np.random.Generator,
     shift_m: float,
     yaw_deg: float,
+    workers: int | None = None,
+    client=None,
 ) -> pd.DataFrame:
     """Per action, the share of episodes whose outcome flips when the scene is jittered.
 
     ``labels`` (episodes, actions) are the stored outcomes of the unjittered scenes; a
     replay with ``shift_m = yaw_deg = 0`` flips nothing (the physics is deterministic).
+    Every jittered scene is drawn here first, from ``rng`` in scene order, so the draws
+    are those of one sequential loop; the replays, each of a scene rebuilt from scratch,
+    then go to the engine in chunks on ``workers`` processes (default
+    ``episodes.workers``; ``engine.scheduler``, or ``client``): the same flips whatever
+    the number of workers.
     """
     labels = np.asarray(labels, dtype=bool)
     if labels.shape[0] != len(scenes):
@@ -68,17 +86,22 @@ def label_stability(
         raise ValueError(
             f"shift_m {shift_m} could make objects overlap (gap {params.scenes.gap_m})"
         )
-    runner = EpisodeRunner(params)
-    try:
-        replayed = np.array(
-            [
-                [o.success for o in runner.try_actions(jittered(objs, rng, shift_m, yaw_deg))]
-                for objs in scenes
-            ],
-            dtype=bool,
-        ).reshape(labels.shape)
-    finally:
-        runner.close()
+    moved = [jittered(objs, rng, shift_m, yaw_deg) for objs in scenes]
+    chunks = [moved[i : i + REPLAY_CHUNK] for i in range(0, len(moved), REPLAY_CHUNK)]
+    with closing(
+        engine.run(
+            EpisodeRunner,
+            (params,),
+            _replay_chunk,
+            chunks,
+            workers=params.episodes.workers if workers is None else workers,
+            scheduler=params.engine.scheduler,
+            progress=False,
+            client=client,
+        )
+    ) as results:
+        rows = [row for chunk in results for row in chunk]
+    replayed = np.array(rows, dtype=bool).reshape(labels.shape)
     flips = replayed != labels
     names = params.actions.names
     return pd.DataFrame(

@@ -12,12 +12,13 @@ import dataclasses
 import math
 import time
 from collections.abc import Iterable, Mapping, Sequence
+from contextlib import closing
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
-from traversa import blas
+from traversa import blas, engine
 from traversa.config import Params
 from traversa.control.baselines import (
     ObstacleAvoidanceController,
@@ -182,13 +183,54 @@ def _warm_up(controller: Controller, params: Params) -> None:
         perception.features(hits)
 
 
+#: The controllers whose runs' wall-clock decision times are reported (``decision_times``,
+#: ``economy_report``): ``run_rooms`` makes them in the calling process, alone.
+TIMED = ("affordance",)
+
+
+@dataclass
+class _Wanderer:
+    """A worker's state for ``run_rooms``: the parameters, the models and one world."""
+
+    params: Params
+    models: object
+    world: World
+
+    def close(self) -> None:
+        self.world.close()
+
+
+def _make_wanderer(params: Params, models) -> _Wanderer:
+    return _Wanderer(params, models, World(params.world, params.robot))
+
+
+def _wander_task(state: _Wanderer, task) -> tuple[WanderLog, np.ndarray]:
+    room, run_seed, name = task
+    return run_room(state.params, state.models, room, run_seed, name, state.world)
+
+
 def run_rooms(
-    params: Params, models, controllers: Sequence[str] | None = None, progress=None
+    params: Params,
+    models,
+    controllers: Sequence[str] | None = None,
+    progress=None,
+    client=None,
 ) -> list[Run]:
-    """Every controller in every room; by default the four and, if ``variants_run``,
-    the other learned controllers whose model set ``models`` holds (all of them for a
-    mapping, those of the experienced models for a plain model set).
-    ``progress(room_index, name)`` is called before each run."""
+    """Every controller in every room, room-major in ``controllers``' order; by default
+    the four and, if ``variants_run``, the other learned controllers whose model set
+    ``models`` holds (all of them for a mapping, those of the experienced models for a
+    plain model set).
+
+    The runs of the controllers not in ``TIMED`` go to the engine (``wandering.workers``
+    processes, ``engine.scheduler``, or ``client``); once they are all done the ``TIMED``
+    runs are made here, one after the other, with none of this call's other runs going:
+    their decisions' wall times are reported, and a run beside others on shared cores
+    would time the load instead. Each run rebuilds its world (``World.reset``) and draws
+    from its own seed, so the runs are the same bits whatever the number of workers. With
+    one worker, no scheduler and no client, every run is made here, in order.
+    ``progress(room_index, name)`` is called before each run made here, and for an engine
+    run when its result arrives (in task order).
+    """
     if controllers is None:
         variants = [
             name
@@ -197,15 +239,37 @@ def run_rooms(
             and (model_set in models if isinstance(models, Mapping) else model_set == "experienced")
         ]
         controllers = [*CONTROLLERS, *(variants if params.wandering.variants_run else [])]
-    runs = []
+    room_list = rooms(params)
+    keys = [(i, name) for i in range(len(room_list)) for name in controllers]
+    serial = client is None and params.wandering.workers == 1 and params.engine.scheduler is None
+    away = [] if serial else [k for k, (_, name) in enumerate(keys) if name not in TIMED]
+    done: dict[int, tuple[WanderLog, np.ndarray]] = {}
+    tasks = [(*room_list[keys[k][0]], keys[k][1]) for k in away]
+    with closing(
+        engine.run(
+            _make_wanderer,
+            (params, models),
+            _wander_task,
+            tasks,
+            workers=params.wandering.workers,
+            scheduler=params.engine.scheduler,
+            progress=False,
+            client=client,
+        )
+    ) as results:
+        for k, result in zip(away, results, strict=True):
+            if progress is not None:
+                progress(*keys[k])
+            done[k] = result
     with blas.one_thread(), World(params.world, params.robot) as world:
-        for i, (room, run_seed) in enumerate(rooms(params)):
-            for name in controllers:
-                if progress is not None:
-                    progress(i, name)
-                log, final = run_room(params, models, room, run_seed, name, world)
-                runs.append(Run(i, name, room, log, final))
-    return runs
+        for k, (i, name) in enumerate(keys):
+            if k in done:
+                continue
+            if progress is not None:
+                progress(i, name)
+            room, run_seed = room_list[i]
+            done[k] = run_room(params, models, room, run_seed, name, world)
+    return [Run(i, name, room_list[i][0], *done[k]) for k, (i, name) in enumerate(keys)]
 
 
 def run_table(runs: Iterable[Run]) -> pd.DataFrame:
