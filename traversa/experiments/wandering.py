@@ -185,7 +185,7 @@ def _warm_up(controller: Controller, params: Params) -> None:
 
 #: The controllers whose runs' wall-clock decision times are reported (``decision_times``,
 #: ``economy_report``): ``run_rooms`` makes them in the calling process, alone.
-TIMED = ("affordance",)
+TIMED = ("affordance", "affordance_as_paper")
 
 
 @dataclass
