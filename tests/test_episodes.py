@@ -139,3 +139,17 @@ def test_a_one_worker_generation_gives_the_callers_blas_threads_back(tiny_params
     before = blas_threads()
     generate(tiny_params, out_dir=tmp_path / "d", workers=1, progress=False)
     assert blas_threads() == before
+
+
+@pytest.mark.parametrize("grid_px", [4, 6, 15])
+def test_stored_counts_read_back_as_the_features_own_float32_shares(params, grid_px):
+    """The loader's table of the 256 shares gives the bits of count / pixels computed in
+    float64 and rounded, as compute_features makes them, for every count."""
+    feats = dataclasses.replace(params.features, grid_px=grid_px)
+    counts = np.arange(grid_px**2 + 1, dtype=np.uint8).reshape(1, -1)
+    shares = dataset.counts_to_shares(counts, feats)
+    direct = (counts.astype(np.float64) / grid_px**2).astype(np.float32)
+    assert shares.dtype == np.float32 and np.array_equal(
+        shares.view(np.uint32), direct.view(np.uint32)
+    )
+    assert np.array_equal(dataset.shares_to_counts(shares, feats), counts)

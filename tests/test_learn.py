@@ -105,6 +105,25 @@ def test_protocol_is_deterministic(data, result):
         assert a.model.intercept == b.model.intercept
 
 
+@pytest.mark.parametrize("threads", [1, 3])
+def test_protocol_gives_the_same_bits_on_any_number_of_threads(data, result, threads):
+    """The actions' searches and fits run on a thread each; their order and sums do not
+    depend on how many threads there are."""
+    from unittest import mock
+
+    from traversa.learning import training
+
+    X, Y = data
+    with mock.patch.object(training, "n_threads", lambda n_jobs: threads):
+        again = run_protocol(X, Y, NAMES, SMALL, seed=0)
+    for a, b in zip(again.actions, result.actions, strict=True):
+        assert a.name == b.name
+        assert np.array_equal(a.search_accuracy, b.search_accuracy)
+        assert np.array_equal(a.model.weights, b.model.weights)
+        assert a.model.intercept == b.model.intercept
+        assert np.array_equal(a.test_afforded, b.test_afforded)
+
+
 def test_test_part_never_influences_any_choice(data, result):
     """Leak detector: scramble the test rows' labels and features; every choice is unchanged."""
     X, Y = data

@@ -38,7 +38,7 @@ _WEIGHT_BLOCK_FEATURES = 256
 _WEIGHT_BLOCK_PAIRS = 256
 
 
-def _n_threads(n_jobs: int | None) -> int:
+def n_threads(n_jobs: int | None) -> int:
     """Threads for the GIL-free C loops; None or -1 means every CPU this process may use."""
     available = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     if n_jobs is None or n_jobs == -1:
@@ -86,7 +86,7 @@ def pairwise_manhattan(X_norm, *, n_jobs: int | None = -1) -> np.ndarray:
         return pdist(block, metric="cityblock")
 
     condensed = np.zeros(n_samples * (n_samples - 1) // 2)
-    with ThreadPoolExecutor(_n_threads(n_jobs)) as pool:
+    with ThreadPoolExecutor(n_threads(n_jobs)) as pool:
         for block_result in pool.map(block_distances, starts):
             condensed += block_result
     return squareform(condensed, checks=False)
@@ -196,7 +196,7 @@ def _accumulate(
         weights[:, start:stop] = total
 
     with blas.one_thread():  # the pool's threads are the parallelism
-        with ThreadPoolExecutor(_n_threads(n_jobs)) as pool:
+        with ThreadPoolExecutor(n_threads(n_jobs)) as pool:
             list(pool.map(block_weights, range(0, n_features, _WEIGHT_BLOCK_FEATURES)))
     return weights
 

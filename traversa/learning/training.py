@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -18,9 +19,11 @@ from sklearn.ensemble import RandomForestClassifier
 from sklearn.linear_model import LogisticRegression
 from sklearn.svm import SVC
 
+from traversa import blas
 from traversa.config import LearningParams
 from traversa.learning.models import AffordanceModel, ConstantModel, ModelSet
 from traversa.learning.relieff import (
+    n_threads,
     pairwise_manhattan,
     range_normalize,
     relieff_weights_from_distances,
@@ -327,8 +330,9 @@ def _run_on_split(features, labels, names, params: LearningParams, split: Split,
     relieff_s = time.perf_counter() - t0
 
     counts = np.array([m for m in params.candidate_counts if m <= n_features], dtype=np.int64)
-    results = []
-    for a, name in enumerate(names):
+
+    def learn_action(a: int) -> ActionResult:
+        name = names[a]
         y_train = labels[train, a]
         y_relief, y_select, y_test = labels[relief, a], labels[select, a], labels[test, a]
         t0 = time.perf_counter()
@@ -338,23 +342,20 @@ def _run_on_split(features, labels, names, params: LearningParams, split: Split,
             constant = bool(np.mean(y_train) >= 0.5)
             model = ConstantModel(name=name, heading_deg=float("nan"), constant=constant)
             afforded = np.full(test.size, constant)
-            results.append(
-                ActionResult(
-                    name=name,
-                    selected=np.zeros(0, dtype=np.int64),
-                    threshold=float("nan"),
-                    candidate_counts=np.zeros(0, dtype=np.int64),
-                    search_accuracy=np.zeros(0),
-                    model=model,
-                    test_accuracy=float(np.mean(afforded == y_test)),
-                    confusion=confusion(y_test, afforded),
-                    test_afforded=afforded,
-                    train_afforded_share=float(np.mean(y_train)),
-                    search_s=0.0,
-                    fit_s=time.perf_counter() - t0,
-                )
+            return ActionResult(
+                name=name,
+                selected=np.zeros(0, dtype=np.int64),
+                threshold=float("nan"),
+                candidate_counts=np.zeros(0, dtype=np.int64),
+                search_accuracy=np.zeros(0),
+                model=model,
+                test_accuracy=float(np.mean(afforded == y_test)),
+                confusion=confusion(y_test, afforded),
+                test_afforded=afforded,
+                train_afforded_share=float(np.mean(y_train)),
+                search_s=0.0,
+                fit_s=time.perf_counter() - t0,
             )
-            continue
         order = np.argsort(-weights[a], kind="stable")
         top = order[: counts[-1]]
         minimum, spread = fit_min_max(features[np.ix_(relief, top)])
@@ -375,22 +376,25 @@ def _run_on_split(features, labels, names, params: LearningParams, split: Split,
         model = _fit_final(features, train, test, selected, y_train, name, params.svm_c)
         fit_s = time.perf_counter() - t0
         afforded = np.asarray(model.afforded(features[np.ix_(test, selected)]))
-        results.append(
-            ActionResult(
-                name=name,
-                selected=selected,
-                threshold=float(weights[a, order[m - 1]]),
-                candidate_counts=counts.copy(),
-                search_accuracy=accuracy,
-                model=model,
-                test_accuracy=float(np.mean(afforded == y_test)),
-                confusion=confusion(y_test, afforded),
-                test_afforded=afforded,
-                train_afforded_share=float(np.mean(y_train)),
-                search_s=search_s,
-                fit_s=fit_s,
-            )
+        return ActionResult(
+            name=name,
+            selected=selected,
+            threshold=float(weights[a, order[m - 1]]),
+            candidate_counts=counts.copy(),
+            search_accuracy=accuracy,
+            model=model,
+            test_accuracy=float(np.mean(afforded == y_test)),
+            confusion=confusion(y_test, afforded),
+            test_afforded=afforded,
+            train_afforded_share=float(np.mean(y_train)),
+            search_s=search_s,
+            fit_s=fit_s,
         )
+
+    # The actions are independent (LibSVM releases the GIL): one thread each, BLAS on one
+    # thread, results in action order, the same bits as one after the other.
+    with blas.one_thread(), ThreadPoolExecutor(n_threads(-1)) as pool:
+        results = list(pool.map(learn_action, range(len(names))))
     return ProtocolResult(
         seed=seed,
         split=split,

@@ -16,6 +16,7 @@ Final layout of ``out_dir``::
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import shutil
@@ -99,8 +100,20 @@ def shares_to_counts(shares: np.ndarray, feats: FeatureParams) -> np.ndarray:
 
 
 def counts_to_shares(counts: np.ndarray, feats: FeatureParams) -> np.ndarray:
-    """The float32 shares exactly as ``features.compute_features`` computes them."""
+    """The float32 shares exactly as ``features.compute_features`` computes them (count /
+    pixels per grid in float64, rounded to float32). Stored uint8 counts go through a table
+    of those 256 values: the same bits, without a float64 copy of the whole matrix."""
+    counts = np.asarray(counts)
+    if counts.dtype == np.uint8:
+        return _share_table(feats.grid_px**2)[counts]
     return (counts.astype(np.float64) / feats.grid_px**2).astype(np.float32)
+
+
+@functools.lru_cache(maxsize=4)
+def _share_table(n_pixels: int) -> np.ndarray:
+    table = (np.arange(256, dtype=np.float64) / n_pixels).astype(np.float32)
+    table.flags.writeable = False
+    return table
 
 
 def _save_npz(arrays: dict):
