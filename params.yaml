@@ -149,7 +149,7 @@ wandering:                    # the room runs: every controller in the same room
   variants_run: true          # also run the learned controllers without the veto and/or the walks (reported apart)
   record_every: 8
   economy_repeats: 15
-  workers: 2                  # processes for the untimed runs; the timed affordance runs stay in the notebook's process, alone
+  workers: 2                  # processes for the untimed runs; the timed ones (wandering.TIMED) stay in the notebook's process, alone
 
 experience:                   # the robot's own bumps (a deviation, README): walks through training rooms
   n_rooms: 20                 # rooms drawn like `room`, from their own seed (never the wandering rooms)
