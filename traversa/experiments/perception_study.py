@@ -189,24 +189,18 @@ def rescan(
 
 
 def _observe(worker: _Worker, task):
+    """A placement's (group, image, truth); with ``scan_only`` the scan alone (truth None),
+    its draws those of the full observation's first half."""
     from traversa.experiments import sim_to_real
 
-    group, index, repeat, placement, profile = task
+    group, index, repeat, placement, profile, scan_only = task
     params = worker.params
     rng = sim_to_real.placement_rng(params.sim_to_real.seed, "reality", index, repeat)
+    if scan_only:
+        *_, image = sim_to_real.scan_placement(worker.world, params, placement, profile, rng)
+        return group, image, None
     seen = sim_to_real.observe_placement(worker.world, params, placement, profile, rng)
     return group, seen.image, seen.truth
-
-
-def _scan_only(worker: _Worker, task):
-    """``_observe``'s scan, without the actions' runs."""
-    from traversa.experiments import sim_to_real
-
-    group, index, repeat, placement, profile = task
-    params = worker.params
-    rng = sim_to_real.placement_rng(params.sim_to_real.seed, "reality", index, repeat)
-    *_, image = sim_to_real.scan_placement(worker.world, params, placement, profile, rng)
-    return group, image
 
 
 def _features_of(worker: _Worker, images) -> list[np.ndarray]:
@@ -235,41 +229,34 @@ def observe_profiles(params: Params, progress: bool = True, client=None) -> dict
     from traversa.experiments import reality, sim_to_real
 
     placements = sim_to_real.fig6_placements(params) + sim_to_real.office_placements(params)
-    workers = params.perception_study.workers
+    every = profiles(params)
     seen: dict[str, list] = {}
-    for name, profile in profiles(params).items():
+    for name, profile in every.items():
+        twin = next(
+            (k for k in seen if reality.same_physics(every[k], profile, params.scanner)), None
+        )
         tasks = [  # numbered as notebook 06 numbers them, so the draws are its draws
-            (placement.group, i, r, placement, profile)
+            (placement.group, i, r, placement, profile, twin is not None)
             for i, placement in enumerate(placements)
             for r in range(params.sim_to_real.repeats)
         ]
-        twin = next(
-            (
-                k
-                for k, p in profiles(params).items()
-                if k in seen and reality.same_physics(p, profile, params.scanner)
-            ),
-            None,
+        desc = f"{'scans' if twin is not None else 'placements'} {name}"
+        done = _pool_map(
+            params,
+            [],
+            _observe,
+            tasks,
+            params.perception_study.workers,
+            progress,
+            desc,
+            "placement",
+            client,
         )
-        if twin is None:
-            seen[name] = _pool_map(
-                params,
-                [],
-                _observe,
-                tasks,
-                workers,
-                progress,
-                f"placements {name}",
-                "placement",
-                client,
-            )
-            continue
-        scans = _pool_map(
-            params, [], _scan_only, tasks, workers, progress, f"scans {name}", "placement", client
-        )
-        seen[name] = [
-            (g, image, t) for (g, image), (_, _, t) in zip(scans, seen[twin], strict=True)
-        ]
+        if twin is not None:
+            done = [
+                (g, image, t) for (g, image, _), (_, _, t) in zip(done, seen[twin], strict=True)
+            ]
+        seen[name] = done
     return seen
 
 

@@ -271,6 +271,7 @@ class _PlacementWorker:
 
     params: Params
     model_set: ModelSet
+    actions: list
     world: World
 
     def close(self) -> None:
@@ -278,7 +279,8 @@ class _PlacementWorker:
 
 
 def _placement_worker(params: Params, model_set: ModelSet) -> _PlacementWorker:
-    return _PlacementWorker(params, model_set, World(params.world, params.robot))
+    world = World(params.world, params.robot)
+    return _PlacementWorker(params, model_set, make_actions(params.actions), world)
 
 
 def _placement_rows(worker: _PlacementWorker, task) -> list[dict]:
@@ -288,7 +290,7 @@ def _placement_rows(worker: _PlacementWorker, task) -> list[dict]:
     result = run_placement(
         worker.world, params, worker.model_set, placement, profile, rng, world_name, repeat
     )
-    return result_rows(result, index, make_actions(params.actions))
+    return result_rows(result, index, worker.actions)
 
 
 def _run_placements(params: Params, model_set: ModelSet, tasks) -> list[list[dict]]:
@@ -423,10 +425,11 @@ def run_ablation(params: Params, model_set: ModelSet, placements: list[Placement
         for v, (name, profile) in enumerate(profiles.items())
         for i, placement in enumerate(placements)
     ]
-    done = iter(_run_placements(params, model_set, tasks))
+    done = _run_placements(params, model_set, tasks)  # profile-major, as the tasks
+    n = len(placements)
     records = []
-    for name in profiles:
-        frame = pd.DataFrame([row for _ in placements for row in next(done)])
+    for v, name in enumerate(profiles):
+        frame = pd.DataFrame([row for rows in done[v * n : (v + 1) * n] for row in rows])
         records.append(
             {
                 "profile": name,
