@@ -84,7 +84,7 @@ stages:
           cache: false
 
   learn:
-    cmd: traversa learn --params params.yaml
+    cmd: traversa learn --params params.yaml --timings reports/metrics/learn_times.json
     deps:
       - data/episodes
       - traversa/blas.py
@@ -113,6 +113,9 @@ stages:
       - learning
     outs:
       - data/models
+    metrics:                  # the times apart: a re-run writes the same models, keeping 02 on
+      - reports/metrics/learn_times.json:
+          cache: false
 
   scene_sweep:
     cmd: traversa sweep --params params.yaml --quiet
@@ -300,7 +303,9 @@ stages:
       - data/experience
 
   learn_experienced:
-    cmd: traversa learn --params params.yaml --section experience
+    cmd: >-
+      traversa learn --params params.yaml --section experience
+      --timings reports/metrics/learn_experienced_times.json
     deps:
       - data/episodes
       - data/experience
@@ -335,6 +340,9 @@ stages:
       - data/models_experienced/relieff_weights.npy
       - data/models_experienced/protocol_summary.csv
       - data/models_experienced/search_curves.csv
+    metrics:
+      - reports/metrics/learn_experienced_times.json:
+          cache: false
 
   04_wandering:
     cmd: >-
@@ -521,7 +529,9 @@ stages:
           cache: false
 
   perception_study:
-    cmd: traversa study --params params.yaml --quiet
+    cmd: >-
+      traversa study --params params.yaml --quiet
+      --timings reports/metrics/perception_study_times.json
     deps:
       - data/episodes
       - traversa/blas.py
@@ -567,6 +577,9 @@ stages:
       - perception_study.out_dir
     outs:
       - data/perception_study
+    metrics:                  # the feature times apart: a re-run writes the same results
+      - reports/metrics/perception_study_times.json:
+          cache: false
 
   06_sim_to_real:
     cmd: >-
@@ -726,6 +739,7 @@ stages:
       - reports/metrics/experience.json
       - reports/metrics/generalization.json
       - reports/metrics/learning.json
+      - reports/metrics/perception_study_times.json
       - reports/metrics/relevant_grids.json
       - reports/metrics/sim_to_real.json
       - reports/metrics/wandering.json

@@ -128,11 +128,15 @@ def test_experienced_models_learn_and_are_checked_against_their_params(tmp_path,
     for args in (
         ("generate", "--quiet"),
         ("generate", "--section", "experience", "--quiet"),
-        ("learn", "--section", "experience"),
+        ("learn", "--section", "experience", "--timings", "times.json"),
     ):
         proc = run_cli(*args, "--params", "params.yaml")
         assert proc.returncode == 0, proc.stderr
     assert "12 episodes and 12 walk states" in proc.stdout
+    times = json.loads((tmp_path / "times.json").read_text())
+    assert (
+        f"actions in {times['total_s']:.1f} s (ReliefF {times['relieff_s']:.1f} s)" in proc.stdout
+    )
     from traversa.config import load_params
 
     tiny = load_params("params.yaml")

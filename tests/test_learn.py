@@ -11,6 +11,7 @@ from tests.conftest import PARAMS_YAML, committed_params
 from traversa.config import ConfigError, load_params
 from traversa.learning.models import AffordanceModel, ConstantModel
 from traversa.learning.training import (
+    PROTOCOL_FILES,
     Split,
     ablation,
     confusion,
@@ -18,6 +19,7 @@ from traversa.learning.training import (
     learning_curve,
     linear_gram,
     run_protocol,
+    save_protocol,
     split_indices,
     split_spread,
 )
@@ -203,6 +205,22 @@ def test_confusion_counts_afforded_as_positive():
     y_true = np.array([True, True, False, False, True])
     y_pred = np.array([True, False, True, False, True])
     assert confusion(y_true, y_pred) == (1, 1, 1, 2)
+
+
+def test_a_saved_protocol_holds_no_times_so_a_rerun_writes_the_same_bytes(data, result, tmp_path):
+    """DVC keeps the stages after a re-run learning stage only if its files hash the same:
+    the times go to ``timings()`` (the CLI's --timings), never beside the models."""
+    X, Y = data
+    again = run_protocol(X, Y, NAMES, SMALL, seed=0)
+    save_protocol(result, tmp_path / "first")
+    save_protocol(again, tmp_path / "again")
+    for name in PROTOCOL_FILES:
+        assert (tmp_path / "first" / name).read_bytes() == (tmp_path / "again" / name).read_bytes()
+    summary = pd.read_csv(tmp_path / "first" / "protocol_summary.csv")
+    assert not [c for c in summary.columns if c.endswith("_s")]
+    timings = result.timings()
+    assert list(timings["actions"]) == NAMES
+    assert 0 < timings["relieff_s"] <= timings["total_s"]
 
 
 def test_summary_and_curves_have_a_row_per_action_and_candidate(result):

@@ -3,7 +3,9 @@ not depend on the number of workers."""
 
 import contextlib
 import dataclasses
+import json
 import shutil
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -57,6 +59,12 @@ def test_study_results_do_not_depend_on_the_workers(tiny_dataset, tiny_params):
             tables.append(perception_study.run_study(p, data, progress=False))
     one, two = (t.drop(columns=["feature_ms"]) for t in tables)
     pd.testing.assert_frame_equal(one, two)
+    # The files hold no times, so they are the same bytes (DVC then keeps notebook 06).
+    written = [(tiny_dataset / f"study_{w}" / "results.csv").read_bytes() for w in (1, 2)]
+    assert written[0] == written[1] and b"feature_ms" not in written[0]
+    times = perception_study.feature_times(tables[0])["ms_per_image"]
+    assert sorted(times) == ["central", "plane 4 cm"]
+    assert all(sorted(t) == ["0 mm", "10 mm"] and min(t.values()) > 0 for t in times.values())
     names = len(data.actions)
     assert len(one) == names * 2 * 2  # (central, plane 4 cm) x (0, 1 cm) x actions
     assert one["fig6_reality_accuracy"].between(0, 1).all()
@@ -64,8 +72,12 @@ def test_study_results_do_not_depend_on_the_workers(tiny_dataset, tiny_params):
 
 def test_study_command_writes_its_tables(tiny_dataset, capsys):
     with contextlib.chdir(tiny_dataset):
-        assert main(["study", "--params", "params.yaml", "--quiet"]) == 0
+        timings = ["--timings", "times/study.json"]
+        assert main(["study", "--params", "params.yaml", "--quiet", *timings]) == 0
         assert (tiny_dataset / "data" / "perception_study" / "results.csv").exists()
         assert not (tiny_dataset / "data" / "perception_study" / "partial").exists()
+        times = json.loads(Path("times/study.json").read_text())["ms_per_image"]
     out = capsys.readouterr().out
     assert "central" in out and "plane 4 cm" in out
+    # The printed table's times are the file's.
+    assert f"{times['central']['0 mm']:>5.1f}" in out

@@ -114,6 +114,24 @@ def test_subset_scan_equals_full_scan_bit_for_bit(world, params, noise_std_m):
     assert np.array_equal(full, scanner.scan(world, sp, rng=np.random.default_rng(5)))
 
 
+@pytest.mark.parametrize("supersample", [1, 2])
+def test_noise_levels_from_one_cast_equal_one_scan_each(world, params, supersample):
+    """The perception study rescans a scene at every training noise from one cast."""
+    sp = dataclasses.replace(params.scanner, rows=90, cols=90, supersample=supersample)
+    world.reset(clutter())
+    levels = [0.0, 0.005, 0.02]
+    draws = [(noise, np.random.default_rng(7 + k)) for k, noise in enumerate(levels)]
+    images = scanner.scan_noise_levels(world, sp, draws)
+    for k, (noise, image) in enumerate(zip(levels, images, strict=True)):
+        alone = dataclasses.replace(sp, noise_std_m=noise)
+        np.testing.assert_array_equal(
+            image, scanner.scan(world, alone, rng=np.random.default_rng(7 + k))
+        )
+    assert not np.array_equal(images[1], images[2])
+    with pytest.raises(ValueError, match="needs an rng"):
+        scanner.scan_noise_levels(world, sp, [(0.01, None)])
+
+
 def test_noise_is_added_to_hits_only_and_needs_an_rng(world, params):
     world.reset([wall(params)])
     clean = scanner.scan(world, params.scanner)

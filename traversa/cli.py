@@ -146,9 +146,13 @@ def _cmd_learn(args) -> int:
     model_set = result.model_set(data.meta["headings_deg"], fingerprint)
     models.save_models(out, model_set)
     training.save_protocol(result, out.parent)
+    timings = result.timings()
+    if args.timings:
+        _write_timings(args.timings, timings)
     summary = result.summary()
     print(
-        f"learned {len(summary)} actions in {result.total_s:.1f} s (ReliefF {result.relieff_s:.1f} s)"
+        f"learned {len(summary)} actions in {timings['total_s']:.1f} s"
+        f" (ReliefF {timings['relieff_s']:.1f} s)"
     )
     print(f"{'action':<10} {'features':>8} {'share':>7} {'test accuracy':>14}")
     for row in summary.itertuples():
@@ -157,6 +161,15 @@ def _cmd_learn(args) -> int:
         )
     print(f"models written to {out}")
     return 0
+
+
+def _write_timings(path: str, timings: dict) -> None:
+    """A stage's measured seconds, apart from its results: the results then hash the same
+    on every re-run, and DVC keeps the stages that read them."""
+    from traversa.storage.atomic import atomic_write
+
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(path, lambda tmp: tmp.write_text(json.dumps(timings, indent=2) + "\n"))
 
 
 def _cmd_sweep(args) -> int:
@@ -189,6 +202,8 @@ def _cmd_study(args) -> int:
     data = dataset.load_dataset(params.episodes.out_dir, params)
     results = perception_study.run_study(params, data, progress=not args.quiet)
     shares = perception_study.read_variants(params)
+    if args.timings:
+        _write_timings(args.timings, perception_study.feature_times(results))
     table = perception_study.summary(results, shares)
     print(
         f"{'variant':<14} {'noise':>6} {'test':>6} {'worst':>6} {'bal.':>6}"
@@ -324,6 +339,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="learning: the paper's models, from the episodes (to learning.models_path); "
         "experience: from the episodes and the walks together (to experience.models_path)",
     )
+    learn.add_argument(
+        "--timings",
+        default=None,
+        metavar="PATH",
+        help="write the measured seconds here as JSON (ReliefF, the protocol, each action's search and fit); the results hold none",
+    )
     learn.set_defaults(func=_cmd_learn)
 
     sweep = sub.add_parser(
@@ -360,6 +381,12 @@ def build_parser() -> argparse.ArgumentParser:
         " null there: a LocalCluster of --workers processes)",
     )
     study.add_argument("--quiet", action="store_true", help="no progress bar")
+    study.add_argument(
+        "--timings",
+        default=None,
+        metavar="PATH",
+        help="write the measured seconds here as JSON (milliseconds per image of each variant and noise); the results hold none",
+    )
     study.set_defaults(func=_cmd_study)
 
     predict = sub.add_parser(

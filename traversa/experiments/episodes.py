@@ -191,14 +191,15 @@ def _chunk_arrays(runner, task: tuple[int, np.ndarray, np.ndarray]) -> tuple[int
 
     index, episode_ids, seeds = task
     results = runner.run_chunk(seeds)
-    dist_idx, hist_idx = dataset.storage_layout(runner.params.scanner, runner.params.features)
     vectors = np.stack([r.features for r in results])
-    counts = dataset.shares_to_counts(vectors[:, hist_idx], runner.params.features)
+    distances, counts = dataset.pack_features(
+        vectors, runner.params.scanner, runner.params.features
+    )
     arrays = {
         "episode": np.asarray(episode_ids, dtype=np.int64),
         "seed": np.asarray(seeds, dtype=np.uint64),
         "scene_json": np.array([json.dumps(scene_to_dict(r.objects)) for r in results]),
-        "distance_features": vectors[:, dist_idx].astype(np.float32),
+        "distance_features": distances,
         "histogram_features": counts,
         "success": np.stack([r.success for r in results]),
         "progress_m": np.stack([r.progress_m for r in results]),

@@ -36,8 +36,10 @@ __all__ = [
     "placement_features",
     "profiles",
     "default_variant",
+    "feature_times",
     "mark_default",
     "markdown_table",
+    "noise_label",
     "metrics",
     "read_results",
     "read_variants",
@@ -107,26 +109,40 @@ def _make_worker(params: Params, feature_sets: list[FeatureParams]) -> _Worker:
     return _Worker(params, feature_sets, World(params.world, params.robot))
 
 
-def _rescan_chunk(worker: _Worker, task) -> tuple[list[np.ndarray], np.ndarray]:
-    """Features of each variant for one chunk of scenes, and each variant's seconds."""
+def _rescan_chunk(worker: _Worker, task) -> dict[int, tuple[list, np.ndarray]]:
+    """Per noise level, each variant's features of one chunk of scenes (packed:
+    ``dataset.pack_features``, a quarter of the bytes to send back) and seconds. Each
+    scene is built and its rays cast once, whatever the number of noise levels."""
+    from traversa.storage import dataset
     from traversa.world.scene import scene_from_dict
 
-    scenes, keys, noise_std_m = task
+    scenes, first, noise_levels = task
     params, feature_sets, world = worker.params, worker.feature_sets, worker.world
-    scan_params = dataclasses.replace(params.scanner, noise_std_m=noise_std_m)
-    rows = [[] for _ in feature_sets]
-    seconds = np.zeros(len(feature_sets))
-    for scene_json, key in zip(scenes, keys, strict=True):
+    seed = params.perception_study.seed
+    vectors = {i: [[] for _ in feature_sets] for i, _ in noise_levels}
+    seconds = {i: np.zeros(len(feature_sets)) for i, _ in noise_levels}
+    for k, scene_json in enumerate(scenes, start=first):
         world.reset(scene_from_dict(json.loads(scene_json)))
-        rng = np.random.default_rng(
-            np.random.SeedSequence(params.perception_study.seed, spawn_key=key)
+        draws = [  # episode k's noise at level i: the spawn key (i, k)
+            (noise, np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(i, k))))
+            for i, noise in noise_levels
+        ]
+        images = scanner.scan_noise_levels(world, params.scanner, draws)
+        for (i, _), image in zip(noise_levels, images, strict=True):
+            for v, fp in enumerate(feature_sets):
+                start = time.perf_counter()
+                vectors[i][v].append(compute_features(image, params.scanner, fp))
+                seconds[i][v] += time.perf_counter() - start
+    return {
+        i: (
+            [
+                dataset.pack_features(np.stack(r), params.scanner, fp)
+                for r, fp in zip(rows, feature_sets, strict=True)
+            ],
+            seconds[i],
         )
-        image = scanner.scan(world, scan_params, rng=rng if noise_std_m > 0 else None)
-        for k, fp in enumerate(feature_sets):
-            start = time.perf_counter()
-            rows[k].append(compute_features(image, params.scanner, fp))
-            seconds[k] += time.perf_counter() - start
-    return [np.stack(r) for r in rows], seconds
+        for i, rows in vectors.items()
+    }
 
 
 def _pool_map(
@@ -153,39 +169,44 @@ def _pool_map(
 def rescan(
     params: Params,
     scenes: list[str],
-    noise_std_m: float,
-    noise_index: int,
+    noise_levels: list[tuple[int, float]],
     feature_sets: list[FeatureParams],
     progress: bool = True,
     chunk: int = 25,
     client=None,
-) -> tuple[list[np.ndarray], np.ndarray]:
-    """(per variant the (n, features) matrix, per variant mean seconds per image) of the
-    scenes (JSON) scanned with ``noise_std_m``; episode k's noise comes from the spawn key
-    (noise_index, k), the same whatever the number of workers."""
-    tasks = [
-        (
-            scenes[lo : lo + chunk],
-            [(noise_index, k) for k in range(lo, min(lo + chunk, len(scenes)))],
-            noise_std_m,
-        )
-        for lo in range(0, len(scenes), chunk)
-    ]
-    workers = params.perception_study.workers
+) -> dict[int, tuple[list[np.ndarray], np.ndarray]]:
+    """Per (index, noise_std_m) of ``noise_levels``, keyed by the index: (per variant the
+    (n, features) matrix, per variant mean seconds per image) of the scenes (JSON) scanned
+    with that noise; episode k's noise comes from the spawn key (index, k), the same
+    whatever the number of workers or of levels rescanned together."""
+    tasks = [(scenes[lo : lo + chunk], lo, noise_levels) for lo in range(0, len(scenes), chunk)]
+    labels = ", ".join(f"{noise * 1000:g}" for _, noise in noise_levels)
     results = _pool_map(
         params,
         feature_sets,
         _rescan_chunk,
         tasks,
-        workers,
+        params.perception_study.workers,
         progress,
-        f"rescan {noise_std_m * 1000:g} mm",
+        f"rescan {labels} mm",
         "chunk",
         client,
     )
-    matrices = [np.concatenate([r[0][k] for r in results]) for k in range(len(feature_sets))]
-    seconds = np.sum([r[1] for r in results], axis=0) / len(scenes)
-    return matrices, seconds
+    from traversa.storage import dataset
+
+    out = {}
+    for i, _ in noise_levels:
+        matrices = [
+            dataset.unpack_features(
+                np.concatenate([r[i][0][v][0] for r in results]),
+                np.concatenate([r[i][0][v][1] for r in results]),
+                params.scanner,
+                fp,
+            )
+            for v, fp in enumerate(feature_sets)
+        ]
+        out[i] = matrices, np.sum([r[i][1] for r in results], axis=0) / len(scenes)
+    return out
 
 
 def _observe(worker: _Worker, task):
@@ -319,9 +340,10 @@ def _fingerprint(params: Params) -> str:
 
 def run_study(params: Params, data, progress: bool = True) -> pd.DataFrame:
     """One row per (variant, training noise, action): in-simulation test accuracy, balanced
-    and majority accuracy, features kept, and the Fig. 6 and office accuracy in the
-    reality profile and in its harsh variant (``profiles``); written to ``perception_study.out_dir``/results.csv with the
-    per-variant floor-bin shares and feature times (variants.csv).
+    and majority accuracy, features kept, the Fig. 6 and office accuracy in the reality
+    profile and in its harsh variant (``profiles``), and the feature time; written, all but
+    the time, to ``perception_study.out_dir``/results.csv, with the per-variant floor-bin
+    shares (variants.csv).
 
     ``data`` is the loaded episode dataset (``dataset.load_dataset``): its scenes and
     labels are used, never its features. Noise levels already done by an interrupted run
@@ -357,26 +379,26 @@ def _run_study(params: Params, data, progress: bool, client) -> pd.DataFrame:
     names = data.actions
     protocol = dataclasses.replace(params.learning, n_test=n // 3, n_relief=n // 3)
 
-    met = None  # per profile, the placements' (group, image, truth)
-    met_vectors = None
+    def done(noise_index: int) -> Path:
+        return partial / f"noise_{noise_index}.csv"
+
+    pending = [(i, noise) for i, noise in enumerate(study.noise_std_m) if not done(i).exists()]
+    if pending:
+        met = observe_profiles(params, progress, client)  # per profile: (group, image, truth)
+        met_vectors = {  # per profile and variant: the same images whatever the noise
+            k: placement_features(
+                params, feature_sets, [image for _, image, _ in seen], progress, client
+            )
+            for k, seen in met.items()
+        }
+        rescanned = rescan(params, scenes, pending, feature_sets, progress, client=client)
     variant_rows = []
     tables = []
     for noise_index, noise in enumerate(study.noise_std_m):
-        done = partial / f"noise_{noise_index}.csv"
-        if done.exists():
-            tables.append(pd.read_csv(done))
+        if done(noise_index).exists():
+            tables.append(pd.read_csv(done(noise_index)))
             continue
-        if met is None:
-            met = observe_profiles(params, progress, client)
-            met_vectors = {  # per profile and variant: the same images whatever the noise
-                k: placement_features(
-                    params, feature_sets, [image for _, image, _ in seen], progress, client
-                )
-                for k, seen in met.items()
-            }
-        matrices, seconds = rescan(
-            params, scenes, noise, noise_index, feature_sets, progress, client=client
-        )
+        matrices, seconds = rescanned.pop(noise_index)
         tasks = [(X, labels, names, protocol, study.split_seed) for X in matrices]
         learned = _pool_map(
             params, [], _learn, tasks, study.workers, progress, "protocols", "variant", client
@@ -415,7 +437,7 @@ def _run_study(params: Params, data, progress: bool, client) -> pd.DataFrame:
                 row.update({k: float(v[a]) for k, v in accuracy.items()})
                 rows.append(row)
         table = pd.DataFrame(rows)
-        dataset.atomic_write(done, lambda t, table=table: table.to_csv(t, index=False))
+        dataset.atomic_write(done(noise_index), lambda t, table=table: table.to_csv(t, index=False))
         tables.append(table)
 
     for variant in kinds:
@@ -430,7 +452,10 @@ def _run_study(params: Params, data, progress: bool, client) -> pd.DataFrame:
         )
     results = pd.concat(tables, ignore_index=True)
     out.mkdir(parents=True, exist_ok=True)
-    dataset.atomic_write(out / "results.csv", lambda t: results.to_csv(t, index=False))
+    # Without the feature times (``feature_times`` reads them off the returned frame): the
+    # same parameters give the same bytes, so DVC keeps the stages that read the study.
+    kept = results.drop(columns=["feature_ms"])
+    dataset.atomic_write(out / "results.csv", lambda t: kept.to_csv(t, index=False))
     shares = pd.DataFrame(variant_rows)
     dataset.atomic_write(out / "variants.csv", lambda t: shares.to_csv(t, index=False))
     for old in partial.glob("*"):
@@ -470,9 +495,27 @@ def mark_default(table: pd.DataFrame, params: Params) -> pd.DataFrame:
     return out
 
 
+def noise_label(noise_std_m: float) -> str:
+    """A training noise level as the study's tables name it: "5 mm"."""
+    return f"{noise_std_m * 1000:g} mm"
+
+
+def feature_times(results: pd.DataFrame) -> dict:
+    """Milliseconds per image of each variant at each training noise, from ``run_study``'s
+    frame: ``{"ms_per_image": {variant: {"5 mm": ms}}}`` (``reports/metrics``'s
+    perception_study_times.json)."""
+    first = results.groupby(["variant", "train_noise_m"], sort=False)["feature_ms"].first()
+    out: dict = {}
+    for (variant, noise), ms in first.items():
+        out.setdefault(variant, {})[noise_label(noise)] = round(float(ms), 2)
+    return {"ms_per_image": out}
+
+
 def summary(results: pd.DataFrame, shares: pd.DataFrame) -> pd.DataFrame:
     """One row per (variant, training noise): accuracies averaged over the actions, the
-    worst action's test accuracy, the reality accuracies, floor-bin share, feature time."""
+    worst action's test accuracy, the reality accuracies, floor-bin share, and the feature
+    time when ``results`` holds it (``run_study``'s frame; results.csv does not)."""
+    times = {"feature_ms": ("feature_ms", "first")} if "feature_ms" in results else {}
     table = (
         results.groupby(["variant", "train_noise_m"], sort=False)
         .agg(
@@ -485,7 +528,7 @@ def summary(results: pd.DataFrame, shares: pd.DataFrame) -> pd.DataFrame:
             fig6_harsh_accuracy=("fig6_harsh_accuracy", "mean"),
             office_harsh_accuracy=("office_harsh_accuracy", "mean"),
             n_selected=("n_selected", "mean"),
-            feature_ms=("feature_ms", "first"),
+            **times,
         )
         .reset_index()
     )
@@ -508,6 +551,7 @@ def metrics(table: pd.DataFrame) -> dict:
         "floor_bin_share_1cm",
         "feature_ms",
     ]
+    columns = [c for c in columns if c in table]
 
     def row(r) -> dict:
         return {c: (r[c] if isinstance(r[c], str) else round(float(r[c]), 4)) for c in columns}
@@ -517,24 +561,27 @@ def metrics(table: pd.DataFrame) -> dict:
     return {"default": default, "variants": rows}
 
 
-def markdown_table(study_metrics: dict) -> str:
+def markdown_table(study_metrics: dict, times: dict | None = None) -> str:
     """The study as a markdown table (README's, kept equal to the metrics by a test):
-    one row per variant and training noise, the pipeline's own in bold."""
-    lines = [
+    one row per variant and training noise, the pipeline's own in bold; with ``times``
+    (``feature_times``) a column of milliseconds per image."""
+    header = (
         "| normals | training noise | test accuracy (worst action) | Fig. 6 / office, reality"
-        " | Fig. 6 / office, harsh | floor bin at 1 cm | ms per image |",
-        "|---|---|---|---|---|---|---|",
-    ]
+        " | Fig. 6 / office, harsh | floor bin at 1 cm |"
+    )
+    lines = [header + (" ms per image |" if times else ""), "|---" * (7 if times else 6) + "|"]
     for r in study_metrics["variants"]:
         mark = "**" if r == study_metrics["default"] else ""
+        noise = noise_label(r["train_noise_m"])
         cells = [
             r["variant"],
-            f"{r['train_noise_m'] * 1000:g} mm",
+            noise,
             f"{r['test_accuracy']:.1%} ({r['worst_test_accuracy']:.1%})",
             f"{r['fig6_reality_accuracy']:.1%} / {r['office_reality_accuracy']:.1%}",
             f"{r['fig6_harsh_accuracy']:.1%} / {r['office_harsh_accuracy']:.1%}",
             f"{r['floor_bin_share_1cm']:.1%}",
-            f"{r['feature_ms']:.1f}",
         ]
+        if times:
+            cells.append(f"{times['ms_per_image'][r['variant']][noise]:.1f}")
         lines.append("| " + " | ".join(f"{mark}{c}{mark}" for c in cells) + " |")
     return "\n".join(lines) + "\n"

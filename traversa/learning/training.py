@@ -197,8 +197,9 @@ class ProtocolResult:
                 return a
         raise KeyError(f"no action {name!r}; have {self.action_names}")
 
-    def summary(self) -> pd.DataFrame:
-        """One row per action: selection, threshold, test accuracy and confusion, times."""
+    def summary(self, times: bool = True) -> pd.DataFrame:
+        """One row per action: selection, threshold, test accuracy and confusion, and
+        (``times``) the search and fit seconds."""
         rows = []
         for a in self.actions:
             tn, fp, fn, tp = a.confusion
@@ -216,11 +217,22 @@ class ProtocolResult:
                     "fn": fn,
                     "tp": tp,
                     "train_afforded_share": a.train_afforded_share,
-                    "search_s": a.search_s,
-                    "fit_s": a.fit_s,
                 }
+                | ({"search_s": a.search_s, "fit_s": a.fit_s} if times else {})
             )
         return pd.DataFrame(rows)
+
+    def timings(self) -> dict:
+        """The run's measured seconds: ReliefF, the whole protocol, and per action the
+        threshold search and the final fit."""
+        return {
+            "relieff_s": round(self.relieff_s, 3),
+            "total_s": round(self.total_s, 3),
+            "actions": {
+                a.name: {"search_s": round(a.search_s, 3), "fit_s": round(a.fit_s, 3)}
+                for a in self.actions
+            },
+        }
 
     def search_curves(self) -> pd.DataFrame:
         """Long table: action, m, threshold, selection accuracy."""
@@ -699,7 +711,10 @@ PROTOCOL_FILES = ("relieff_weights.npy", "protocol_summary.csv", "search_curves.
 
 def save_protocol(result: ProtocolResult, folder) -> None:
     """Write what the notebooks show of a protocol run beside the models: the ReliefF
-    weights (float32), the per-action summary and the threshold search curves."""
+    weights (float32), the per-action summary and the threshold search curves.
+
+    No times among them (``ProtocolResult.timings`` has those): the same data give the
+    same bytes, so DVC sees a re-run learning stage unchanged and keeps what follows it."""
     from pathlib import Path
 
     from traversa.storage.atomic import atomic_write
@@ -711,7 +726,7 @@ def save_protocol(result: ProtocolResult, folder) -> None:
             np.save(f, result.weights.astype(np.float32))
 
     atomic_write(folder / "relieff_weights.npy", save_weights)
-    summary = result.summary().assign(relieff_s=result.relieff_s, total_s=result.total_s)
+    summary = result.summary(times=False)
     atomic_write(folder / "protocol_summary.csv", lambda t: summary.to_csv(t, index=False))
     curves = result.search_curves()
     atomic_write(folder / "search_curves.csv", lambda t: curves.to_csv(t, index=False))
@@ -754,7 +769,6 @@ def learning_metrics(
         return round(float(x), n)
 
     return {
-        "learning_stage_s": r(summary["total_s"].iloc[0], 2),
         "scene_sweep": [
             {k: r(v) for k, v in row.items()} for row in sweep_table.to_dict("records")
         ],

@@ -1,7 +1,8 @@
 """The pitching 3D laser of Kurt3D: a range image cast through ``World.cast_rays``.
 
-Plain numpy geometry (ray directions, pixels of grids, points of a range image) plus one
-function, ``scan``, that touches the simulator, and only through the ``World`` facade.
+Plain numpy geometry (ray directions, pixels of grids, points of a range image) plus two
+functions, ``scan`` and ``scan_noise_levels``, that touch the simulator, and only through
+the ``World`` facade.
 
 Frame and angles (scanner frame: x forward, y left, z up, origin at the optical centre).
 Row i has pitch ``p_i = pitch_deg * (1 - (2 i + 1) / rows)`` (pixel centres, from
@@ -101,8 +102,28 @@ def scan(world, params: ScannerParams, pixels=None, rng: np.random.Generator | N
     """
     if params.noise_std_m > 0 and rng is None:
         raise ValueError(f"noise_std_m is {params.noise_std_m}: scan needs an rng to draw it")
-    subrays = _subray_directions(params)
     index = None if pixels is None else _pixel_indices(pixels, params)
+    return _noisy_ranges(
+        _hit_fractions(world, params, index), params, params.noise_std_m, rng, index
+    )
+
+
+def scan_noise_levels(world, params: ScannerParams, draws) -> list[np.ndarray]:
+    """One range image per ``(noise_std_m, rng)`` of ``draws``, from one cast of the rays:
+    each bit for bit ``scan(world, params with that noise_std_m, rng=rng)`` (rng may be
+    None at noise 0). For rescanning one scene at several noise levels."""
+    fraction = _hit_fractions(world, params, None)
+    images = []
+    for noise_std_m, rng in draws:
+        if noise_std_m > 0 and rng is None:
+            raise ValueError(f"noise_std_m is {noise_std_m}: a noisy image needs an rng")
+        images.append(_noisy_ranges(fraction, params, noise_std_m, rng, None))
+    return images
+
+
+def _hit_fractions(world, params: ScannerParams, index) -> np.ndarray:
+    """Per pixel (or per pixel of ``index``), the mean hit fraction of its sub-rays."""
+    subrays = _subray_directions(params)
     if index is not None:
         subrays = subrays[index]
     origin, rotation = world.scanner_pose()
@@ -125,9 +146,15 @@ def scan(world, params: ScannerParams, pixels=None, rng: np.random.Generator | N
     for k in range(1, fractions.shape[1]):
         fraction += fractions[:, k]
     fraction /= fractions.shape[1]
+    return fraction
+
+
+def _noisy_ranges(fraction, params: ScannerParams, noise_std_m: float, rng, index) -> np.ndarray:
+    """The float32 ranges of ``fraction`` (float64, left as it is) with ``noise_std_m``
+    of Gaussian noise drawn from ``rng`` on the hit pixels."""
     ranges = fraction * params.max_range_m
-    if params.noise_std_m > 0:
-        noise = rng.standard_normal(params.rows * params.cols) * params.noise_std_m
+    if noise_std_m > 0:
+        noise = rng.standard_normal(params.rows * params.cols) * noise_std_m
         if index is not None:
             noise = noise[index]
         hit = fraction < 1.0

@@ -135,7 +135,9 @@ def blocks(m: dict) -> dict[str, str]:
     """Every generated block of the README, by marker name."""
     return {
         "results": results_table(m),
-        "perception-study": markdown_table(m["sim_to_real"]["perception_study"]),
+        "perception-study": markdown_table(
+            m["sim_to_real"]["perception_study"], m["perception_study_times"]
+        ),
     }
 
 

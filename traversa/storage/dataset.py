@@ -99,6 +99,27 @@ def shares_to_counts(shares: np.ndarray, feats: FeatureParams) -> np.ndarray:
     return counts.astype(np.uint8)
 
 
+def pack_features(
+    vectors: np.ndarray, scanner: ScannerParams, feats: FeatureParams
+) -> tuple[np.ndarray, np.ndarray]:
+    """(float32 distance features, uint8 histogram counts) of (n, features) vectors: a
+    quarter of the bytes, and :func:`unpack_features` gives back the very same floats."""
+    dist_idx, hist_idx = storage_layout(scanner, feats)
+    distances = vectors[:, dist_idx].astype(np.float32)
+    return distances, shares_to_counts(vectors[:, hist_idx], feats)
+
+
+def unpack_features(
+    distances: np.ndarray, counts: np.ndarray, scanner: ScannerParams, feats: FeatureParams
+) -> np.ndarray:
+    """The (n, features) float32 vectors that :func:`pack_features` packed."""
+    dist_idx, hist_idx = storage_layout(scanner, feats)
+    features = np.empty((distances.shape[0], len(dist_idx) + len(hist_idx)), dtype=np.float32)
+    features[:, dist_idx] = distances
+    features[:, hist_idx] = counts_to_shares(counts, feats)
+    return features
+
+
 def counts_to_shares(counts: np.ndarray, feats: FeatureParams) -> np.ndarray:
     """The float32 shares exactly as ``features.compute_features`` computes them (count /
     pixels per grid in float64, rounded to float32). Stored uint8 counts go through a table
@@ -307,9 +328,7 @@ def load_dataset(out_dir: str | Path, params: Params, sampler=None) -> Dataset:
         )
     if len(episodes) != n or len(outcomes) != n * n_actions:
         raise DatasetError(f"{out_dir}: tables hold {len(episodes)} episodes, meta.json says {n}")
-    features = np.empty((n, len(distance_index) + len(histogram_index)), dtype=np.float32)
-    features[:, distance_index] = dist
-    features[:, histogram_index] = counts_to_shares(hist, params.features)
+    features = unpack_features(dist, hist, params.scanner, params.features)
     outcomes = outcomes.sort_values(["episode"], kind="stable")
     labels = outcomes["success"].to_numpy(dtype=bool).reshape(n, n_actions)
     return Dataset(
