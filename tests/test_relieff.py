@@ -186,3 +186,28 @@ def test_bad_parameters_and_distances_raise():
 @parametrize_with_checks([ReliefF()])
 def test_sklearn_compatible(estimator, check):
     check(estimator)
+
+
+def test_the_weight_pass_gives_the_bits_of_numpys_gathers():
+    """The compiled pair differences only replace numpy's gather, subtract and abs: the same
+    float64 operations, blocks and chunks, so every weight keeps its bits."""
+    from traversa.learning.relieff import (
+        _WEIGHT_BLOCK_FEATURES,
+        _WEIGHT_BLOCK_PAIRS,
+        _accumulate,
+    )
+
+    rng = np.random.default_rng(3)
+    X = rng.random((60, 2 * _WEIGHT_BLOCK_FEATURES + 37))
+    first, second = rng.integers(0, 60, size=(2, 3 * _WEIGHT_BLOCK_PAIRS + 11))
+    coef = rng.standard_normal((first.size, 3))
+    want = np.zeros((3, X.shape[1]))
+    for start in range(0, X.shape[1], _WEIGHT_BLOCK_FEATURES):
+        block = np.ascontiguousarray(X[:, start : start + _WEIGHT_BLOCK_FEATURES])
+        total = np.zeros((3, block.shape[1]))
+        for p0 in range(0, first.size, _WEIGHT_BLOCK_PAIRS):
+            pairs = slice(p0, p0 + _WEIGHT_BLOCK_PAIRS)
+            total += coef.T[:, pairs] @ np.abs(block[first[pairs]] - block[second[pairs]])
+        want[:, start : start + block.shape[1]] = total
+    for n_jobs in (1, 2):
+        np.testing.assert_array_equal(_accumulate(X, first, second, coef, n_jobs), want)

@@ -176,9 +176,10 @@ def rescan(
     client=None,
 ) -> dict[int, tuple[list[np.ndarray], np.ndarray]]:
     """Per (index, noise_std_m) of ``noise_levels``, keyed by the index: (per variant the
-    (n, features) matrix, per variant mean seconds per image) of the scenes (JSON) scanned
-    with that noise; episode k's noise comes from the spawn key (index, k), the same
-    whatever the number of workers or of levels rescanned together."""
+    scenes' features scanned with that noise, packed as ``dataset.pack_features`` packs
+    them (a quarter of the bytes; ``dataset.unpack_features`` gives the float32 matrix),
+    per variant mean seconds per image). Episode k's noise comes from the spawn key
+    (index, k), the same whatever the number of workers or of levels rescanned together."""
     tasks = [(scenes[lo : lo + chunk], lo, noise_levels) for lo in range(0, len(scenes), chunk)]
     labels = ", ".join(f"{noise * 1000:g}" for _, noise in noise_levels)
     results = _pool_map(
@@ -192,20 +193,13 @@ def rescan(
         "chunk",
         client,
     )
-    from traversa.storage import dataset
-
     out = {}
     for i, _ in noise_levels:
-        matrices = [
-            dataset.unpack_features(
-                np.concatenate([r[i][0][v][0] for r in results]),
-                np.concatenate([r[i][0][v][1] for r in results]),
-                params.scanner,
-                fp,
-            )
-            for v, fp in enumerate(feature_sets)
+        packed = [
+            tuple(np.concatenate([r[i][0][v][part] for r in results]) for part in (0, 1))
+            for v in range(len(feature_sets))
         ]
-        out[i] = matrices, np.sum([r[i][1] for r in results], axis=0) / len(scenes)
+        out[i] = packed, np.sum([r[i][1] for r in results], axis=0) / len(scenes)
     return out
 
 
@@ -309,9 +303,11 @@ def placement_features(
 def _learn(worker: _Worker, task):
     """The protocol on one variant's features; the model set and what the rows need."""
     from traversa.learning import training
+    from traversa.storage import dataset
     from traversa.world.robot import make_actions
 
-    X, labels, names, protocol, seed = task
+    (distances, counts), fp, labels, names, protocol, seed = task
+    X = dataset.unpack_features(distances, counts, worker.params.scanner, fp)
     result = training.run_protocol(X, labels, names, protocol, seed)
     headings = [a.heading_deg for a in make_actions(worker.params.actions)]
     summary = [
@@ -398,12 +394,15 @@ def _run_study(params: Params, data, progress: bool, client) -> pd.DataFrame:
         if done(noise_index).exists():
             tables.append(pd.read_csv(done(noise_index)))
             continue
-        matrices, seconds = rescanned.pop(noise_index)
-        tasks = [(X, labels, names, protocol, study.split_seed) for X in matrices]
+        packed, seconds = rescanned.pop(noise_index)
+        tasks = [
+            (features, fp, labels, names, protocol, study.split_seed)
+            for features, fp in zip(packed, feature_sets, strict=True)
+        ]
         learned = _pool_map(
             params, [], _learn, tasks, study.workers, progress, "protocols", "variant", client
         )
-        del matrices, tasks
+        del packed, tasks
         rows = []
         for k, (variant, (models, summary_rows, test), sec) in enumerate(
             zip(kinds, learned, seconds, strict=True)

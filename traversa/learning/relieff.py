@@ -10,6 +10,7 @@ import os
 from concurrent.futures import ThreadPoolExecutor
 from numbers import Integral, Real
 
+import numba
 import numpy as np
 from scipy.spatial.distance import pdist, squareform
 from sklearn.base import BaseEstimator
@@ -159,6 +160,17 @@ def _pair_coefficients(
     return reference[instance_pos], ordered[instance_pos, rank_pos], coef
 
 
+@numba.njit(nogil=True, cache=True)
+def _pair_differences(block, first, second, out) -> None:
+    """``out[p] = |block[first[p]] - block[second[p]]|`` for each pair p, in one pass that
+    releases the GIL (numpy's gathers hold it, so threads could not share this work); the
+    same float64 subtraction and absolute value, so the same bits."""
+    for p in range(first.size):
+        i, j = first[p], second[p]
+        for f in range(block.shape[1]):
+            out[p, f] = abs(block[i, f] - block[j, f])
+
+
 def _accumulate(
     X_norm: np.ndarray,
     first: np.ndarray,
@@ -168,7 +180,7 @@ def _accumulate(
 ) -> np.ndarray:
     """``coef.T @ |X[first] - X[second]|`` without forming the (n_pairs x n_features) matrix.
 
-    Feature blocks run in threads (numpy's gathers and BLAS release the GIL); within a block,
+    Feature blocks run in threads (``_pair_differences`` releases the GIL); within a block,
     pair chunks keep the gathered rows in cache. BLAS is held to one thread to avoid
     oversubscription with ours.
     """
@@ -182,17 +194,11 @@ def _accumulate(
         stop = min(start + _WEIGHT_BLOCK_FEATURES, n_features)
         block = np.ascontiguousarray(X_norm[:, start:stop])
         a = np.empty((_WEIGHT_BLOCK_PAIRS, stop - start))
-        b = np.empty_like(a)
         total = np.zeros((n_outputs, stop - start))
         for p0 in range(0, n_pairs, _WEIGHT_BLOCK_PAIRS):
             p1 = min(p0 + _WEIGHT_BLOCK_PAIRS, n_pairs)
-            size = p1 - p0
-            # mode="clip" lets take write straight into out (indices are valid by construction).
-            np.take(block, first[p0:p1], axis=0, out=a[:size], mode="clip")
-            np.take(block, second[p0:p1], axis=0, out=b[:size], mode="clip")
-            np.subtract(a[:size], b[:size], out=a[:size])
-            np.abs(a[:size], out=a[:size])
-            total += coef_t[:, p0:p1] @ a[:size]
+            _pair_differences(block, first[p0:p1], second[p0:p1], a)
+            total += coef_t[:, p0:p1] @ a[: p1 - p0]
         weights[:, start:stop] = total
 
     with blas.one_thread():  # the pool's threads are the parallelism
