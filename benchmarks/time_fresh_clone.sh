@@ -3,19 +3,20 @@
 # `make setup`, then `make reproduce`, timed. Prints the set-up's seconds, then per stage
 # "stage<TAB>seconds<TAB>ran|kept" (kept: DVC found its inputs as dvc.lock records them),
 # the whole `make reproduce` from /usr/bin/time, and what the run changed in the clone
-# (only times should differ).      usage: benchmarks/time_fresh_clone.sh [CLONE_DIR]
+# (only times should differ); the logs go beside the clone.
+#   usage: benchmarks/time_fresh_clone.sh [CLONE_DIR]
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 clone=${1:-$(mktemp -d)/traversa}
 git clone -q "$repo" "$clone"
 cd "$clone"
 start=$(date +%s)
-make setup > setup.log 2>&1
+make setup > ../setup.log 2>&1
 printf 'setup\t%s\n' "$(( $(date +%s) - start ))"
 start=$(date +%s)
 /usr/bin/time -f 'make reproduce: %e s wall, %M KB peak' make reproduce 2>&1 |
-  while IFS= read -r line; do printf '%s %s\n' "$(( $(date +%s) - start ))" "$line"; done > reproduce.log
-python3 - reproduce.log <<'EOF'
+  while IFS= read -r line; do printf '%s %s\n' "$(( $(date +%s) - start ))" "$line"; done > ../reproduce.log
+python3 - ../reproduce.log <<'EOF'
 import re, sys
 stages, last = [], None
 for line in open(sys.argv[1]):
