@@ -163,3 +163,17 @@ def test_generalization_with_bad_params_writes_nothing(tmp_path):
     assert proc.returncode == 2
     assert "generalization.action: 'jump' is not one of actions.names" in proc.stderr
     assert not out.exists()
+
+
+@pytest.mark.parametrize("command", [("learn",), ("study", "--quiet")])
+def test_a_timings_path_that_cannot_be_written_is_refused_before_the_work(tmp_path, command):
+    """Found after a long run, an unwritable --timings would lose the run's times."""
+    from tests.conftest import TINY_PARAMS
+
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    for bad in (blocker / "times.json", tmp_path):
+        proc = run_cli(*command, "--params", str(TINY_PARAMS), "--timings", str(bad))
+        assert proc.returncode == 2, proc.stderr
+        assert f"--timings {bad}: cannot write a file there" in proc.stderr
+        assert "Traceback" not in proc.stderr

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -161,6 +162,17 @@ def _cmd_learn(args) -> int:
         )
     print(f"models written to {out}")
     return 0
+
+
+def _can_write(path: Path) -> bool:
+    """Whether ``path`` can be written as a file once its missing folders are made: checked
+    before a long run, not after it."""
+    if path.is_dir():
+        return False
+    folder = path.parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    return folder.is_dir() and os.access(folder, os.W_OK)
 
 
 def _write_timings(path: str, timings: dict) -> None:
@@ -343,7 +355,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--timings",
         default=None,
         metavar="PATH",
-        help="write the measured seconds here as JSON (ReliefF, the protocol, each action's search and fit); the results hold none",
+        help="write the measured seconds here as JSON (ReliefF, the protocol, each action's"
+        " search and fit); the results hold none",
     )
     learn.set_defaults(func=_cmd_learn)
 
@@ -385,7 +398,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--timings",
         default=None,
         metavar="PATH",
-        help="write the measured seconds here as JSON (milliseconds per image of each variant and noise); the results hold none",
+        help="write the measured seconds here as JSON (milliseconds per image of each variant"
+        " and noise); the results hold none",
     )
     study.set_defaults(func=_cmd_study)
 
@@ -453,6 +467,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if getattr(args, "workers", None) is not None and args.workers < 1:
         parser.error("--workers must be >= 1")
+    if getattr(args, "timings", None) and not _can_write(Path(args.timings)):
+        parser.error(f"--timings {args.timings}: cannot write a file there")
     if getattr(args, "level", False) and any(
         getattr(args, name) is not None
         for name in ("scanner_height", "scanner_pitch", "scanner_roll")

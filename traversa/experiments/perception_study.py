@@ -174,7 +174,7 @@ def rescan(
     progress: bool = True,
     chunk: int = 25,
     client=None,
-) -> dict[int, tuple[list[np.ndarray], np.ndarray]]:
+) -> dict[int, tuple[list[tuple[np.ndarray, np.ndarray]], np.ndarray]]:
     """Per (index, noise_std_m) of ``noise_levels``, keyed by the index: (per variant the
     scenes' features scanned with that noise, packed as ``dataset.pack_features`` packs
     them (a quarter of the bytes; ``dataset.unpack_features`` gives the float32 matrix),
