@@ -107,6 +107,7 @@ generalization:               # Table I (Sec. V-C): one object ahead, forward ac
 reality:                      # Sec. V-D: how the "real" robot differs from the training world
   range_noise_std_m: 0.01     # SICK LMS200: range error of the order of 1 cm
   dropout_share: 0.02         # lost echoes read max range
+  pixel_dropout_share: 0.02   # ... and lost at 360 x 360, after averaging: unknown pixels (docs/perception.md)
   tilt_std_deg: 0.5           # scanner pitch and roll offset, per scan
   downscale: 2                # read 720 x 720, average valid readings to 360 x 360 (Sec. IV-A)
   mass_spread: 0.3            # per object: nominal x U(0.7, 1.3)
@@ -172,6 +173,16 @@ perception_study:             # normal estimator x training noise, measured side
   harsh_range_noise_std_m: 0.02   # a second reality profile: 2 cm per reading, 1 cm per averaged pixel
   workers: 2
   out_dir: data/perception_study
+
+missing_data:                 # unknown is not free: lost echoes, sparse clouds, a camera's view (06, docs/perception.md)
+  n_scenes: 600                # test episodes of the learning split, rescanned
+  lost_shares: [0.02, 0.05]   # hit pixels lost at 360 x 360 (a SICK reads max range)
+  noise_std_m: 0.01           # ... and with 1 cm of range noise on top
+  sparse_share: 0.15          # a dense cloud decimated at random to 15% of its points
+  row_step: 4                 # ... and to every 4th scan row
+  camera_fov_deg: [87, 58]    # a depth camera's view centred on the heading
+  seed: 2007
+  workers: 2
 
 curiosity:                    # beyond the paper: curiosity-driven learning (ICDL 2007; notebook 07, docs/curiosity.md)
   seeds: [1, 2, 3, 4, 5]      # one split (learning's sizes) and stream order each

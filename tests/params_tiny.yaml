@@ -43,6 +43,7 @@ generalization:
 reality:
   range_noise_std_m: 0.01
   dropout_share: 0.02
+  pixel_dropout_share: 0.02
   tilt_std_deg: 0.5
   downscale: 2
 sim_to_real:
@@ -79,6 +80,16 @@ perception_study:
   floor_draws: 1
   workers: 1
   out_dir: data/perception_study
+
+missing_data:
+  n_scenes: 6
+  lost_shares: [0.02, 0.05]
+  noise_std_m: 0.01
+  sparse_share: 0.15
+  row_step: 4
+  camera_fov_deg: [87, 58]
+  seed: 2007
+  workers: 1
 
 curiosity:
   seeds: [1, 2]

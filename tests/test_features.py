@@ -280,3 +280,96 @@ def test_the_subset_masks_are_the_pixels_the_scan_casts():
         np.testing.assert_array_equal(
             np.flatnonzero(wanted), pixels_of_grids(index, SP, LAYOUT.grid_px)
         )
+
+
+def _with_unknown(image: np.ndarray, share: float, seed: int) -> np.ndarray:
+    """``image`` with ``share`` of its hit pixels unknown (NaN), at random."""
+    rng = np.random.default_rng(seed)
+    out = image.astype(np.float32).copy()
+    out[(rng.random(image.shape) < share) & (image < SP.max_range_m)] = np.nan
+    return out
+
+
+@pytest.mark.parametrize("share", [0.02, 0.05])
+@pytest.mark.parametrize(
+    "phi_deg, theta_deg, distance_m", [(90, 0, 0.42), (0, 0, 1.0), (30, -40, 1.0), (0, 60, 1.5)]
+)
+def test_unknown_pixels_cost_the_plane_normals_little(share, phi_deg, theta_deg, distance_m):
+    """A noisy plane with 2% or 5% of its pixels unknown: the plane fit over the known
+    pixels keeps the normals' angular error within 1.5x the clean plane's, and nearly
+    every known pixel keeps a normal (a lost echo is no depth jump)."""
+    phi, theta = np.radians(phi_deg), np.radians(theta_deg)
+    truth = np.array([-np.cos(phi) * np.cos(theta), -np.cos(phi) * np.sin(theta), np.sin(phi)])
+    image = plane_image(phi_deg, theta_deg, distance_m)
+    hit = image < SP.max_range_m
+    rng = np.random.default_rng(3)
+    noisy = np.where(hit, image + 0.01 * rng.standard_normal(image.shape), image)
+    noisy = np.clip(noisy, 0, SP.max_range_m).astype(np.float32)
+    clean = _angular_error_deg(noisy, truth, FP)
+    holed = _with_unknown(noisy, share, 4)
+    error = _angular_error_deg(holed, truth, FP)
+    assert len(error) > 0.95 * (1 - share) * len(clean)
+    assert np.median(error) <= 1.5 * np.median(clean)
+    assert np.percentile(error, 90) <= 1.5 * np.percentile(clean, 90)
+
+
+def test_a_lost_echo_read_as_a_miss_takes_normals_an_unknown_one_does_not():
+    """The mechanism of the lost-echo failure: a miss shrinks every window around it and
+    takes the normals of the pixels beside it, an unknown pixel only its own."""
+    image = plane_image(90, 0, 0.42)
+    lost = np.random.default_rng(5).random(image.shape) < 0.02
+    as_miss = np.where(lost & (image < SP.max_range_m), SP.max_range_m, image)
+    as_unknown = np.where(lost & (image < SP.max_range_m), np.nan, image)
+    with_normal = [
+        int((~np.isnan(features.normal_vectors(im, SP, FP)[..., 0])).sum())
+        for im in (image, as_miss.astype(np.float32), as_unknown.astype(np.float32))
+    ]
+    assert with_normal[1] < 0.9 * with_normal[0]
+    assert with_normal[2] > 0.97 * with_normal[0]
+
+
+def test_unknown_pixels_are_left_out_of_a_grids_features():
+    """Distances and shares over the known pixels; a grid with too few known is NaN."""
+    image = plane_image(0, 0, 1.0).astype(np.float32)
+    g = LAYOUT.grid_px
+    holed = image.copy()
+    # Grid (10, 15): its left half unknown; grid (10, 16): all but 3 pixels unknown.
+    holed[10 * g : 11 * g, 15 * g : 15 * g + g // 2] = np.nan
+    holed[10 * g : 11 * g, 16 * g : 17 * g] = np.nan
+    holed[10 * g, 16 * g : 16 * g + 3] = image[10 * g, 16 * g : 16 * g + 3]
+    full = per_grid(features.compute_features(image, SP, FP))
+    out = per_grid(features.compute_features(holed, SP, FP))
+    half, few = 10 * LAYOUT.grid_cols + 15, 10 * LAYOUT.grid_cols + 16
+    known = image[10 * g : 11 * g, 15 * g + g // 2 : 16 * g]
+    assert out[half, 0] == np.float32(known.min()) and out[half, 1] == np.float32(known.max())
+    assert out[half, 2] == pytest.approx(known.mean(), rel=1e-6)
+    # A wall seen face-on: the known half's normals all in the wall's bins, shares of 1.
+    assert out[half, 3:].sum() == pytest.approx(full[half, 3:].sum(), abs=0.05)
+    assert np.isnan(out[few]).all()
+    assert not np.isnan(np.delete(out, [half, few], axis=0)).any()
+
+
+@ESTIMATORS
+@pytest.mark.parametrize("seed", [7, 17])
+def test_subset_of_grids_equals_full_bit_for_bit_with_unknown_pixels(fp, seed):
+    image = cluttered_image(seed)
+    image[np.random.default_rng(seed + 1).random(image.shape) < 0.05] = np.nan
+    image[100:150, 200:260] = np.nan  # a hole wider than any window
+    full = features.compute_features(image, SP, fp)
+    rng = np.random.default_rng(seed)
+    grids = np.concatenate([[0, 29, 870, 899, 30, 59, 435, 8 * 30 + 17], rng.choice(900, 60)])
+    subset = features.compute_features(image, SP, fp, grids=grids)
+    wanted = features.feature_indices_of_grids(grids, SP, fp)
+    np.testing.assert_array_equal(subset, full[wanted])
+    assert np.isnan(full).any() and not np.isnan(full).all()
+
+
+@ESTIMATORS
+def test_an_image_without_unknown_pixels_has_the_features_it_had(fp):
+    """Marking nothing unknown changes no bit: the simulator's datasets stay as they are."""
+    image = cluttered_image(9)
+    vector = features.compute_features(image, SP, fp)
+    assert not np.isnan(vector).any()
+    np.testing.assert_array_equal(
+        vector, features.compute_features(image.astype(np.float64), SP, fp)
+    )

@@ -232,8 +232,51 @@ def _cmd_study(args) -> int:
     return 0
 
 
+def _cmd_missing(args) -> int:
+    """The missing-data study: lost echoes, sparse clouds, a camera's view, side by side."""
+    params = _params(args.params, args.scheduler)
+    from traversa.experiments import missing_data
+    from traversa.storage import dataset
+    from traversa.storage.atomic import atomic_write
+
+    if args.workers is not None:
+        params = missing_data.with_params(params, workers=args.workers)
+    for path in (args.table, args.metrics):
+        if path and not _can_write(Path(path)):
+            raise TraversaError(f"{path}: cannot be written")
+    data = dataset.load_dataset(params.episodes.out_dir, params)
+    model_paths = {
+        "paper": params.learning.models_path,
+        "deployed": params.experience.models_path,
+    }
+    table, times = missing_data.run_study(params, data, model_paths, progress=not args.quiet)
+    study = missing_data.metrics(table)
+    for path, write in (
+        (args.table, lambda tmp: table.to_csv(tmp, index=False, float_format="%.6g")),
+        (args.metrics, lambda tmp: tmp.write_text(json.dumps(study, indent=2) + "\n")),
+    ):
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        atomic_write(Path(path), write)
+    if args.timings:
+        _write_timings(args.timings, times)
+    summary = missing_data.summary(table)
+    print(f"{'models':<9} {'condition':<30} {'acc.':>6} {'bal.':>6} {'maj.':>6} {'unknown':>8}")
+    for r in summary.itertuples():
+        print(
+            f"{r.models:<9} {r.condition:<30} {r.accuracy:>6.1%} {r.balanced_accuracy:>6.1%}"
+            f" {r.majority_accuracy:>6.1%} {r.unknown_share:>8.1%}"
+        )
+    for models, entry in study["models"].items():
+        for target, verdict in entry["verdicts"].items():
+            print(f"{models}: {target}: {'holds' if verdict['holds'] else 'FAILS'}")
+    return 0
+
+
 def _cmd_predict(args) -> int:
+    import numpy as np
+
     from traversa.experiments.experience import models_fingerprint
+    from traversa.learning import known
     from traversa.learning.models import load_models, params_fingerprint
     from traversa.perception import features
     from traversa.scans.inputs import read_input
@@ -255,24 +298,33 @@ def _cmd_predict(args) -> int:
         )
     given = read_input(args.input, params, pose=pose, level=args.level)
     vector = features.compute_features(given.image, params.scanner, params.features)
-    predictions = models.predict(vector)
-    rows = [
-        {"name": name, "afforded": afforded, "decision": round(value, 6)}
-        for name, (afforded, value) in predictions.items()
-    ]
+    per_grid = features.feature_layout(params.scanner, params.features).per_grid
+    rows = [a.to_dict() for a in known.answers(models, vector, per_grid)]
     _report_cloud(args.input, given, fitted=args.level)
+    unknown_share = float(np.isnan(given.image).mean())
     if args.json:
-        out = {"actions": rows}
+        out = {"actions": rows, "unknown_pixel_share": round(unknown_share, 6)}
         if given.coverage is not None:
             out["coverage"] = given.coverage.to_dict()
         if given.pose is not None:
             out["pose"] = {**given.pose.to_dict(), "fitted": args.level}
         print(json.dumps(out, indent=2))
     else:
-        print(f"{'action':<10} {'prediction':<14} {'SVM decision':>12}")
+        print(f"{'action':<10} {'prediction':<14} {'SVM decision':>18} {'known':>6}")
         for row in rows:
-            verdict = "afforded" if row["afforded"] else "not afforded"
-            print(f"{row['name']:<10} {verdict:<14} {row['decision']:>12.3f}")
+            verdict = {True: "afforded", False: "not afforded", None: "cannot tell"}
+            low, high = row["decision_bounds"]
+            value = (
+                f"{row['decision']:.3f}"
+                if row["decision"] is not None
+                else "-"
+                if low is None
+                else f"{low:.2f} .. {high:.2f}"
+            )
+            print(
+                f"{row['name']:<10} {verdict[row['afforded']]:<14} {value:>18}"
+                f" {row['known_share']:>6.0%}"
+            )
     return 0
 
 
@@ -289,7 +341,8 @@ def _report_cloud(path, given, fitted: bool) -> None:
         c = given.coverage
         print(
             f"{path}: {c.sampled_share:.1%} of pixels hold a point, {c.filled_share:.1%} after"
-            f" filling gaps; {c.empty_pixels} pixels empty, read as misses",
+            f" filling gaps; {c.empty_pixels} pixels empty: unknown where the floor lies"
+            " within range, misses above",
             file=sys.stderr,
         )
 
@@ -402,6 +455,34 @@ def build_parser() -> argparse.ArgumentParser:
         " and noise); the results hold none",
     )
     study.set_defaults(func=_cmd_study)
+
+    missing = sub.add_parser(
+        "missing",
+        help="the missing-data study: test scenes rescanned with lost echoes, as sparse"
+        " clouds and through a camera's view, answered by the models or 'cannot tell'",
+    )
+    missing.add_argument("--params", default=None, help=PARAMS_HELP)
+    missing.add_argument(
+        "--workers", type=int, default=None, help="processes (default: missing_data.workers)"
+    )
+    missing.add_argument(
+        "--scheduler", default=None, metavar="tcp://HOST:PORT", help="a dask scheduler"
+    )
+    missing.add_argument("--quiet", action="store_true", help="no progress bar")
+    missing.add_argument(
+        "--table",
+        default="reports/tables/missing_data.csv",
+        help="per model set, condition and action: the answers' counts (CSV)",
+    )
+    missing.add_argument(
+        "--metrics",
+        default="reports/metrics/missing_data.json",
+        help="per model set and condition: the summary and the targets' verdicts (JSON)",
+    )
+    missing.add_argument(
+        "--timings", default=None, metavar="PATH", help="feature milliseconds per image (JSON)"
+    )
+    missing.set_defaults(func=_cmd_missing)
 
     predict = sub.add_parser(
         "predict",

@@ -400,7 +400,11 @@ class RealityParams:
     range_noise_std_m: NonNegative
     """Gaussian range noise of hit pixels; the SICK LMS200's error is of the order of 1 cm."""
     dropout_share: Share
-    """Share of hit pixels whose echo is lost (dark, shiny, grazing): they read max range."""
+    """Share of hit readings whose echo is lost (dark, shiny, grazing): they read max
+    range, before the readings are averaged to the image (``downscale``)."""
+    pixel_dropout_share: Share
+    """Share of the image's hit pixels lost after averaging: lost echoes at the final
+    resolution (a scanner read at it, a depth camera's holes); they read max range."""
     tilt_std_deg: Annotated[Float, _within("[0, 10]")]
     """Std of the scanner's pitch and roll offset, drawn per scan (servo and mount play)."""
     downscale: Annotated[Int, _rule(lambda v: 1 <= v <= 4, "must be in 1..4")]
@@ -568,6 +572,35 @@ class PerceptionStudyParams:
 
 
 @_section
+class MissingDataParams:
+    """Unknown is not free: the test episodes' scenes rescanned with the readings a real
+    sensor loses, measured against the physics' labels (``traversa.experiments.missing_data``)."""
+
+    n_scenes: Annotated[Int, _ge(1)]
+    """The first n of the learning split's test episodes, rescanned."""
+    lost_shares: Annotated[
+        tuple[Float, ...], _NOT_EMPTY, _each(lambda v: 0 < v < 1, "must be in (0, 1)")
+    ]
+    """Shares of the hit pixels whose echo is lost at the final resolution."""
+    noise_std_m: NonNegative
+    """Range noise added to the lost-echo images in a second row each."""
+    sparse_share: Annotated[Float, _rule(lambda v: 0 < v < 1, "must be in (0, 1)")]
+    """A dense cloud decimated to this share of its points, at random."""
+    row_step: Annotated[Int, _ge(2)]
+    """A dense cloud of every n-th scan row only."""
+    camera_fov_deg: Annotated[
+        tuple[Float, ...],
+        _rule(
+            lambda v: len(v) == 2 and all(0 < x < 180 for x in v),
+            "must be [horizontal, vertical], each in (0, 180)",
+        ),
+    ]
+    """A depth camera's field of view, centred on the heading: the rest is unknown."""
+    seed: Seed
+    workers: Count
+
+
+@_section
 class CuriosityParams:
     """Curiosity-driven learning (beyond the paper: Ugur et al., ICDL 2007): a bootstrap of
     random interactions picks each action's features (ReliefF) and trains its SVM; then
@@ -642,6 +675,7 @@ class Params:
     wandering: WanderingParams
     experience: ExperienceParams
     perception_study: PerceptionStudyParams
+    missing_data: MissingDataParams
     curiosity: CuriosityParams
     engine: EngineParams
 

@@ -1,5 +1,7 @@
 """The controller of the paper's Fig. 3: a motivation module with fixed action priorities,
 perception of only each requested action's relevant features, and its learned model.
+An action whose relevant grids are too little known, or whose unknown features could
+tip its decision, is not afforded (``traversa.learning.known``).
 
 ``wander`` drives a world with it, step after step, and logs what the physics made of it.
 """
@@ -17,6 +19,7 @@ import pandas as pd
 
 from traversa.config import FeatureParams, ScannerParams
 from traversa.control.priorities import default_priorities
+from traversa.learning import known
 from traversa.perception import scanner
 from traversa.perception.features import (
     GridSubset,
@@ -342,6 +345,8 @@ class Controller:
             name: RelevantPerception.for_model(models[name], scanner_params, feature_params)
             for name in self.priorities
         }
+        self._per_grid = feature_layout(scanner_params, feature_params).per_grid
+        """Features per grid: which grid a model's feature belongs to, for its known share."""
         self._plans: dict = {
             p.grids.tobytes(): p.plan for p in self.perceptions.values() if p.n_grids
         }
@@ -358,7 +363,7 @@ class Controller:
                 if name in self.vetoed:
                     continue
                 x, n_rays, n_grids = self.perceptions[name].perceive_in(sweep, world, self.scan_rng)
-                value = float(self.models[name].decision(x))
+                value = known.cautious_decision(self.models[name], x, self._per_grid)
                 requested.append(name)
                 values.append(value)
                 afforded.append(value > self.decision_margin)

@@ -34,6 +34,7 @@ __all__ = [
 OFF = RealityParams(
     range_noise_std_m=0.0,
     dropout_share=0.0,
+    pixel_dropout_share=0.0,
     tilt_std_deg=0.0,
     downscale=1,
     mass_spread=0.0,
@@ -94,8 +95,13 @@ def scan(
     at ``range_noise_std_m`` (hit readings, clipped to the range; in quadrature with the
     scanner's own ``noise_std_m``); each hit reading's echo lost with probability
     ``dropout_share`` (it reads max range, as a SICK reports no echo); then each pixel
-    the mean of its valid readings (max range if none). Off components draw nothing and
-    touch nothing: the profile switched off is ``scanner.scan`` exactly.
+    the mean of its valid readings (max range if none); then each hit pixel of the image
+    lost with probability ``pixel_dropout_share`` (a lost echo at the final resolution,
+    which no averaging hides). Last, the robot reads its scan as the package's range
+    images are read: a max-range pixel where the floor lies within range (from the
+    scanner's height above it) is a lost echo, unknown (NaN: ``scanner.mark_unknown``).
+    Off components draw nothing and touch nothing: the profile switched off is
+    ``scanner.scan`` exactly.
     """
     pitch, roll = draw_tilt(profile, rng) if tilt_deg is None else tilt_deg
     seen = (
@@ -115,6 +121,13 @@ def scan(
         image[lost] = np.float32(read.max_range_m)
     if k > 1:
         image = _downscale(image, k, read)
+    if profile.pixel_dropout_share > 0:
+        lost = rng.random(image.shape) < profile.pixel_dropout_share
+        lost &= ~scanner.miss_mask(image, scanner_params)
+        image[lost] = np.float32(scanner_params.max_range_m)
+    if profile.dropout_share > 0 or profile.pixel_dropout_share > 0:
+        height = float(world.scanner_pose()[0][2])
+        image = scanner.mark_unknown(image, scanner_params, height)
     return image
 
 

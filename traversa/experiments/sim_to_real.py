@@ -399,7 +399,7 @@ def ablation_profiles(profile: RealityParams) -> dict[str, RealityParams]:
     base = dataclasses.replace(reality.OFF, downscale=profile.downscale)
     alone = {
         "range noise": ("range_noise_std_m",),
-        "dropouts": ("dropout_share",),
+        "dropouts": ("dropout_share", "pixel_dropout_share"),
         "tilt": ("tilt_std_deg",),
         "mass and friction": ("mass_spread", "friction_spread"),
         "pose": ("pose_std_m", "pose_std_deg"),

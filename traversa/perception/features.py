@@ -6,8 +6,12 @@ one of their longitude theta: 3 + 2 * bins features, grid after grid.
 
 Conventions, in the scanner frame (x forward, y left, z up; see ``traversa.perception.scanner``):
 
-- Distances are over all of a grid's pixels; a miss counts as max_range_m, its value in
-  the image, so an empty grid reads max_range_m three times.
+- Distances are over all of a grid's known pixels; a miss counts as max_range_m, its
+  value in the image, so an empty grid reads max_range_m three times. Unknown pixels
+  (NaN, ``traversa.perception.scanner``) are left out of every feature: a grid's
+  histogram shares are shares of its known pixels, and a grid with fewer than
+  ``GRID_MIN_KNOWN_SHARE`` of its pixels known is unknown, every one of its features NaN
+  (a model then cannot read it: ``traversa.learning.known``).
 - A pixel's normal comes from one of two estimators (``features.normals``):
 
   ``plane`` (the default): the least-squares plane of the pixel's window, fitted as the
@@ -19,7 +23,9 @@ Conventions, in the scanner frame (x forward, y left, z up; see ``traversa.perce
   over as many centimetres as far ones. The window shrinks until it holds no miss and no
   pixel on a depth jump (two 4-neighbouring hits whose ranges differ by more than
   max(depth_jump * nearer range, depth_jump_min_m)); a pixel on a jump, or with a miss
-  within one pixel, has no normal, so no normal straddles a silhouette. The sums come
+  within one pixel, has no normal, so no normal straddles a silhouette. Unknown pixels
+  do not shrink the window: its plane is fitted over the hits it holds (at least
+  ``plane_fit.MIN_FIT_POINTS``), so a lost echo inside a surface is no depth jump. The sums come
   from integral images of the points rounded to 10 um: exact integers, the same whatever
   part of the image is read, so a subset's halo is normal_max_px + 1. The pass over the
   pixels is compiled (``traversa.perception.plane_fit``, numba): a window's shrinking and sums are
@@ -27,7 +33,7 @@ Conventions, in the scanner frame (x forward, y left, z up; see ``traversa.perce
 
   ``central``: the cross product of the central differences of the pixel's 3-D points
   along the row and along the column (1-pixel support). It is undefined where the pixel
-  or one of its four neighbours is a miss or on the image's border; normals across depth
+  or one of its four neighbours is a miss or unknown, or on the image's border; normals across depth
   edges are kept. A centimetre of range noise turns these normals (9 mm pixels at 1 m).
 
   Either way the normal is turned toward the scanner, and it is undefined, counted in no
@@ -77,6 +83,19 @@ NORMAL_ESTIMATORS = ("plane", "central")
 #: Points are rounded to this step (m) before the plane sums, which are then exact integers
 #: (10 um: far below range noise, and the sums of a 21 x 21 window of 4 m points fit int32).
 _POINT_STEP_M = 1e-5
+#: A grid with a smaller share of its pixels known (not NaN) is unknown: 8 of 144 pixels.
+#: A cloud decimated to 15% of its points leaves about 22 per grid, every 4th row 36.
+GRID_MIN_KNOWN_SHARE = 0.05
+
+
+def grid_min_known_px(feature_params: FeatureParams) -> int:
+    """The fewest known pixels a grid needs to have features."""
+    return math.ceil(GRID_MIN_KNOWN_SHARE * feature_params.grid_px**2)
+
+
+def _hits(ranges: np.ndarray, params: ScannerParams) -> np.ndarray:
+    """Pixels holding a range: neither a miss nor unknown."""
+    return ~miss_mask(ranges, params) & ~np.isnan(ranges)
 
 
 def normal_halo_px(feature_params: FeatureParams) -> int:
@@ -161,7 +180,7 @@ def _neighbour(a: np.ndarray, d_row: int, d_col: int) -> np.ndarray:
 def _central_normals(ranges: np.ndarray, dirs: np.ndarray, params: ScannerParams):
     """(normals (3, m), valid) inside a window padded by one pixel: central differences;
     ``valid`` marks the m pixels, in row-major order, that have a normal."""
-    hit = ~miss_mask(ranges, params)
+    hit = _hits(ranges, params)
     points = ranges * dirs
     valid = _neighbour(hit, 0, 0).copy()
     for d_row, d_col in ((0, -1), (0, 1), (-1, 0), (1, 0)):
@@ -204,7 +223,8 @@ def _window_bins(
     phi_bin = np.full(ranges.shape, fp.bins, dtype=np.intp)
     theta_bin = np.full(ranges.shape, fp.bins, dtype=np.intp)
     normals = np.full((*ranges.shape, 3), np.nan) if with_normals else None
-    hit = ~miss_mask(ranges, params)
+    unknown = np.isnan(ranges)
+    hit = ~miss_mask(ranges, params) & ~unknown
     near = hit & wanted
     hit_rows = np.flatnonzero(near.any(axis=1))
     hit_cols = np.flatnonzero(near.any(axis=0))
@@ -218,6 +238,7 @@ def _window_bins(
     phi_bin[crop], theta_bin[crop], crop_normals = plane_fit.window_bins(
         np.ascontiguousarray(ranges[crop], dtype=np.float64),
         np.ascontiguousarray(hit[crop]),
+        np.ascontiguousarray(unknown[crop]),
         np.ascontiguousarray(near[crop]),
         np.ascontiguousarray(dirs[crop]),
         halo,
@@ -290,19 +311,43 @@ def _blocks(pixels: np.ndarray, layout: FeatureLayout) -> np.ndarray:
     return blocks.reshape(layout.n_grids, g * g)
 
 
-def _grid_features(ranges, phi_bin, theta_bin, bins: int) -> np.ndarray:
-    """(grids, 3 + 2 bins) features from per-grid (grids, pixels) arrays."""
+def _grid_features(ranges, phi_bin, theta_bin, bins: int, min_known_px: int = 1) -> np.ndarray:
+    """(grids, 3 + 2 bins) features from per-grid (grids, pixels) arrays, over each
+    grid's known pixels; NaN for a grid with fewer than ``min_known_px`` of them. A grid
+    without unknown pixels takes the same arithmetic whatever the others hold, so a
+    subset's features equal the full image's bit for bit."""
     n_grids, n_pixels = ranges.shape
     out = np.empty((n_grids, len(DISTANCE_KINDS) + 2 * bins), dtype=np.float32)
-    out[:, 0] = ranges.min(axis=1)
-    out[:, 1] = ranges.max(axis=1)
-    out[:, 2] = ranges.mean(axis=1)
+    unknown = np.isnan(ranges)
+    partial = unknown.any(axis=1)
+    if partial.any():
+        known = n_pixels - unknown.sum(axis=1)
+        whole = ~partial
+        out[whole, :3] = _distances(ranges[whole])
+        seen = partial & (known >= min_known_px)
+        values = ranges[seen]
+        some = ~np.isnan(values)
+        out[seen, 0] = np.nanmin(values, axis=1)
+        out[seen, 1] = np.nanmax(values, axis=1)
+        out[seen, 2] = np.where(some, values, 0.0).sum(axis=1) / known[seen]
+        divisor = known.astype(np.float64)[:, None]
+    else:
+        out[:, :3] = _distances(ranges)
+        divisor, seen = n_pixels, None
     offsets = (np.arange(n_grids) * (bins + 1))[:, None]
     for k, binned in enumerate((phi_bin, theta_bin)):
         counts = np.bincount((binned + offsets).ravel(), minlength=n_grids * (bins + 1))
         lo = len(DISTANCE_KINDS) + k * bins
-        out[:, lo : lo + bins] = counts.reshape(n_grids, bins + 1)[:, :bins] / n_pixels
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out[:, lo : lo + bins] = counts.reshape(n_grids, bins + 1)[:, :bins] / divisor
+    if seen is not None:
+        out[partial & ~seen] = np.nan
     return out
+
+
+def _distances(ranges: np.ndarray) -> np.ndarray:
+    """(grids, 3) min, max and mean range of grids without unknown pixels."""
+    return np.stack([ranges.min(axis=1), ranges.max(axis=1), ranges.mean(axis=1)], axis=1)
 
 
 def compute_features(
@@ -324,7 +369,9 @@ def compute_features(
     image = check_range_image(range_image, scanner_params)
     phi_bin, theta_bin = _image_bins(image, scanner_params, feature_params)
     ranges, phi_bin, theta_bin = [_blocks(a, layout) for a in (image, phi_bin, theta_bin)]
-    return _grid_features(np.ascontiguousarray(ranges), phi_bin, theta_bin, layout.bins).ravel()
+    ranges = np.ascontiguousarray(ranges)
+    min_known = grid_min_known_px(feature_params)
+    return _grid_features(ranges, phi_bin, theta_bin, layout.bins, min_known).ravel()
 
 
 class GridSubset:
@@ -370,7 +417,7 @@ class GridSubset:
                 ranges[positions], phi_bin[positions], theta_bin[positions] = window.bins(image)
         else:
             ranges, phi_bin, theta_bin = self._central(image)
-        return _grid_features(ranges, phi_bin, theta_bin, fp.bins).ravel()
+        return _grid_features(ranges, phi_bin, theta_bin, fp.bins, grid_min_known_px(fp)).ravel()
 
     def _central(self, image: np.ndarray):
         """Per grid its (n, pixels) ranges and central-difference bins: every grid's padded

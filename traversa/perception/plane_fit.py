@@ -8,12 +8,24 @@ cross product turned toward the scanner, and its latitude and longitude bins, fo
 counting bin edges as ``numpy.searchsorted`` does. Every floating-point operation is the
 one numpy would do, in the same order and without fused multiply-adds, so the bins equal
 those of the array formulation bit for bit, and any window gives a pixel the same bins.
+
+Unknown pixels (NaN: a lost echo, a pixel no point of a cloud landed in) are no edge:
+the window keeps its size and fits the plane over the hits it holds. Its sums then come
+with the count of hits and the sums of their columns and rows, and the tangents are the
+centred moments, n sum(u p) - sum(u) sum(p), which are n times the full window's where
+nothing is unknown. Two hits on either side of one unknown pixel are tested for a depth
+jump as if they were neighbours, so a lost echo on a silhouette does not join its two
+surfaces. A window with no unknown pixel takes the full window's arithmetic, so images
+without unknown pixels give the same bits as before.
 """
 
 from __future__ import annotations
 
 import numba
 import numpy as np
+
+#: The fewest hits a window with unknown pixels fits a plane to.
+MIN_FIT_POINTS = 6
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -54,6 +66,7 @@ def _count_le(edges, x):
 def window_bins(
     r,
     hit,
+    unknown,
     wanted,
     dirs,
     halo,
@@ -71,7 +84,8 @@ def window_bins(
 ):
     """Latitude and longitude bins, and unit normals, of the ``wanted`` pixels of a window.
 
-    ``r`` (R, C) ranges, ``hit`` (R, C) not misses, ``wanted`` (R, C) the pixels to bin
+    ``r`` (R, C) ranges, ``hit`` (R, C) hits (neither misses nor unknown), ``unknown``
+    (R, C) unknown pixels, ``wanted`` (R, C) the pixels to bin
     (at least ``halo`` inside), ``dirs`` (R, C, 3) beam directions. Returns two (R, C)
     int64 arrays, ``bins`` where a pixel has no normal (or is not wanted), and the
     (R, C, 3) unit normals, NaN there (a (1, 1, 3) placeholder without ``with_normals``:
@@ -81,17 +95,26 @@ def window_bins(
     phi_bin = np.full((rows, cols), bins, dtype=np.int64)
     theta_bin = np.full((rows, cols), bins, dtype=np.int64)
     normals = np.full((rows, cols, 3) if with_normals else (1, 1, 3), np.nan)
-    # Edge pixels: misses, and hits on a depth jump to a 4-neighbouring hit.
-    values = np.zeros((10, rows, cols), dtype=np.int64)
+    any_unknown = False
     for i in range(rows):
         for j in range(cols):
-            if not hit[i, j]:
+            if unknown[i, j]:
+                any_unknown = True
+    # Edge pixels: misses, and hits on a depth jump to a 4-neighbouring hit (or to the hit
+    # beyond one unknown pixel). Channels 10-12, with unknown pixels only: hits, their
+    # columns and their rows.
+    values = np.zeros((13 if any_unknown else 10, rows, cols), dtype=np.int64)
+    for i in range(rows):
+        for j in range(cols):
+            if not hit[i, j] and not unknown[i, j]:
                 values[9, i, j] = 1
     for i in range(rows):
         for j in range(cols):
-            for di, dj in ((1, 0), (0, 1)):
+            for di, dj in ((1, 0), (0, 1), (2, 0), (0, 2)):
                 a_i, a_j = i + di, j + dj
                 if a_i >= rows or a_j >= cols or not (hit[i, j] and hit[a_i, a_j]):
+                    continue
+                if (di == 2 or dj == 2) and not unknown[i + di // 2, j + dj // 2]:
                     continue
                 a, b = r[i, j], r[a_i, a_j]
                 limit = min(a, b) * depth_jump
@@ -111,10 +134,17 @@ def window_bins(
                 values[k, i, j] = q
                 values[3 + k, i, j] = q * j
                 values[6 + k, i, j] = q * i
+    if any_unknown:
+        for i in range(rows):
+            for j in range(cols):
+                if hit[i, j]:
+                    values[10, i, j] = 1
+                    values[11, i, j] = j
+                    values[12, i, j] = i
     table = _integral(values)
     for i in range(halo, rows - halo):
         for j in range(halo, cols - halo):
-            if not wanted[i, j] or edge[i, j]:
+            if not wanted[i, j] or edge[i, j] or not hit[i, j]:
                 continue
             h = np.floor(support_m / (r[i, j] * pixel_rad))
             half = int(min(max(h, 1.0), float(max_px)))
@@ -125,12 +155,27 @@ def window_bins(
             s0 = _box(table, 0, i, j, half)
             s1 = _box(table, 1, i, j, half)
             s2 = _box(table, 2, i, j, half)
-            cx = float(_box(table, 3, i, j, half) - j * s0)
-            cy = float(_box(table, 4, i, j, half) - j * s1)
-            cz = float(_box(table, 5, i, j, half) - j * s2)
-            rx = float(_box(table, 6, i, j, half) - i * s0)
-            ry = float(_box(table, 7, i, j, half) - i * s1)
-            rz = float(_box(table, 8, i, j, half) - i * s2)
+            n = (2 * half + 1) * (2 * half + 1)
+            if any_unknown:
+                n = _box(table, 10, i, j, half)
+            if n == (2 * half + 1) * (2 * half + 1):
+                cx = float(_box(table, 3, i, j, half) - j * s0)
+                cy = float(_box(table, 4, i, j, half) - j * s1)
+                cz = float(_box(table, 5, i, j, half) - j * s2)
+                rx = float(_box(table, 6, i, j, half) - i * s0)
+                ry = float(_box(table, 7, i, j, half) - i * s1)
+                rz = float(_box(table, 8, i, j, half) - i * s2)
+            else:
+                if n < MIN_FIT_POINTS:
+                    continue
+                sj = _box(table, 11, i, j, half)
+                si = _box(table, 12, i, j, half)
+                cx = float(n * _box(table, 3, i, j, half) - sj * s0)
+                cy = float(n * _box(table, 4, i, j, half) - sj * s1)
+                cz = float(n * _box(table, 5, i, j, half) - sj * s2)
+                rx = float(n * _box(table, 6, i, j, half) - si * s0)
+                ry = float(n * _box(table, 7, i, j, half) - si * s1)
+                rz = float(n * _box(table, 8, i, j, half) - si * s2)
             nx = cy * rz - cz * ry
             ny = cz * rx - cx * rz
             nz = cx * ry - cy * rx

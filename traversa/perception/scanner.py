@@ -11,6 +11,20 @@ fan angle ``a_j = fan_deg / 2 * (1 - (2 j + 1) / cols)`` (from the robot's left,
 right, -). The 2D scanner's fan is rotated about the scanner's y axis by the pitch, so the
 beam of pixel (i, j) points along ``(cos a cos p, sin a, cos a sin p)``: the fan's two ends
 lie on the pitch axis, and the image looks fish-eye, as in the paper's Fig. 1.
+
+Three kinds of pixel, one convention in every range image of the package:
+
+- a *hit*: a range in [0, max_range_m);
+- a *miss*: max_range_m, the beam returned nothing within range. Only possible where
+  the beam could pass max_range_m without meeting the floor: at or above the depression
+  where a level floor lies beyond range (``floor_reach``);
+- *unknown*: NaN, nothing is known of the beam: a lost echo, a pixel no point of a cloud
+  landed in, outside a sensor's field of view. Unknown is never free space: the features
+  leave it out (``traversa.perception.features``) and a model whose relevant grids are
+  too little known answers "cannot tell" (``traversa.learning.known``).
+
+A scanner that reports a lost echo as max range (a SICK does) gives a "miss" where the
+floor must have answered: ``mark_unknown`` turns those readings into NaN.
 """
 
 from __future__ import annotations
@@ -24,6 +38,10 @@ from traversa.config import ScannerParams
 
 #: Ranges within this share of max_range_m of it are misses (float32 rounding of the range).
 _MISS_TOLERANCE = 1e-6
+#: A beam meets a level floor within range when the floor lies nearer than this share of
+#: max_range_m along it: a margin for a scanner tilted by a degree or so (0.9 x 4 m: the
+#: floor reached at 6.7 deg of depression instead of 6.0 from 0.42 m).
+FLOOR_REACH_SHARE = 0.9
 
 
 def _centre_angles_deg(n: int, half_span_deg: float) -> np.ndarray:
@@ -247,8 +265,39 @@ def _ranks_in_runs(lengths: np.ndarray) -> np.ndarray:
 
 
 def miss_mask(ranges: np.ndarray, params: ScannerParams) -> np.ndarray:
-    """True where a range is a miss (reads max_range_m, up to float32 rounding)."""
+    """True where a range is a miss (reads max_range_m, up to float32 rounding); False
+    where it is unknown (NaN)."""
     return ranges >= params.max_range_m * (1.0 - _MISS_TOLERANCE)
+
+
+def unknown_mask(ranges: np.ndarray) -> np.ndarray:
+    """True where a pixel is unknown (NaN)."""
+    return np.isnan(ranges)
+
+
+@functools.lru_cache(maxsize=8)
+def floor_reach(params: ScannerParams, height_m: float) -> np.ndarray:
+    """(rows, cols) bool: the pixels whose beam, from a level scanner ``height_m`` above a
+    level floor, meets it within ``FLOOR_REACH_SHARE`` of max range. Such a beam cannot
+    miss: a reading of max range there is a lost echo."""
+    if not (math.isfinite(height_m) and height_m > 0):
+        raise ValueError(f"scanner height must be a positive number of metres, got {height_m}")
+    down = -ray_directions(params)[..., 2]
+    with np.errstate(divide="ignore"):
+        floor_range = np.where(down > 0, height_m / np.maximum(down, 1e-12), np.inf)
+    return _read_only(floor_range < FLOOR_REACH_SHARE * params.max_range_m)
+
+
+def mark_unknown(ranges: np.ndarray, params: ScannerParams, height_m: float) -> np.ndarray:
+    """A copy of a range image whose misses where the floor lies within range
+    (``floor_reach``) read NaN, unknown: what a scanner that reports no echo as max range
+    means by them. An image without such misses is returned as it is (no copy)."""
+    lost = miss_mask(ranges, params) & floor_reach(params, height_m)
+    if not lost.any():
+        return ranges
+    out = np.array(ranges, dtype=np.result_type(ranges, np.float32), copy=True)
+    out[lost] = np.nan
+    return out
 
 
 def check_range_image(range_image, params: ScannerParams) -> np.ndarray:
@@ -271,11 +320,10 @@ def check_range_image_shape(range_image, params: ScannerParams) -> np.ndarray:
 
 
 def check_range_values(image: np.ndarray, params: ScannerParams) -> None:
-    """A ValueError counting the NaN, infinite, negative or beyond-range values of some
-    (or all) of a range image's pixels."""
+    """A ValueError counting the infinite, negative or beyond-range values of some (or
+    all) of a range image's pixels. NaN is allowed: an unknown pixel."""
     limit = params.max_range_m * (1.0 + _MISS_TOLERANCE)
     for count, what in (
-        (np.isnan(image).sum(), "NaN pixels"),
         (np.isinf(image).sum(), "infinite pixels"),
         ((image < 0).sum(), "negative pixels"),
         ((image > limit).sum(), f"pixels beyond max_range_m={params.max_range_m}"),
@@ -285,9 +333,10 @@ def check_range_values(image: np.ndarray, params: ScannerParams) -> None:
 
 
 def scan_points(range_image, params: ScannerParams) -> np.ndarray:
-    """(N, 3) points in the scanner frame of the non-miss pixels, in row-major order."""
+    """(N, 3) points in the scanner frame of the hit pixels (not misses, not unknown), in
+    row-major order."""
     image = check_range_image(range_image, params)
-    hit = ~miss_mask(image, params)
+    hit = ~miss_mask(image, params) & ~np.isnan(image)
     return image[hit][:, None] * ray_directions(params)[hit]
 
 

@@ -1,13 +1,15 @@
 """What a user hands to ``traversa predict``, turned into the scanner's range image.
 
 A scene file is simulated and scanned; a ``.npy`` range image is checked against the
-scanner's geometry; a point cloud (``.ply``, ``.pcd``, uos ``.3d``, or an (N, 3) ``.npy``)
+scanner's geometry (NaN: unknown; max range: a miss, or a lost echo, unknown, where the
+floor lies within range); a point cloud (``.ply``, ``.pcd``, uos ``.3d``, or an (N, 3) ``.npy``)
 is moved into the model's scanner frame and projected into it, its gaps filled. Every
 problem is an :class:`InputError` naming the file.
 """
 
 from __future__ import annotations
 
+import math
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +28,31 @@ class InputError(TraversaError):
     """An input file that cannot be read as a range image; the message names the file."""
 
 
+#: The scanner poses a cloud may be read from: a robot's scanner between a toy's and a
+#: tall mast's height, tilted no more than a servo-pitched mount (``check_pose``).
+HEIGHT_RANGE_M = (0.05, 3.0)
+TILT_LIMIT_DEG = 30.0
+#: Fewer echoes than one line of a 2D scan (a SICK's 181 beams) cannot be a 3D scan.
+MIN_CLOUD_POINTS = 181
+
+
+def check_pose(pose: ScannerPose, where: str) -> None:
+    """An InputError unless the pose could be a robot scanner's: finite, its height in
+    ``HEIGHT_RANGE_M`` and its pitch and roll within ``TILT_LIMIT_DEG`` (a cloud in
+    millimetres levels to a floor hundreds of "metres" below: refused here)."""
+    low, high = HEIGHT_RANGE_M
+    if not (math.isfinite(pose.height_m) and low <= pose.height_m <= high):
+        raise InputError(
+            f"{where}: scanner height {pose.height_m:.4g} m is not in [{low}, {high}] m"
+            " (a cloud in millimetres? clouds are read in metres)"
+        )
+    for name, value in (("pitch", pose.pitch_deg), ("roll", pose.roll_deg)):
+        if not (math.isfinite(value) and abs(value) <= TILT_LIMIT_DEG):
+            raise InputError(
+                f"{where}: scanner {name} {value:.4g} deg is not within +-{TILT_LIMIT_DEG:g} deg"
+            )
+
+
 def load_npy_array(path: Path, what: str = "range image") -> np.ndarray:
     """The one array of a ``.npy`` file, never unpickled."""
     try:
@@ -41,7 +68,8 @@ def _checked_range_image(path: Path, image: np.ndarray, params: Params) -> np.nd
     if not np.issubdtype(image.dtype, np.number):
         raise InputError(f"{path}: range image has dtype {image.dtype}, expected numbers")
     try:
-        return scanner.check_range_image(image, params.scanner).astype(np.float32)
+        checked = scanner.check_range_image(image, params.scanner).astype(np.float32)
+        return scanner.mark_unknown(checked, params.scanner, params.robot.scanner_height_m)
     except ValueError as exc:
         shape = (params.scanner.rows, params.scanner.cols)
         hint = ", or an (N, 3) point cloud" if image.shape != shape else ""
@@ -121,16 +149,26 @@ def _check_no_pose(path, pose, level: bool) -> None:
 
 
 def _cloud_input(path, points, params: Params, pose, level: bool) -> PredictInput:
+    if pose is not None:
+        check_pose(pose, f"{path}")
     points = pointcloud.drop_no_echo(points, params.scanner)
+    if len(points) < MIN_CLOUD_POINTS:
+        raise InputError(
+            f"{path}: {len(points)} echoes within {params.scanner.max_range_m:g} m; a scan has"
+            f" at least {MIN_CLOUD_POINTS} (a cloud in millimetres? clouds are read in metres)"
+        )
     if level:
         try:
             pose = levelling.fit_floor(points).pose
         except levelling.LevellingError as exc:
             raise InputError(f"{path}: {exc}") from None
+        check_pose(pose, f"{path}: the floor it fits")
     if pose is not None:
         points = levelling.to_model_frame(points, pose, params.robot)
     points = pointcloud.drop_robot_body(points, params.robot)
-    image, coverage = pointcloud.cloud_image(points, params.scanner, params.features)
+    image, coverage = pointcloud.cloud_image(
+        points, params.scanner, params.features, height_m=params.robot.scanner_height_m
+    )
     return PredictInput(image, coverage, pose)
 
 

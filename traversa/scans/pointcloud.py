@@ -20,8 +20,9 @@ pitch_deg < 90 degrees and |a| < 90 degrees at the pixel centres), so such a poi
 behind the scanner (|p| >= 90 degrees, outside the span anyway) or on the pitch axis, where
 its pitch is undefined. Also dropped: points outside the angular span, at r = 0, beyond
 max_range_m, or not finite. Where several points fall in one pixel the nearest wins (the
-laser reports its first return); pixels with no point read max_range_m, a miss, as do
-points within float32 rounding of max_range_m.
+laser reports its first return); pixels with no point are unknown (NaN) where the floor
+would lie within range and misses (max_range_m) elsewhere (``as_range_image``); points
+within float32 rounding of max_range_m are misses.
 """
 
 from __future__ import annotations
@@ -75,10 +76,19 @@ def nearest_ranges(points, params: ScannerParams) -> np.ndarray:
     return image.reshape(params.rows, params.cols)
 
 
-def as_range_image(ranges: np.ndarray, params: ScannerParams) -> np.ndarray:
-    """The float32 range image of ``nearest_ranges``: pixels without a point are misses."""
-    image = np.where(np.isnan(ranges), params.max_range_m, ranges)
+def as_range_image(
+    ranges: np.ndarray, params: ScannerParams, height_m: float | None = None
+) -> np.ndarray:
+    """The float32 range image of ``nearest_ranges``. Pixels without a point are misses
+    where no floor ``height_m`` below the scanner lies within range (``scanner.floor_reach``),
+    and unknown (NaN) where it does: a beam there cannot have returned nothing, so no point
+    means no reading, not free space. Without ``height_m`` every such pixel is a miss (a
+    cloud that is a dense scan's own points, as ``project_points`` inverts)."""
+    empty = np.isnan(ranges)
+    image = np.where(empty, params.max_range_m, ranges)
     np.minimum(image, params.max_range_m, out=image)
+    if height_m is not None:
+        image[empty & scanner.floor_reach(params, height_m)] = np.nan
     return image.astype(np.float32)
 
 
@@ -127,7 +137,8 @@ class Coverage:
     filled_share: float
     """Pixels with a point or a filled range, after ``fill_gaps``."""
     empty_pixels: int
-    """Pixels still without either: they read as misses (sky, beyond range, unsampled)."""
+    """Pixels still without either: misses where the floor lies beyond range (sky,
+    beyond range), unknown where it lies within it (``as_range_image``)."""
 
     def to_dict(self) -> dict:
         return {
@@ -247,9 +258,11 @@ def cloud_image(
     fp: FeatureParams,
     radius_px: int = FILL_RADIUS_PX,
     passes: int = FILL_PASSES,
+    height_m: float | None = None,
 ):
     """(float32 range image, Coverage) of scanner-frame points: projected, gaps filled
-    (``fill_gaps`` with ``radius_px`` and ``passes``)."""
+    (``fill_gaps`` with ``radius_px`` and ``passes``), the pixels still empty unknown
+    where a floor ``height_m`` below would lie within range (``as_range_image``)."""
     ranges = nearest_ranges(points, scanner_params)
     filled = fill_gaps(ranges, scanner_params, fp, radius_px, passes)
     coverage = Coverage(
@@ -257,4 +270,4 @@ def cloud_image(
         filled_share=float(np.isfinite(filled).mean()),
         empty_pixels=int(np.isnan(filled).sum()),
     )
-    return as_range_image(filled, scanner_params), coverage
+    return as_range_image(filled, scanner_params, height_m), coverage
