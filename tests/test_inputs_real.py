@@ -46,9 +46,9 @@ def level_scan(world):
 def close_share(got: np.ndarray, expected: np.ndarray, tol_m: float = 0.02, both=False) -> float:
     """Share of the expected image's hit pixels (``both``: hit in both images) whose
     ranges agree within tol_m."""
-    hit = ~scanner.miss_mask(expected, SP)
+    hit = ~scanner.miss_mask(expected, SP) & ~np.isnan(expected)
     if both:
-        hit &= ~scanner.miss_mask(got, SP)
+        hit &= ~scanner.miss_mask(got, SP) & ~np.isnan(got)
     return float((np.abs(got.astype(np.float64) - expected) <= tol_m)[hit].mean())
 
 

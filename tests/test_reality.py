@@ -83,9 +83,21 @@ def test_downscaling_averages_four_readings(world):
 
 def test_dropouts_have_the_set_share(world):
     clean, noisy, hit = _noise(world, only(dropout_share=0.1))
-    lost = scanner.miss_mask(noisy, FINE) & hit
+    lost = (scanner.miss_mask(noisy, FINE) | np.isnan(noisy)) & hit
     assert lost[hit].mean() == pytest.approx(0.1, abs=0.01)
     assert np.array_equal(noisy[hit & ~lost], clean[hit & ~lost])
+    # Read as the robot reads its scan: lost where the floor lies within range, unknown.
+    reach = scanner.floor_reach(FINE, float(world.scanner_pose()[0][2]))
+    assert np.isnan(noisy[lost & reach]).all() and (lost & reach).sum() > 100
+    assert not np.isnan(noisy[~reach]).any()
+
+
+def test_pixels_lost_after_averaging_are_unknown_where_the_floor_is_in_range(world):
+    clean, noisy, hit = _noise(world, only(downscale=2, pixel_dropout_share=0.05))
+    unknown = np.isnan(noisy)
+    reach = scanner.floor_reach(FINE, float(world.scanner_pose()[0][2]))
+    assert unknown[hit & reach].mean() == pytest.approx(0.05, abs=0.01)
+    assert not unknown[~reach].any()
 
 
 def test_dropped_readings_do_not_enter_the_downscaled_mean(world):

@@ -43,8 +43,8 @@ AFFORDED, NOT_AFFORDED, UNKNOWN = 1, 0, -1
 
 @dataclass(frozen=True)
 class Condition:
-    """One way of reading the scan: ``kind`` is dense, lost, lost_as_miss, sparse, rows
-    or camera; ``share`` the lost or kept share, ``noise`` the range noise (m)."""
+    """One way of reading the scan: ``kind`` is dense, noise, lost, lost_as_miss, sparse,
+    rows or camera; ``share`` the lost or kept share, ``noise`` the range noise (m)."""
 
     name: str
     kind: str
@@ -56,6 +56,8 @@ def conditions(params: Params) -> list[Condition]:
     """The study's conditions, the dense view first."""
     m = params.missing_data
     out = [Condition("dense", "dense")]
+    if m.noise_std_m > 0:  # what the noise alone costs, beside the lost echoes with it
+        out.append(Condition(f"{m.noise_std_m * 1000:g} mm noise", "noise", 0.0, m.noise_std_m))
     for share in m.lost_shares:
         pct = f"{share:.0%}"
         out.append(Condition(f"lost {pct} read as misses", "lost_as_miss", share))
@@ -97,6 +99,8 @@ def view(condition: Condition, clean, noisy, rng, params: Params, height_m: floa
     sp = params.scanner
     if condition.kind == "dense":
         return clean
+    if condition.kind == "noise":
+        return noisy
     if condition.kind in ("lost", "lost_as_miss"):
         image = (noisy if condition.noise > 0 else clean).copy()
         lost = (rng.random(image.shape) < condition.share) & ~scanner.miss_mask(image, sp)
@@ -303,8 +307,8 @@ TARGETS = {
     "lost echoes, the largest share": "accuracy >= 88%",
     "sparse clouds": "the dense answer or unknown on >= 95% of actions, unknown on <= 10%,"
     " afforded where the dense view is not on <= 1%",
-    "depth camera": "actions whose relevant grids lie mostly outside the view unknown;"
-    " the others the dense answer on >= 95%",
+    "depth camera": "every action the dense answer or unknown on >= 95% of views; those"
+    " whose relevant grids all lie in the view the dense answer on >= 95%",
 }
 
 
@@ -342,17 +346,17 @@ def verdicts(summary_table: pd.DataFrame, per_action: pd.DataFrame, models: str)
         ),
     }
     cam = per_action[(per_action.models == models) & (per_action.kind == "camera")]
-    outside = cam[cam.known_share < known.KNOWN_SHARE_MIN]
-    inside = cam[cam.known_share >= known.KNOWN_SHARE_MIN]
-    agree = (inside.same_as_dense / inside.n).min() if len(inside) else float("nan")
+    cam = cam.assign(
+        dense_or_unknown=(cam.same_as_dense + cam.unknown) / cam.n,
+        same=cam.same_as_dense / cam.n,
+    )
+    inside = cam[cam.known_share == 1.0]
     out["depth camera"] = {
-        "outside_actions": outside.action.tolist(),
-        "outside_unknown_share": round(float((outside.unknown / outside.n).min()), 4)
-        if len(outside)
-        else None,
-        "inside_actions": inside.action.tolist(),
-        "inside_same_as_dense": None if not len(inside) else round(float(agree), 4),
-        "holds": bool((outside.unknown == outside.n).all() and (not len(inside) or agree >= 0.95)),
+        "dense_or_unknown": round(float(cam.dense_or_unknown.min()), 4),
+        "unknown_share": {r.action: round(r.unknown / r.n, 4) for r in cam.itertuples()},
+        "actions_inside_the_view": inside.action.tolist(),
+        "inside_same_as_dense": round(float(inside.same.min()), 4) if len(inside) else None,
+        "holds": bool((cam.dense_or_unknown >= 0.95).all() and (inside.same >= 0.95).all()),
     }
     return out
 

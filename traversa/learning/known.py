@@ -76,11 +76,11 @@ def known_share(model, features_subset, per_grid: int) -> float:
 def decision_bounds(model, features_subset) -> tuple[float, float]:
     """(smallest, largest) decision of a linear model over the values its NaN features
     could take within its training range; the decision twice where none is NaN."""
-    x = np.asarray(features_subset, dtype=np.float64)
-    unknown = np.isnan(x)
+    unknown = np.isnan(np.asarray(features_subset))
     if not unknown.any():
-        value = float(model.decision(x))
+        value = float(model.decision(features_subset))
         return value, value
+    x = np.asarray(features_subset, dtype=np.float64)
     scaled = (x - model.scaler_min) / model.scaler_range
     known_part = float(scaled[~unknown] @ model.weights[~unknown]) + model.intercept
     w = model.weights[unknown]
@@ -103,12 +103,11 @@ def cautious_decision(model, features_subset, per_grid: int) -> float:
     (the model's own decision where all are known), NaN where too little is known, so
     that ``value > margin`` is True only where the action is afforded whatever the
     unknown holds."""
-    x = np.asarray(features_subset, dtype=np.float64)
-    if not np.isnan(x).any():
-        return float(model.decision(x))
-    if known_share(model, x, per_grid) < KNOWN_SHARE_MIN:
+    if not np.isnan(np.asarray(features_subset)).any():
+        return float(model.decision(features_subset))
+    if known_share(model, features_subset, per_grid) < KNOWN_SHARE_MIN:
         return float("nan")
-    return decision_bounds(model, x)[0]
+    return decision_bounds(model, features_subset)[0]
 
 
 def answers(model_set, feature_vector, per_grid: int, margin: float = 0.0) -> list[Answer]:
