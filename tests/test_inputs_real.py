@@ -423,3 +423,33 @@ def test_read_input_names_the_file_when_levelling_fails(tmp_path):
     no_floor_cloud(tmp_path / "wall.npy")
     with pytest.raises(InputError, match=r"wall\.npy: no floor in view"):
         read_input(tmp_path / "wall.npy", P, level=True)
+
+
+@pytest.mark.parametrize(("step_deg", "lost_share"), [((1.0, 1.0), 0.0), ((1.0, 1.0), 0.02)])
+def test_a_sparse_real_scan_facing_a_wall_is_not_free(
+    world, tmp_path, capsys, step_deg, lost_share
+):
+    """A pitching SICK's scan (1 deg steps: about a quarter of the model's pixels hold a
+    point), 10 cm higher and tilted as a real one, a wall 0.30 m ahead of the scanner,
+    2% of the echoes lost: with the committed deployed models, forward and right_20 are
+    not afforded or unknown, never afforded (pixels without a point are no free space)."""
+    wall_x = P.robot.scanner_forward_m + 0.30 + 0.5  # a 1 m box: its face 0.30 m ahead
+    world.reset([ObjectSpec("box", size=1.0, x=wall_x, y=0.0)])
+    coarse = dataclasses.replace(
+        SP,
+        rows=round(2 * SP.pitch_deg / step_deg[0]),
+        cols=round(SP.fan_deg / step_deg[1]) + 1,
+    )
+    seen = RaisedTiltedScanner(world, RAISE_M, reality.tilt_rotation(2.0, -1.0))
+    image = scanner.scan(seen, coarse)
+    lost = np.random.default_rng(0).random(image.shape) < lost_share
+    image[lost] = coarse.max_range_m  # no echo: the reader drops it
+    path = tmp_path / "scan004.3d"
+    write_uos(path, scanner.scan_points(image, coarse))
+    code, out = run_predict(capsys, path, "--level", "--json", "--params", PARAMS_YAML)
+    assert code == 0, out.err
+    result = json.loads(out.out)
+    assert result["coverage"]["sampled_share"] < 0.35
+    afforded = {r["name"]: r["afforded"] for r in result["actions"]}
+    assert afforded["forward"] is not True and afforded["right_20"] is not True
+    assert afforded["left_20"] is not True
