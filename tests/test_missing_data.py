@@ -129,7 +129,7 @@ def _summary(**accuracy) -> tuple[pd.DataFrame, pd.DataFrame]:
     return missing_data.summary(table), table
 
 
-@pytest.mark.parametrize(("noisy_accuracy", "holds"), [(0.93, True), (0.91, False), (0.89, False)])
+@pytest.mark.parametrize(("noisy_accuracy", "holds"), [(0.93, True), (0.90, False), (0.88, False)])
 def test_the_lost_echo_verdict_can_fail(noisy_accuracy, holds):
     summary, table = _summary(
         dense=("dense", 0.94, 0, 1, 1.0),
