@@ -368,6 +368,7 @@ stages:
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
       - traversa/experiments/wandering.py
+      - traversa/learning/known.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
@@ -542,6 +543,7 @@ stages:
       - traversa/experiments/perception_study.py
       - traversa/experiments/reality.py
       - traversa/experiments/sim_to_real.py
+      - traversa/learning/known.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
@@ -581,12 +583,67 @@ stages:
       - reports/metrics/perception_study_times.json:
           cache: false
 
+  missing_data:
+    cmd: >-
+      traversa missing --params params.yaml --quiet
+      --table reports/tables/missing_data.csv --metrics reports/metrics/missing_data.json
+      --timings reports/metrics/missing_data_times.json
+    deps:
+      - data/episodes
+      - data/models
+      - data/models_experienced
+      - traversa/blas.py
+      - traversa/cli.py
+      - traversa/config.py
+      - traversa/engine.py
+      - traversa/errors.py
+      - traversa/experiments/missing_data.py
+      - traversa/learning/known.py
+      - traversa/learning/models.py
+      - traversa/learning/relieff.py
+      - traversa/learning/training.py
+      - traversa/perception/features.py
+      - traversa/perception/plane_fit.py
+      - traversa/perception/scanner.py
+      - traversa/scans/pointcloud.py
+      - traversa/storage/atomic.py
+      - traversa/storage/dataset.py
+      - traversa/world/raycast.py
+      - traversa/world/robot.py
+      - traversa/world/scene.py
+      - traversa/world/sim.py
+    params:
+      - world
+      - robot
+      - actions
+      - scanner
+      - features
+      - scenes
+      - episodes.out_dir
+      - learning.n_test
+      - learning.n_relief
+      - learning.split_seed
+      - learning.models_path
+      - experience.models_path
+      - missing_data
+    outs:
+      - reports/tables/missing_data.csv:
+          cache: false
+    metrics:                  # the feature times apart: a re-run writes the same results
+      - reports/metrics/missing_data.json:
+          cache: false
+      - reports/metrics/missing_data_times.json:
+          cache: false
+
   06_sim_to_real:
     cmd: >-
       papermill -k python3 --no-progress-bar
       notebooks/06_sim_to_real.ipynb reports/06_sim_to_real.ipynb
       -p params_path params.yaml -p reports_dir reports
     deps:
+      - reports/metrics/missing_data.json
+      - reports/metrics/missing_data_times.json
+      - reports/tables/missing_data.csv
       - notebooks/06_sim_to_real.ipynb
       - data/models
       - data/models_experienced/affordances.json
@@ -601,6 +658,7 @@ stages:
       - traversa/experiments/perception_study.py
       - traversa/experiments/reality.py
       - traversa/experiments/sim_to_real.py
+      - traversa/learning/known.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
@@ -608,6 +666,7 @@ stages:
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
       - traversa/reporting/figures.py
+      - traversa/reporting/missing_data_views.py
       - traversa/reporting/verdicts.py
       - traversa/scans/cloud_formats.py
       - traversa/scans/inputs.py
@@ -750,6 +809,7 @@ stages:
       - traversa/experiments/perception_study.py
       - traversa/experiments/reality.py
       - traversa/experiments/sim_to_real.py
+      - traversa/learning/known.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py

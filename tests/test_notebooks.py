@@ -80,6 +80,8 @@ def workspace(tmp_path_factory, tiny_params):
         assert main(["generate", *experience, "--quiet"]) == 0
         assert main(["learn", *experience]) == 0
         assert main(["study", "--params", "params.yaml", "--quiet"]) == 0
+        times = ["--timings", "reports/metrics/missing_data_times.json"]
+        assert main(["missing", "--params", "params.yaml", "--quiet", *times]) == 0
     return root
 
 
@@ -222,6 +224,14 @@ def test_06_sim_to_real(workspace):
     written = (reports / "tables" / "perception_study.csv").read_text().splitlines()
     assert written[0].startswith("default,variant,train_noise_m,test_accuracy")
     assert len(written) == 1 + 4
+    # The deployed models scored on the same placements, beside the majority answer.
+    deployed = {(r["world"], r["group"]): r for r in metrics["deployed"]}
+    assert set(deployed) == {(w, g) for w in ("training", "reality") for g in ("fig6", "office")}
+    assert all(0 <= r["deployed"] <= 1 and 0.5 <= r["majority"] <= 1 for r in deployed.values())
+    # The missing-data study's tables and verdicts, written from its metrics.
+    text = executed.read_text()
+    assert "depth camera" in text and "dense answer or unknown" in text
+    assert "| paper | sparse clouds |" in text
 
 
 def test_04_wandering(workspace):

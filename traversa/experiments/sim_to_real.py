@@ -16,9 +16,10 @@ import pandas as pd
 from traversa import engine
 from traversa.config import Params, RealityParams
 from traversa.experiments import reality
+from traversa.learning import known
 from traversa.learning.models import ModelSet
 from traversa.perception import scanner
-from traversa.perception.features import compute_features
+from traversa.perception.features import compute_features, feature_layout
 from traversa.world.robot import make_actions
 from traversa.world.scene import ObjectSpec
 from traversa.world.sim import ActionOutcome, World
@@ -131,6 +132,8 @@ class PlacementResult:
     tilt_deg: tuple[float, float] = (0.0, 0.0)
     run_objects: list[list[ObjectSpec]] = field(default_factory=list)
     """Per action, the objects as built for its run."""
+    deployed_decisions: np.ndarray | None = None
+    """(actions,) the deployed models' decision values from the same scan, if asked."""
 
     @property
     def predicted(self) -> np.ndarray:
@@ -220,16 +223,23 @@ def run_placement(
     world_name: str = "reality",
     repeat: int = 0,
     record_every: int = 0,
+    deployed: ModelSet | None = None,
 ) -> PlacementResult:
-    """Observe the placement (``observe_placement``) and predict every action from its scan."""
+    """Observe the placement (``observe_placement``) and predict every action from its
+    scan, with ``model_set`` and, if given, the ``deployed`` models too. An action the
+    scan's unknown pixels leave undecided is not afforded (``known.cautious_decision``)."""
     seen = observe_placement(world, params, placement, profile, rng, record_every)
     vector = compute_features(seen.image, params.scanner, params.features)
+    per_grid = feature_layout(params.scanner, params.features).per_grid
     return PlacementResult(
         placement=placement,
         world=world_name,
         repeat=repeat,
         image=seen.image,
-        decisions=model_set.decisions(vector[None, :])[0],
+        decisions=known.cautious_decisions(model_set, vector, per_grid),
+        deployed_decisions=None
+        if deployed is None
+        else known.cautious_decisions(deployed, vector, per_grid),
         outcomes=seen.outcomes,
         scan_objects=seen.scan_objects,
         tilt_deg=seen.tilt_deg,
@@ -241,9 +251,15 @@ def profile_of(world_name: str, params: Params) -> RealityParams:
     return reality.OFF if world_name == "training" else params.reality
 
 
-def run_experiment(params: Params, model_set: ModelSet, placements: list[Placement]):
+def run_experiment(
+    params: Params,
+    model_set: ModelSet,
+    placements: list[Placement],
+    deployed: ModelSet | None = None,
+):
     """Every placement once in the training world and ``repeats`` times in the reality
-    profile; one row per (world, placement, repeat, action)."""
+    profile; one row per (world, placement, repeat, action). With ``deployed``, those
+    models' predictions from the same scans too (``deployed_predicted``)."""
     actions = make_actions(params.actions)
     if model_set.names != [a.name for a in actions]:
         raise ValueError(
@@ -262,7 +278,8 @@ def run_experiment(params: Params, model_set: ModelSet, placements: list[Placeme
         for i, placement in enumerate(placements)
         for r in range(1 if world_name == "training" else params.sim_to_real.repeats)
     ]
-    return pd.DataFrame([row for rows in _run_placements(params, model_set, tasks) for row in rows])
+    results = _run_placements(params, model_set, tasks, deployed)
+    return pd.DataFrame([row for rows in results for row in rows])
 
 
 @dataclass
@@ -273,14 +290,17 @@ class _PlacementWorker:
     model_set: ModelSet
     actions: list
     world: World
+    deployed: ModelSet | None = None
 
     def close(self) -> None:
         self.world.close()
 
 
-def _placement_worker(params: Params, model_set: ModelSet) -> _PlacementWorker:
+def _placement_worker(
+    params: Params, model_set: ModelSet, deployed: ModelSet | None = None
+) -> _PlacementWorker:
     world = World(params.world, params.robot)
-    return _PlacementWorker(params, model_set, make_actions(params.actions), world)
+    return _PlacementWorker(params, model_set, make_actions(params.actions), world, deployed)
 
 
 def _placement_rows(worker: _PlacementWorker, task) -> list[dict]:
@@ -288,18 +308,26 @@ def _placement_rows(worker: _PlacementWorker, task) -> list[dict]:
     params = worker.params
     rng = np.random.default_rng(np.random.SeedSequence(params.sim_to_real.seed, spawn_key=key))
     result = run_placement(
-        worker.world, params, worker.model_set, placement, profile, rng, world_name, repeat
+        worker.world,
+        params,
+        worker.model_set,
+        placement,
+        profile,
+        rng,
+        world_name,
+        repeat,
+        deployed=worker.deployed,
     )
     return result_rows(result, index, worker.actions)
 
 
-def _run_placements(params: Params, model_set: ModelSet, tasks) -> list[list[dict]]:
+def _run_placements(params: Params, model_set: ModelSet, tasks, deployed=None) -> list[list[dict]]:
     """Each task's rows, in task order, on ``sim_to_real.workers`` processes (each
     placement draws from its own key, so the rows do not depend on the workers)."""
     return list(
         engine.run(
             _placement_worker,
-            (params, model_set),
+            (params, model_set, deployed),
             _placement_rows,
             tasks,
             workers=params.sim_to_real.workers,
@@ -311,7 +339,7 @@ def _run_placements(params: Params, model_set: ModelSet, tasks) -> list[list[dic
 
 def result_rows(result: PlacementResult, index: int, actions) -> list[dict]:
     p = result.placement
-    return [
+    rows = [
         {
             "world": result.world,
             "group": p.group,
@@ -331,6 +359,31 @@ def result_rows(result: PlacementResult, index: int, actions) -> list[dict]:
         }
         for a, value, o in zip(actions, result.decisions, result.outcomes, strict=True)
     ]
+    if result.deployed_decisions is not None:
+        for row, value in zip(rows, result.deployed_decisions, strict=True):
+            row["deployed_decision"] = float(value)
+            row["deployed_predicted"] = bool(value > 0)
+    return rows
+
+
+def deployed_accuracy(rows: pd.DataFrame) -> pd.DataFrame:
+    """Per world and group, over every action: the scenes-only models' accuracy and the
+    deployed ones' on the same scans and runs, beside the majority answer's (the share
+    of the runs' more common outcome)."""
+    out = []
+    for (world, group), part in rows.groupby(["world", "group"], sort=False):
+        truth = part["truth"]
+        out.append(
+            {
+                "world": world,
+                "group": group,
+                "n": len(part),
+                "scenes_only": float((part["predicted"] == truth).mean()),
+                "deployed": float((part["deployed_predicted"] == truth).mean()),
+                "majority": float(max(truth.mean(), 1 - truth.mean())),
+            }
+        )
+    return pd.DataFrame(out)
 
 
 def accuracy_table(rows: pd.DataFrame) -> pd.DataFrame:

@@ -118,3 +118,14 @@ def answers(model_set, feature_vector, per_grid: int, margin: float = 0.0) -> li
             f"expected a feature vector of shape ({model_set.n_features},), got {x.shape}"
         )
     return [answer(m, x[m.feature_indices], per_grid, margin) for m in model_set.models]
+
+
+def cautious_decisions(model_set, feature_vector, per_grid: int) -> np.ndarray:
+    """(actions,) ``cautious_decision`` of every model for one full feature vector: the
+    model set's own ``decisions`` where nothing is unknown (the same bits)."""
+    x = np.asarray(feature_vector)
+    if not np.isnan(x).any():
+        return model_set.decisions(x[None, :])[0]
+    return np.array(
+        [cautious_decision(m, x[m.feature_indices], per_grid) for m in model_set.models]
+    )
