@@ -798,6 +798,8 @@ stages:
       - reports/metrics/experience.json
       - reports/metrics/generalization.json
       - reports/metrics/learning.json
+      - reports/metrics/missing_data.json
+      - reports/metrics/missing_data_times.json
       - reports/metrics/perception_study_times.json
       - reports/metrics/relevant_grids.json
       - reports/metrics/sim_to_real.json
@@ -817,6 +819,7 @@ stages:
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
       - traversa/reporting/figures.py
+      - traversa/reporting/missing_data_views.py
       - traversa/reporting/readme.py
       - traversa/reporting/verdicts.py
       - traversa/storage/atomic.py

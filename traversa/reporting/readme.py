@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 from traversa.experiments.perception_study import markdown_table
+from traversa.reporting import missing_data_views
 from traversa.reporting.verdicts import _pct
 from traversa.reporting.verdicts import _span as _range
 
@@ -37,6 +38,9 @@ def results_table(m: dict) -> str:
     decision = economy["per_decision"]["decision_ms"]
     s2r = m["sim_to_real"]
     study = s2r["perception_study"]["default"]
+    missing = m["missing_data"]["models"]["paper"]["conditions"]
+    noisy_lost = next(k for k, c in missing.items() if c["kind"] == "lost" and "noise" in k)
+    sparse = next(k for k, c in missing.items() if c["kind"] == "sparse")
 
     def room(name):
         c = ctrl[name]
@@ -116,6 +120,12 @@ def results_table(m: dict) -> str:
             f" {_pct(s2r['office']['reality']['accuracy'])}",
         ),
         (
+            f"unseen scenes, {noisy_lost} / {sparse}: accuracy (unknown as not afforded)",
+            "-",
+            f"{_pct(missing[noisy_lost]['accuracy'])} / {_pct(missing[sparse]['accuracy'])}"
+            f" (dense {_pct(missing['dense']['accuracy'])})",
+        ),
+        (
             "empty floor's pixels in the floor bin under 1 cm range noise",
             "-",
             _pct(study["floor_bin_share_1cm"]),
@@ -138,6 +148,11 @@ def blocks(m: dict) -> dict[str, str]:
         "perception-study": markdown_table(
             m["sim_to_real"]["perception_study"], m["perception_study_times"]
         ),
+        "missing-data": missing_data_views.markdown_table(
+            m["missing_data"], "paper", m["missing_data_times"]
+        )
+        + "\n",
+        "missing-data-verdicts": missing_data_views.verdict_table(m["missing_data"]) + "\n",
     }
 
 
