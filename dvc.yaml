@@ -599,21 +599,21 @@ stages:
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
       - traversa/experiments/perception_study.py
+      - traversa/experiments/real_scans.py
       - traversa/experiments/reality.py
       - traversa/experiments/sim_to_real.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/perception/clouds/cloud_formats.py
+      - traversa/perception/clouds/inputs.py
+      - traversa/perception/clouds/levelling.py
+      - traversa/perception/clouds/pointcloud.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
       - traversa/reporting/figures.py
       - traversa/reporting/verdicts.py
-      - traversa/scans/cloud_formats.py
-      - traversa/scans/inputs.py
-      - traversa/scans/levelling.py
-      - traversa/scans/pointcloud.py
-      - traversa/scans/synthetic.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/storage/recordings.py

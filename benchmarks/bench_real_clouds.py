@@ -28,9 +28,10 @@ from traversa.config import load_params
 from traversa.experiments import episodes, reality, sim_to_real
 from traversa.learning.models import load_models, save_models
 from traversa.perception import scanner
-from traversa.scans import levelling, pointcloud, synthetic
-from traversa.scans.cloud_formats import read_point_cloud, write_uos
-from traversa.scans.synthetic import FORMATS, RAISE_M, RaisedTiltedScanner
+from traversa.experiments import real_scans as synthetic
+from traversa.perception.clouds import levelling, pointcloud
+from traversa.perception.clouds.cloud_formats import read_point_cloud, write_uos
+from traversa.experiments.real_scans import FORMATS, RAISE_M, RaisedTiltedScanner
 from traversa.world.sim import World
 
 # The repository root, for the helpers this benchmark shares with the tests.

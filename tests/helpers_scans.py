@@ -13,7 +13,7 @@ from traversa.experiments import episodes
 from traversa.learning import training
 from traversa.learning.models import ModelSet, params_fingerprint
 from traversa.perception import features, scanner
-from traversa.scans import pointcloud
+from traversa.perception.clouds import pointcloud
 from traversa.world.scene import ObjectSpec
 
 #: Tilts (pitch, roll in degrees) of the raised scanners the checks level back.

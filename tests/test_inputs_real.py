@@ -20,11 +20,11 @@ from traversa.config import ScannerParams
 from traversa.experiments import episodes, reality
 from traversa.learning.models import save_models
 from traversa.perception import scanner
-from traversa.scans import levelling, pointcloud
-from traversa.scans.cloud_formats import read_point_cloud, write_pcd, write_uos
-from traversa.scans.inputs import InputError, read_input
-from traversa.scans.levelling import ScannerPose
-from traversa.scans.synthetic import RAISE_M, RaisedTiltedScanner
+from traversa.perception.clouds import levelling, pointcloud
+from traversa.perception.clouds.cloud_formats import read_point_cloud, write_pcd, write_uos
+from traversa.perception.clouds.inputs import InputError, read_input
+from traversa.perception.clouds.levelling import ScannerPose
+from traversa.experiments.real_scans import RAISE_M, RaisedTiltedScanner
 from traversa.world.scene import ObjectSpec
 
 P = committed_params()

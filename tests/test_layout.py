@@ -27,7 +27,6 @@ LAYERS = (
     ("control",),
     ("experiments",),
     ("envs",),
-    ("scans",),
     ("reporting",),
     ("cli",),
 )

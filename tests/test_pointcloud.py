@@ -14,11 +14,11 @@ from traversa.cli import main
 from traversa.config import Params, ScannerParams
 from traversa.experiments import episodes
 from traversa.perception import scanner
-from traversa.scans import levelling, pointcloud
-from traversa.scans.cloud_formats import read_point_cloud, write_pcd, write_ply
-from traversa.scans.inputs import InputError, range_image_of
-from traversa.scans.pointcloud import fill_gaps, project_points
-from traversa.scans.synthetic import RaisedTiltedScanner, RealScanner, true_pose
+from traversa.perception.clouds import levelling, pointcloud
+from traversa.perception.clouds.cloud_formats import read_point_cloud, write_pcd, write_ply
+from traversa.perception.clouds.inputs import InputError, range_image_of
+from traversa.perception.clouds.pointcloud import fill_gaps, project_points
+from traversa.experiments.real_scans import RaisedTiltedScanner, RealScanner, true_pose
 from traversa.world.scene import ObjectSpec
 
 

@@ -1,4 +1,4 @@
-"""Notebook 06's "real scans in" (traversa.scans.synthetic.real_scan_study), on the tiny
+"""Notebook 06's "real scans in" (traversa.experiments.real_scans.real_scan_study), on the tiny
 parameters: a raised, tilted scanner's scan in the reality profile, written in every
 format, gives one image and one set of decisions from each; levelling finds the pose;
 the truth and the level scan are the experiment's; a wrong height given instead of the
@@ -13,10 +13,10 @@ from tests.helpers_scans import TILTS_DEG
 from traversa.experiments import reality, sim_to_real
 from traversa.learning.models import AffordanceModel, ModelSet
 from traversa.perception import features, scanner
-from traversa.scans import synthetic
-from traversa.scans.cloud_formats import read_point_cloud
-from traversa.scans.levelling import ScannerPose
-from traversa.scans.synthetic import FORMATS, LEVEL_SCAN, NOT_LEVELLED, TRUTH, RealScanner
+from traversa.experiments import real_scans as synthetic
+from traversa.perception.clouds.cloud_formats import read_point_cloud
+from traversa.perception.clouds.levelling import ScannerPose
+from traversa.experiments.real_scans import FORMATS, LEVEL_SCAN, NOT_LEVELLED, TRUTH, RealScanner
 from traversa.world.sim import World
 
 #: The real scanner: 10 cm up, tilted down and to the right, a SICK's 0.5 degree steps.

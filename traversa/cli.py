@@ -236,8 +236,8 @@ def _cmd_predict(args) -> int:
     from traversa.experiments.experience import models_fingerprint
     from traversa.learning.models import load_models, params_fingerprint
     from traversa.perception import features
-    from traversa.scans.inputs import read_input
-    from traversa.scans.levelling import ScannerPose
+    from traversa.perception.clouds.inputs import read_input
+    from traversa.perception.clouds.levelling import ScannerPose
 
     params = _params(args.params)
     # The wandering robot's models by default (committed); the paper's, or any model file

@@ -4,7 +4,7 @@ scanner adds that the model never saw, and the gaps its own sampling leaves.
 ``project_points`` inverts ``scanner.scan_points``; ``nearest_ranges`` is the same
 projection with empty pixels kept apart from misses, and ``fill_gaps`` fills the pixels a
 sparser scan left without a point; ``cloud_image`` chains them. The files clouds come in
-are read by ``traversa.scans.cloud_formats``.
+are read by ``traversa.perception.clouds.cloud_formats``.
 
 Frame and conventions: points are in the scanner frame of ``traversa.perception.scanner`` (x forward,
 y left, z up, origin at the optical centre, metres). A point's range is r = |p|, its pitch

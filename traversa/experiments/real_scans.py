@@ -30,9 +30,9 @@ from traversa.config import Params, ScannerParams
 from traversa.experiments import reality, sim_to_real
 from traversa.learning.models import ModelSet
 from traversa.perception import features, scanner
-from traversa.scans.cloud_formats import write_pcd, write_ply, write_uos
-from traversa.scans.inputs import read_input
-from traversa.scans.levelling import ScannerPose, pose_of_floor
+from traversa.perception.clouds.cloud_formats import write_pcd, write_ply, write_uos
+from traversa.perception.clouds.inputs import read_input
+from traversa.perception.clouds.levelling import ScannerPose, pose_of_floor
 from traversa.world.robot import make_actions
 from traversa.world.sim import World
 

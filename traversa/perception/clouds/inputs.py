@@ -17,9 +17,9 @@ import numpy as np
 from traversa.config import Params
 from traversa.errors import TraversaError
 from traversa.perception import scanner
-from traversa.scans import levelling, pointcloud
-from traversa.scans.levelling import ScannerPose
-from traversa.scans.pointcloud import Coverage
+from traversa.perception.clouds import levelling, pointcloud
+from traversa.perception.clouds.levelling import ScannerPose
+from traversa.perception.clouds.pointcloud import Coverage
 
 
 class InputError(TraversaError):
@@ -87,7 +87,7 @@ def read_input(
     (``pointcloud.cloud_image``). A pose or ``level`` applies to clouds only.
     """
     # Imported here: cloud_formats imports InputError from this module.
-    from traversa.scans import cloud_formats
+    from traversa.perception.clouds import cloud_formats
 
     path = Path(path)
     suffix = path.suffix.lower()
