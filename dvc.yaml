@@ -548,6 +548,7 @@ stages:
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/perception/tilt.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/storage/recordings.py
@@ -606,12 +607,14 @@ stages:
       - traversa/learning/relieff.py
       - traversa/learning/training.py
       - traversa/perception/clouds/cloud_formats.py
+      - traversa/perception/clouds/input_files.py
       - traversa/perception/clouds/inputs.py
       - traversa/perception/clouds/levelling.py
       - traversa/perception/clouds/pointcloud.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/perception/tilt.py
       - traversa/reporting/figures.py
       - traversa/reporting/verdicts.py
       - traversa/storage/atomic.py
@@ -756,6 +759,7 @@ stages:
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/perception/tilt.py
       - traversa/reporting/figures.py
       - traversa/reporting/readme.py
       - traversa/reporting/verdicts.py

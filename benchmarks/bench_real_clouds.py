@@ -25,13 +25,14 @@ from pathlib import Path
 import numpy as np
 
 from traversa.config import load_params
-from traversa.experiments import episodes, reality, sim_to_real
+from traversa.experiments import episodes, sim_to_real
+from traversa.experiments import real_scans as synthetic
+from traversa.experiments.real_scans import FORMATS, RAISE_M, RaisedTiltedScanner
 from traversa.learning.models import load_models, save_models
 from traversa.perception import scanner
-from traversa.experiments import real_scans as synthetic
 from traversa.perception.clouds import levelling, pointcloud
 from traversa.perception.clouds.cloud_formats import read_point_cloud, write_uos
-from traversa.experiments.real_scans import FORMATS, RAISE_M, RaisedTiltedScanner
+from traversa.perception.tilt import tilt_rotation
 from traversa.world.sim import World
 
 # The repository root, for the helpers this benchmark shares with the tests.
@@ -73,7 +74,7 @@ def read_times(folder: Path) -> None:
 
 
 def predict_time(world, models_path: Path, folder: Path) -> None:
-    seen = RaisedTiltedScanner(world, RAISE_M, reality.tilt_rotation(5.0, 0.0))
+    seen = RaisedTiltedScanner(world, RAISE_M, tilt_rotation(5.0, 0.0))
     world.reset(scene(5))
     points = scanner.scan_points(scanner.scan(seen, SP), SP)
     path = folder / "scan.3d"
@@ -94,7 +95,7 @@ def levelling_errors(world, seeds) -> None:
         for k, seed in enumerate(seeds):
             pitch, roll = TILTS_DEG[k % len(TILTS_DEG)]
             world.reset(scene(int(seed)))
-            seen = RaisedTiltedScanner(world, RAISE_M, reality.tilt_rotation(pitch, roll))
+            seen = RaisedTiltedScanner(world, RAISE_M, tilt_rotation(pitch, roll))
             image = scanner.scan(seen, sp, rng=np.random.default_rng(k))
             pose = levelling.fit_floor(scanner.scan_points(image, sp)).pose
             height = P.robot.scanner_height_m + RAISE_M
@@ -129,7 +130,7 @@ def levelled_decisions(world, models, seeds) -> None:
         pitch, roll = TILTS_DEG[k % len(TILTS_DEG)]
         world.reset(scene(int(seed)))
         full.append(scanner.scan(world, SP))
-        seen = RaisedTiltedScanner(world, RAISE_M, reality.tilt_rotation(pitch, roll))
+        seen = RaisedTiltedScanner(world, RAISE_M, tilt_rotation(pitch, roll))
         points = pointcloud.drop_no_echo(
             scanner.scan_points(scanner.scan(seen, noisy, rng=np.random.default_rng(k)), SP), SP
         )

@@ -17,14 +17,15 @@ from tests.conftest import PARAMS_YAML, committed_params
 from tests.helpers_scans import TILTS_DEG
 from traversa.cli import main
 from traversa.config import ScannerParams
-from traversa.experiments import episodes, reality
+from traversa.experiments import episodes
+from traversa.experiments.real_scans import RAISE_M, RaisedTiltedScanner
 from traversa.learning.models import save_models
 from traversa.perception import scanner
 from traversa.perception.clouds import levelling, pointcloud
 from traversa.perception.clouds.cloud_formats import read_point_cloud, write_pcd, write_uos
 from traversa.perception.clouds.inputs import InputError, read_input
 from traversa.perception.clouds.levelling import ScannerPose
-from traversa.experiments.real_scans import RAISE_M, RaisedTiltedScanner
+from traversa.perception.tilt import tilt_rotation
 from traversa.world.scene import ObjectSpec
 
 P = committed_params()
@@ -137,7 +138,7 @@ def test_a_raised_tilted_uos_scan_is_levelled_back(
     world, level_scan, tmp_path, pitch_deg, roll_deg
 ):
     level_image, _ = level_scan
-    seen = RaisedTiltedScanner(world, RAISE_M, reality.tilt_rotation(pitch_deg, roll_deg))
+    seen = RaisedTiltedScanner(world, RAISE_M, tilt_rotation(pitch_deg, roll_deg))
     tilted = scanner.scan(seen, SP)
     path = tmp_path / "scan002.3d"
     write_uos(path, scanner.scan_points(tilted, SP))
@@ -161,7 +162,7 @@ def test_a_raised_tilted_uos_scan_is_levelled_back(
 
 def test_levelling_a_noisy_scan_is_as_accurate(world):
     noisy = dataclasses.replace(SP, noise_std_m=0.01)
-    seen = RaisedTiltedScanner(world, RAISE_M, reality.tilt_rotation(4.0, -3.0))
+    seen = RaisedTiltedScanner(world, RAISE_M, tilt_rotation(4.0, -3.0))
     image = scanner.scan(seen, noisy, rng=np.random.default_rng(0))
     fit = levelling.fit_floor(scanner.scan_points(image, noisy))
     assert fit.pose.height_m == pytest.approx(P.robot.scanner_height_m + RAISE_M, abs=0.005)
@@ -176,7 +177,7 @@ def test_a_pose_moves_points_into_the_model_frame():
     # A scanner 0.5 m up, pitched 10 degrees down: the floor point 1 m ahead of it.
     pose = ScannerPose(0.5, pitch_deg=10.0)
     ahead = np.array([[1.0, 0.0, -0.5]])
-    in_tilted = ahead @ reality.tilt_rotation(10.0, 0.0)  # level = R @ tilted
+    in_tilted = ahead @ tilt_rotation(10.0, 0.0)  # level = R @ tilted
     moved = levelling.to_model_frame(in_tilted, pose, P.robot)
     np.testing.assert_allclose(moved, [[1.0, 0.0, -P.robot.scanner_height_m]], atol=1e-12)
 
@@ -298,7 +299,7 @@ def test_predict_levels_a_uos_scan_and_reports_pose_and_coverage(
 ):
     world.reset([ObjectSpec("box", size=2.0, x=P.robot.scanner_forward_m + 1.8, y=0.0)])
     level = scanner.scan(world, SP)
-    seen = RaisedTiltedScanner(world, RAISE_M, reality.tilt_rotation(5.0, 0.0))
+    seen = RaisedTiltedScanner(world, RAISE_M, tilt_rotation(5.0, 0.0))
     path = tmp_path / "scan003.3d"
     write_uos(path, scanner.scan_points(scanner.scan(seen, SP), SP))
     np.save(tmp_path / "level.npy", level)

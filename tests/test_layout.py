@@ -17,7 +17,10 @@ import yaml
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "traversa"
 
-# Lowest first: a module may import its own layer and the layers before it, never after.
+# The intended order (docs/DESIGN's layer table, the paper's: world, perception, learning,
+# control, experiments, reporting, cli), lowest first: a module may import its own layer
+# and the layers before it, never after. Stated, not fitted to the code: an import
+# against it fails test_layers_import_only_downwards.
 LAYERS = (
     ("config", "blas", "errors", "engine"),
     ("world",),
@@ -126,6 +129,61 @@ def test_layers_import_only_downwards():
             if RANK[layer(target)] > RANK[layer(path)]:
                 upward.append(f"{path.relative_to(ROOT)} -> {target.relative_to(ROOT)}")
     assert not upward, "imports against the layers' direction:\n" + "\n".join(upward)
+
+
+def import_circles(graph: dict[Path, set[Path]]) -> list[list[Path]]:
+    """The strongly connected groups of more than one file (or a file importing itself)
+    of an import graph (Tarjan's algorithm, iterative)."""
+    index, low, on_stack, stack, circles, counter = {}, {}, set(), [], [], [0]
+    for root in graph:
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph.get(root, ()))))]
+        index[root] = low[root] = counter[0]
+        counter[0] += 1
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            node, children = work[-1]
+            child = next(children, None)
+            if child is not None:
+                if child not in index:
+                    index[child] = low[child] = counter[0]
+                    counter[0] += 1
+                    stack.append(child)
+                    on_stack.add(child)
+                    work.append((child, iter(sorted(graph.get(child, ())))))
+                elif child in on_stack:
+                    low[node] = min(low[node], index[child])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[node])
+            if low[node] == index[node]:
+                group = []
+                while True:
+                    member = stack.pop()
+                    on_stack.discard(member)
+                    group.append(member)
+                    if member == node:
+                        break
+                if len(group) > 1 or node in graph.get(node, ()):
+                    circles.append(sorted(group))
+    return circles
+
+
+def test_no_import_circles():
+    """No two modules import each other, directly or round a loop, lazy imports included."""
+    graph = {p: set(file_imports(p)) for p in package_modules()}
+    circles = [" <-> ".join(str(p.relative_to(ROOT)) for p in c) for c in import_circles(graph)]
+    assert not circles, "import circles:\n" + "\n".join(circles)
+
+
+def test_the_circle_test_sees_a_circle():
+    a, b, c = Path("a.py"), Path("b.py"), Path("c.py")
+    assert import_circles({a: {b}, b: {c}, c: {a}}) == [[a, b, c]]
+    assert import_circles({a: {b}, b: set(), c: {c}}) == [[c]]
+    assert import_circles({a: {b}, b: {c}, c: set()}) == []
 
 
 def test_the_layer_test_sees_a_violation(tmp_path):

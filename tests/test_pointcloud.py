@@ -13,12 +13,12 @@ from tests.conftest import committed_params
 from traversa.cli import main
 from traversa.config import Params, ScannerParams
 from traversa.experiments import episodes
+from traversa.experiments.real_scans import RaisedTiltedScanner, RealScanner, true_pose
 from traversa.perception import scanner
 from traversa.perception.clouds import levelling, pointcloud
 from traversa.perception.clouds.cloud_formats import read_point_cloud, write_pcd, write_ply
 from traversa.perception.clouds.inputs import InputError, range_image_of
 from traversa.perception.clouds.pointcloud import fill_gaps, project_points
-from traversa.experiments.real_scans import RaisedTiltedScanner, RealScanner, true_pose
 from traversa.world.scene import ObjectSpec
 
 

@@ -10,13 +10,14 @@ import numpy as np
 import pytest
 
 from tests.helpers_scans import TILTS_DEG
-from traversa.experiments import reality, sim_to_real
+from traversa.experiments import real_scans as synthetic
+from traversa.experiments import sim_to_real
+from traversa.experiments.real_scans import FORMATS, LEVEL_SCAN, NOT_LEVELLED, TRUTH, RealScanner
 from traversa.learning.models import AffordanceModel, ModelSet
 from traversa.perception import features, scanner
-from traversa.experiments import real_scans as synthetic
 from traversa.perception.clouds.cloud_formats import read_point_cloud
 from traversa.perception.clouds.levelling import ScannerPose
-from traversa.experiments.real_scans import FORMATS, LEVEL_SCAN, NOT_LEVELLED, TRUTH, RealScanner
+from traversa.perception.tilt import tilt_rotation
 from traversa.world.sim import World
 
 #: The real scanner: 10 cm up, tilted down and to the right, a SICK's 0.5 degree steps.
@@ -174,10 +175,10 @@ def test_a_real_scanner_at_the_models_pose_records_the_models_scan(steady, place
 
 @pytest.mark.parametrize(("pitch", "roll"), TILTS_DEG)
 def test_the_true_pose_of_a_tilt_and_of_a_tilt_on_a_tilt(pitch, roll):
-    pose = synthetic.true_pose(0.52, reality.tilt_rotation(pitch, roll))
+    pose = synthetic.true_pose(0.52, tilt_rotation(pitch, roll))
     assert (pose.height_m, pose.pitch_deg, pose.roll_deg) == pytest.approx((0.52, pitch, roll))
     # A small tilt on the mount's: about the sum (exactly so for pitch alone).
-    both = reality.tilt_rotation(pitch, roll) @ reality.tilt_rotation(0.5, -0.3)
+    both = tilt_rotation(pitch, roll) @ tilt_rotation(0.5, -0.3)
     pose = synthetic.true_pose(0.52, both)
     assert pose.pitch_deg == pytest.approx(pitch + 0.5, abs=0.05)
     assert pose.roll_deg == pytest.approx(roll - 0.3, abs=0.05)

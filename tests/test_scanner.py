@@ -208,7 +208,8 @@ def test_image_cull_changes_no_bit(world, params, monkeypatch, supersample):
     from poses all over it, with the scanner tilted, for subsets in any order."""
     import pybullet
 
-    from traversa.experiments.reality import TiltedScanner, tilt_rotation
+    from traversa.experiments.reality import TiltedScanner
+    from traversa.perception.tilt import tilt_rotation
     from traversa.world.room import room_walls, sample_room
 
     sp = dataclasses.replace(params.scanner, supersample=supersample)
@@ -238,7 +239,7 @@ def test_image_cull_keeps_every_ray_that_passes_a_sphere(params):
     image for small far spheres (else it would not cull)."""
     import math as m
 
-    from traversa.experiments.reality import tilt_rotation
+    from traversa.perception.tilt import tilt_rotation
 
     sp = dataclasses.replace(params.scanner, supersample=2)
     dirs = scanner._subray_directions(sp).reshape(-1, 3)

@@ -234,9 +234,9 @@ def _cmd_study(args) -> int:
 
 def _cmd_predict(args) -> int:
     from traversa.experiments.experience import models_fingerprint
+    from traversa.experiments.predict_input import read_predict_input
     from traversa.learning.models import load_models, params_fingerprint
     from traversa.perception import features
-    from traversa.perception.clouds.inputs import read_input
     from traversa.perception.clouds.levelling import ScannerPose
 
     params = _params(args.params)
@@ -253,7 +253,7 @@ def _cmd_predict(args) -> int:
             pitch_deg=args.scanner_pitch or 0.0,
             roll_deg=args.scanner_roll or 0.0,
         )
-    given = read_input(args.input, params, pose=pose, level=args.level)
+    given = read_predict_input(args.input, params, pose=pose, level=args.level)
     vector = features.compute_features(given.image, params.scanner, params.features)
     predictions = models.predict(vector)
     rows = [

@@ -33,6 +33,7 @@ from traversa.perception import features, scanner
 from traversa.perception.clouds.cloud_formats import write_pcd, write_ply, write_uos
 from traversa.perception.clouds.inputs import read_input
 from traversa.perception.clouds.levelling import ScannerPose, pose_of_floor
+from traversa.perception.tilt import tilt_rotation
 from traversa.world.robot import make_actions
 from traversa.world.sim import World
 
@@ -89,7 +90,7 @@ class RaisedTiltedScanner(reality.TiltedScanner):
 @dataclass(frozen=True)
 class RealScanner:
     """A real robot's scanner: ``raise_m`` above the model's, tilted on its mount by
-    ``pitch_deg`` and ``roll_deg`` (``reality.tilt_rotation``'s sense: + looks down, +
+    ``pitch_deg`` and ``roll_deg`` (``tilt_rotation``'s sense: + looks down, +
     tips the left end up), stepping ``step_deg`` (pitch, fan) between its beams over the
     model's angular span (None: the model's own image grid)."""
 
@@ -108,7 +109,7 @@ class RealScanner:
         return dataclasses.replace(model, rows=rows, cols=cols)
 
     def mount(self) -> np.ndarray:
-        return reality.tilt_rotation(self.pitch_deg, self.roll_deg)
+        return tilt_rotation(self.pitch_deg, self.roll_deg)
 
 
 def record_cloud(
@@ -126,7 +127,7 @@ def record_cloud(
     sp = real.scanner_params(params.scanner)
     seen = RaisedTiltedScanner(world, real.raise_m, real.mount())
     image = reality.scan(seen, sp, profile, rng, tilt_deg=jitter_deg)
-    return scanner.scan_points(image, sp), real.mount() @ reality.tilt_rotation(*jitter_deg)
+    return scanner.scan_points(image, sp), real.mount() @ tilt_rotation(*jitter_deg)
 
 
 def true_pose(height_m: float, tilt: np.ndarray) -> ScannerPose:

@@ -16,6 +16,7 @@ import numpy as np
 
 from traversa.config import RealityParams, ScannerParams, WorldParams
 from traversa.perception import scanner
+from traversa.perception.tilt import tilt_rotation
 from traversa.world.scene import ObjectSpec
 
 __all__ = [
@@ -27,7 +28,6 @@ __all__ = [
     "draw_tilt",
     "same_physics",
     "scan",
-    "tilt_rotation",
 ]
 
 #: The profile switched off: the training world.
@@ -44,16 +44,6 @@ OFF = RealityParams(
 
 
 # -- sensing ----------------------------------------------------------------------------
-
-
-def tilt_rotation(pitch_deg: float, roll_deg: float) -> np.ndarray:
-    """Rotation (3, 3) of the scanner's frame about its own y (pitch, + looks down, as
-    the scanner's y axis points left) and then x (roll, + tips the left end up)."""
-    p, r = math.radians(pitch_deg), math.radians(roll_deg)
-    cp, sp, cr, sr = math.cos(p), math.sin(p), math.cos(r), math.sin(r)
-    pitch = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
-    roll = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
-    return pitch @ roll
 
 
 def draw_tilt(profile: RealityParams, rng: np.random.Generator) -> tuple[float, float]:

@@ -19,6 +19,7 @@ from traversa.experiments import reality
 from traversa.learning.models import ModelSet
 from traversa.perception import scanner
 from traversa.perception.features import compute_features
+from traversa.perception.tilt import tilt_rotation
 from traversa.world.robot import make_actions
 from traversa.world.scene import ObjectSpec
 from traversa.world.sim import ActionOutcome, World
@@ -388,7 +389,7 @@ def points_in_world(result: PlacementResult, params: Params, world: World) -> np
     """The scan's points in the world frame the world was built in for the scan."""
     world.reset(result.scan_objects)
     origin, rotation = world.scanner_pose()
-    tilt = reality.tilt_rotation(*result.tilt_deg)
+    tilt = tilt_rotation(*result.tilt_deg)
     return scanner.scan_points(result.image, params.scanner) @ (rotation @ tilt).T + origin
 
 

@@ -19,7 +19,7 @@ import pandas as pd
 import plyfile
 
 from traversa.config import ScannerParams
-from traversa.perception.clouds.inputs import InputError, load_npy_array
+from traversa.perception.clouds.input_files import InputError, load_npy_array
 
 #: File suffixes ``read_point_cloud`` reads.
 CLOUD_SUFFIXES = (".ply", ".pcd", ".3d", ".npy")

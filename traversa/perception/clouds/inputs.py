@@ -1,40 +1,25 @@
 """What a user hands to ``traversa predict``, turned into the scanner's range image.
 
-A scene file is simulated and scanned; a ``.npy`` range image is checked against the
-scanner's geometry; a point cloud (``.ply``, ``.pcd``, uos ``.3d``, or an (N, 3) ``.npy``)
-is moved into the model's scanner frame and projected into it, its gaps filled. Every
-problem is an :class:`InputError` naming the file.
+A ``.npy`` range image is checked against the scanner's geometry; a point cloud
+(``.ply``, ``.pcd``, uos ``.3d``, or an (N, 3) ``.npy``) is moved into the model's scanner
+frame and projected into it, its gaps filled. Every problem is an :class:`InputError`
+naming the file. (A scene file is simulated and scanned in the experiments layer,
+``traversa.experiments.predict_input``.)
 """
 
 from __future__ import annotations
 
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from traversa.config import Params
-from traversa.errors import TraversaError
 from traversa.perception import scanner
-from traversa.perception.clouds import levelling, pointcloud
+from traversa.perception.clouds import cloud_formats, levelling, pointcloud
+from traversa.perception.clouds.input_files import InputError, load_npy_array
 from traversa.perception.clouds.levelling import ScannerPose
 from traversa.perception.clouds.pointcloud import Coverage
-
-
-class InputError(TraversaError):
-    """An input file that cannot be read as a range image; the message names the file."""
-
-
-def load_npy_array(path: Path, what: str = "range image") -> np.ndarray:
-    """The one array of a ``.npy`` file, never unpickled."""
-    try:
-        image = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-        raise InputError(f"{path}: not a readable .npy array ({exc})") from None
-    if not isinstance(image, np.ndarray):
-        raise InputError(f"{path}: holds several arrays; expected one {what}")
-    return image
 
 
 def _checked_range_image(path: Path, image: np.ndarray, params: Params) -> np.ndarray:
@@ -46,21 +31,6 @@ def _checked_range_image(path: Path, image: np.ndarray, params: Params) -> np.nd
         shape = (params.scanner.rows, params.scanner.cols)
         hint = ", or an (N, 3) point cloud" if image.shape != shape else ""
         raise InputError(f"{path}: {exc}{hint}") from None
-
-
-def scan_scene_file(path: str | Path, params: Params) -> np.ndarray:
-    """Build a scene file's world and scan it, as the robot at the origin sees it."""
-    from traversa.experiments.episodes import EpisodeRunner
-    from traversa.world.scene import load_scene
-
-    objects = load_scene(path)
-    runner = EpisodeRunner(params)
-    try:
-        runner.refuse_overlaps(objects, str(path))
-        image, _ = runner.perceive(objects, np.random.default_rng(params.episodes.seed))
-    finally:
-        runner.close()
-    return image
 
 
 @dataclass(frozen=True)
@@ -78,22 +48,16 @@ class PredictInput:
 def read_input(
     path: str | Path, params: Params, pose: ScannerPose | None = None, level: bool = False
 ) -> PredictInput:
-    """The range image of a scene (``.json``), range image (``.npy``, rows x cols) or point
-    cloud (``.ply``, ``.pcd``, uos ``.3d``, ``.npy`` (N, 3); scanner frame) file.
+    """The range image of a range image (``.npy``, rows x cols) or point cloud
+    (``.ply``, ``.pcd``, uos ``.3d``, ``.npy`` (N, 3); scanner frame) file.
 
     A cloud is cleaned of no-echo readings, moved into the model's scanner frame from
     ``pose`` (a real scanner's height and tilt) or, with ``level``, from the floor it
     sees, cleaned of the robot's own body, projected, and its gaps filled
     (``pointcloud.cloud_image``). A pose or ``level`` applies to clouds only.
     """
-    # Imported here: cloud_formats imports InputError from this module.
-    from traversa.perception.clouds import cloud_formats
-
     path = Path(path)
     suffix = path.suffix.lower()
-    if suffix == ".json":
-        _check_no_pose(path, pose, level)
-        return PredictInput(scan_scene_file(path, params))
     if suffix == ".npy":
         array = load_npy_array(path, "range image or point cloud")
         if not cloud_formats.is_cloud_array(array, params.scanner):

@@ -16,7 +16,7 @@ import numpy as np
 
 from traversa.config import RobotParams
 from traversa.errors import TraversaError
-from traversa.experiments.reality import tilt_rotation
+from traversa.perception.tilt import tilt_rotation
 
 #: Only points this far below the scanner (in its own, tilted frame) may be floor: keeps
 #: out the walls and objects at the scanner's height, and the sky.
@@ -48,7 +48,7 @@ class LevellingError(TraversaError):
 @dataclass(frozen=True)
 class ScannerPose:
     """Where a real scanner sat: its optical centre's height above the floor and its
-    tilt, in the sense of ``reality.tilt_rotation`` (pitch + looks down, roll + tips
+    tilt, in the sense of ``tilt_rotation`` (pitch + looks down, roll + tips
     the left end up)."""
 
     height_m: float
