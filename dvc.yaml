@@ -16,7 +16,6 @@ stages:
       - traversa/perception/scanner.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/scene.py
@@ -55,6 +54,7 @@ stages:
       - traversa/reporting/verdicts.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
+      - traversa/storage/recording_views.py
       - traversa/storage/recordings.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
@@ -90,11 +90,7 @@ stages:
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
-      - traversa/control/priorities.py
-      - traversa/engine.py
       - traversa/errors.py
-      - traversa/experiments/episodes.py
-      - traversa/experiments/experience.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
@@ -103,12 +99,6 @@ stages:
       - traversa/perception/scanner.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
-      - traversa/world/raycast.py
-      - traversa/world/robot.py
-      - traversa/world/room.py
-      - traversa/world/scene.py
-      - traversa/world/sim.py
     params:
       - learning
     outs:
@@ -136,7 +126,6 @@ stages:
       - traversa/perception/scanner.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/scene.py
@@ -182,7 +171,6 @@ stages:
       - traversa/reporting/verdicts.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/scene.py
@@ -281,7 +269,6 @@ stages:
       - traversa/perception/scanner.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/room.py
@@ -325,7 +312,6 @@ stages:
       - traversa/perception/scanner.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/room.py
@@ -367,6 +353,7 @@ stages:
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
+      - traversa/experiments/wander_recording.py
       - traversa/experiments/wandering.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
@@ -379,7 +366,9 @@ stages:
       - traversa/reporting/wandering_views.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
+      - traversa/storage/recording_views.py
       - traversa/storage/recordings.py
+      - traversa/storage/wander_views.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/room.py
@@ -449,7 +438,6 @@ stages:
       - traversa/perception/scanner.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/scene.py
@@ -498,7 +486,6 @@ stages:
       - traversa/reporting/verdicts.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/scene.py
@@ -551,7 +538,6 @@ stages:
       - traversa/perception/tilt.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/scene.py
@@ -602,6 +588,7 @@ stages:
       - traversa/experiments/perception_study.py
       - traversa/experiments/real_scans.py
       - traversa/experiments/reality.py
+      - traversa/experiments/reality_recording.py
       - traversa/experiments/sim_to_real.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
@@ -619,6 +606,7 @@ stages:
       - traversa/reporting/verdicts.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
+      - traversa/storage/recording_views.py
       - traversa/storage/recordings.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
@@ -698,7 +686,6 @@ stages:
       - traversa/reporting/figures.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/room.py
@@ -765,7 +752,6 @@ stages:
       - traversa/reporting/verdicts.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/scene.py

@@ -11,9 +11,9 @@ import pytest
 from PIL import Image
 
 from tests.conftest import TINY_PARAMS
+from tests.helpers_recordings import read_entity_paths
 from traversa.cli import main
 from traversa.experiments.episodes import generate
-from traversa.storage.recordings import read_entity_paths
 
 NOTEBOOKS = Path(__file__).parent.parent / "notebooks"
 MAX_WIDTH_PX = 2000

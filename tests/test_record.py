@@ -14,10 +14,13 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+import rerun as rr
+from rerun.chunk import RrdReader
 
+from tests import helpers_recordings
 from tests.conftest import committed_params
 from traversa.experiments.sim_to_real import Placement, PlacementResult
-from traversa.storage import recordings
+from traversa.storage import recording_views, recordings, wander_views
 from traversa.world.robot import make_actions, turn_in_place
 from traversa.world.scene import ObjectSpec
 from traversa.world.sim import World
@@ -65,7 +68,7 @@ def episode():
 @pytest.fixture(scope="module")
 def rrd(episode, tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("rec") / "episode.rrd"
-    recordings.record_episode(path, **episode)
+    recording_views.record_episode(path, **episode)
     return path
 
 
@@ -97,7 +100,7 @@ def test_file_is_small(rrd):
 
 
 def test_entity_layout(rrd, episode):
-    paths = recordings.read_entity_paths(rrd)
+    paths = helpers_recordings.read_entity_paths(rrd)
     expected = {
         recordings.WORLD,
         recordings.RANGE_IMAGE,
@@ -121,15 +124,17 @@ def test_entity_layout(rrd, episode):
 
 
 def test_robot_positions_match_outcome_trajectories(rrd, episode):
-    logged = np.array(recordings.read_column(rrd, recordings.ROBOT, "Transform3D:translation"))[
-        :, 0
-    ]
+    logged = np.array(
+        helpers_recordings.read_column(rrd, recordings.ROBOT, "Transform3D:translation")
+    )[:, 0]
     expected = [[0.0, 0.0]]
     for outcome in episode["outcomes"]:
         expected += [[0.0, 0.0]] + outcome.trajectory[:, 1:3].tolist()
     np.testing.assert_allclose(logged[:, :2], expected, atol=1e-6)
     np.testing.assert_array_equal(logged[:, 2], 0.0)
-    quats = np.array(recordings.read_column(rrd, recordings.ROBOT, "Transform3D:quaternion"))[:, 0]
+    quats = np.array(
+        helpers_recordings.read_column(rrd, recordings.ROBOT, "Transform3D:quaternion")
+    )[:, 0]
     yaws = 2.0 * np.arctan2(quats[:, 2], quats[:, 3])
     last = episode["outcomes"][-1].trajectory
     np.testing.assert_allclose(yaws[-len(last) :], last[:, 3], atol=1e-5)
@@ -138,7 +143,7 @@ def test_robot_positions_match_outcome_trajectories(rrd, episode):
 def test_object_poses_match_outcome_and_reset_per_action(rrd, episode):
     # The box is pushed by "forward", so its reset before left_40 is visible in the data.
     logged = np.array(
-        recordings.read_column(rrd, "/world/objects/0_box", "Transform3D:translation")
+        helpers_recordings.read_column(rrd, "/world/objects/0_box", "Transform3D:translation")
     )
     logged = logged[:, 0]
     forward, left = episode["outcomes"]
@@ -154,7 +159,9 @@ def _rgb(rgba: int) -> tuple[int, int, int]:
 
 
 def _strip(path: Path, action_name: str, component: str, root=recordings.TRAJECTORIES):
-    return recordings.read_column(path, f"{root}/{action_name}", f"LineStrips3D:{component}")[-1]
+    return helpers_recordings.read_column(
+        path, f"{root}/{action_name}", f"LineStrips3D:{component}"
+    )[-1]
 
 
 def test_trajectory_strips_end_at_end_pose_in_the_actions_colour(rrd, episode):
@@ -164,20 +171,26 @@ def test_trajectory_strips_end_at_end_pose_in_the_actions_colour(rrd, episode):
         assert len(strip) == len(outcome.trajectory) + 2  # start + samples + end pose
         np.testing.assert_allclose(strip[-1, :2], outcome.end_pose[:2], atol=1e-6)
         (rgba,) = _strip(rrd, action.name, "colors")
-        assert _rgb(rgba) == recordings.ACTION_COLORS[action.name]
+        assert _rgb(rgba) == recording_views.ACTION_COLORS[action.name]
         verdict = "success" if outcome.success else "stopped"
         assert _strip(rrd, action.name, "labels") == [f"{action.name}: {verdict}"]
-        want = recordings._SUCCESS_RADIUS_M if outcome.success else recordings._FAILURE_RADIUS_M
+        want = (
+            recording_views._SUCCESS_RADIUS_M
+            if outcome.success
+            else recording_views._FAILURE_RADIUS_M
+        )
         assert _strip(rrd, action.name, "radii") == [pytest.approx(want)]
 
 
 def test_given_success_labels_override_the_outcomes(episode, tmp_path):
-    path = recordings.record_episode(tmp_path / "relabelled.rrd", **episode, success=[True, True])
+    path = recording_views.record_episode(
+        tmp_path / "relabelled.rrd", **episode, success=[True, True]
+    )
     assert _strip(path, "forward", "labels") == ["forward: success"]
 
 
 def test_cloud_is_strided_float32(rrd, episode):
-    (points,) = recordings.read_column(rrd, recordings.CLOUD, "Points3D:positions")
+    (points,) = helpers_recordings.read_column(rrd, recordings.CLOUD, "Points3D:positions")
     stride = math.ceil(N_POINTS / recordings.MAX_CLOUD_POINTS)
     want = episode["points_world"][::stride].astype(np.float32)
     assert len(points) == len(want) <= recordings.MAX_CLOUD_POINTS
@@ -185,7 +198,9 @@ def test_cloud_is_strided_float32(rrd, episode):
 
 
 def _stored_image(path: Path, shape) -> np.ndarray:
-    ((buffer,),) = recordings.read_column(path, recordings.RANGE_IMAGE, "DepthImage:buffer")[-1:]
+    ((buffer,),) = helpers_recordings.read_column(
+        path, recordings.RANGE_IMAGE, "DepthImage:buffer"
+    )[-1:]
     return np.frombuffer(bytes(buffer), dtype=np.float32).reshape(shape)
 
 
@@ -195,9 +210,13 @@ def test_range_image_is_in_metres_with_no_returns_as_no_data(rrd, episode):
     assert misses.any() and (~misses).any()
     assert np.isnan(image[misses]).all()  # not stored as 4 m returns
     np.testing.assert_array_equal(image[~misses], episode["range_image"][~misses])
-    assert recordings.read_column(rrd, recordings.RANGE_IMAGE, "DepthImage:meter") == [[1.0]]
+    assert helpers_recordings.read_column(rrd, recordings.RANGE_IMAGE, "DepthImage:meter") == [
+        [1.0]
+    ]
     # A fixed colour scale: the same colour is the same range in every scan.
-    depth_range = recordings.read_column(rrd, recordings.RANGE_IMAGE, "DepthImage:depth_range")
+    depth_range = helpers_recordings.read_column(
+        rrd, recordings.RANGE_IMAGE, "DepthImage:depth_range"
+    )
     assert depth_range == [[[0.0, MAX_RANGE_M]]]
 
 
@@ -208,14 +227,14 @@ def test_default_range_is_the_committed_scanners():
 
 def test_action_colours_are_distinct_and_colour_blind_safe():
     names = PARAMS.actions.names
-    colours = [recordings.action_color(n, i) for i, n in enumerate(names)]
-    assert set(names) <= set(recordings.ACTION_COLORS)
+    colours = [recording_views.action_color(n, i) for i, n in enumerate(names)]
+    assert set(names) <= set(recording_views.ACTION_COLORS)
     assert len(set(colours)) == len(names)
-    assert set(colours) <= set(recordings.OKABE_ITO.values())
+    assert set(colours) <= set(recording_views.OKABE_ITO.values())
 
 
 def test_episode_opens_with_its_layout(rrd):
-    blueprint = recordings.read_blueprint(rrd)
+    blueprint = helpers_recordings.read_blueprint(rrd)
     assert blueprint["auto_layout"] is False and blueprint["auto_views"] is False
     assert blueprint["timeline"] == recordings.SIM_TIME
     assert {(v["class"], v["origin"]) for v in blueprint["views"]} == {
@@ -230,9 +249,9 @@ def test_episode_objects_stand_where_the_scene_puts_them(rrd, episode):
     states = episode["initial_states"]
     n_rows = 1 + sum(1 + len(o.trajectory) for o in episode["outcomes"])
     for i, spec in enumerate(OBJECTS):
-        entity = recordings.object_entity(i, spec)
-        xyz = np.array(recordings.read_column(rrd, entity, "Transform3D:translation"))[:, 0]
-        quat = np.array(recordings.read_column(rrd, entity, "Transform3D:quaternion"))[:, 0]
+        entity = recording_views.object_entity(i, spec)
+        xyz = np.array(helpers_recordings.read_column(rrd, entity, "Transform3D:translation"))[:, 0]
+        quat = np.array(helpers_recordings.read_column(rrd, entity, "Transform3D:quaternion"))[:, 0]
         assert len(xyz) == n_rows
         np.testing.assert_allclose(xyz[0], states[i, :3], atol=1e-6)  # the scan's row
         np.testing.assert_allclose(quat[0], states[i, 3:], atol=1e-6)
@@ -241,10 +260,10 @@ def test_episode_objects_stand_where_the_scene_puts_them(rrd, episode):
 def test_progress_plot_has_action_colours_and_a_zero_line(rrd, episode):
     for action in episode["actions"]:
         entity = f"{recordings.PROGRESS}/{action.name}"
-        ((rgba,),) = recordings.read_column(rrd, entity, "SeriesLines:colors")
-        assert _rgb(rgba) == recordings.ACTION_COLORS[action.name]
+        ((rgba,),) = helpers_recordings.read_column(rrd, entity, "SeriesLines:colors")
+        assert _rgb(rgba) == recording_views.ACTION_COLORS[action.name]
     zero = f"{recordings.PROGRESS}/{recordings.ZERO}"
-    assert recordings.read_column(rrd, zero, "Scalars:scalars") == [[0.0], [0.0]]
+    assert helpers_recordings.read_column(rrd, zero, "Scalars:scalars") == [[0.0], [0.0]]
 
 
 def _chunks_per_entity(path: Path) -> dict[str, int]:
@@ -252,7 +271,7 @@ def _chunks_per_entity(path: Path) -> dict[str, int]:
     keeps rows on different timelines, and may keep an entity's archetypes, in separate
     chunks; never one component's rows on the same timelines)."""
     counts: dict[str, int] = {}
-    for chunk in recordings.RrdReader(path).stream():
+    for chunk in RrdReader(path).stream():
         kind = ",".join(sorted(chunk.timeline_names)) or "static"
         for name in chunk.to_record_batch().schema.names:
             if ":" in name:  # a component column, not a row id or a timeline
@@ -267,10 +286,10 @@ def test_files_are_compacted(tmp_path):
     with recordings.open_recording(target) as rec:
         for i in range(200):
             recordings.set_time(rec, 0.01 * i)
-            rec.log("/series", recordings.rr.Scalars(float(i)))
+            rec.log("/series", rr.Scalars(float(i)))
             rec.flush()
     assert _chunks_per_entity(target)["/series sim_time Scalars:scalars"] == 1
-    assert recordings.read_column(target, "/series", "Scalars:scalars") == [
+    assert helpers_recordings.read_column(target, "/series", "Scalars:scalars") == [
         [float(i)] for i in range(200)
     ]
 
@@ -281,7 +300,7 @@ def test_episode_file_is_compacted(rrd):
 
 def test_downsample_drops_non_finite_points():
     points = np.array([[0, 0, 0], [np.nan, 0, 0], [1, 1, 1], [2, 2, 2]], np.float32)
-    np.testing.assert_array_equal(recordings.downsample(points, 2), [[0, 0, 0], [2, 2, 2]])
+    np.testing.assert_array_equal(recording_views.downsample(points, 2), [[0, 0, 0], [2, 2, 2]])
 
 
 def test_rest_states_match_the_settled_simulator():
@@ -293,7 +312,7 @@ def test_rest_states_match_the_settled_simulator():
     with World(PARAMS.world, PARAMS.robot) as world:
         world.reset(objects)
         settled = world.object_states()
-    placed = recordings.rest_states(objects)
+    placed = recording_views.rest_states(objects)
     np.testing.assert_allclose(placed[:, :3], settled[:, :3], atol=2e-3)
     # q and -q are the same rotation.
     dots = np.abs(np.sum(placed[:, 3:] * settled[:, 3:], axis=1))
@@ -303,7 +322,9 @@ def test_rest_states_match_the_settled_simulator():
 def test_bad_range_image_fails_clearly_and_writes_nothing(episode, tmp_path):
     target = tmp_path / "bad.rrd"
     with pytest.raises(ValueError, match=r"range image: .*got shape \(360,\)"):
-        recordings.record_episode(target, **{**episode, "range_image": np.zeros(360, np.float32)})
+        recording_views.record_episode(
+            target, **{**episode, "range_image": np.zeros(360, np.float32)}
+        )
     assert list(tmp_path.iterdir()) == []
 
 
@@ -313,7 +334,7 @@ def test_outcome_without_samples_is_rejected(episode, tmp_path):
         unrecorded = world.run_action(episode["actions"][0])
     outcomes = [unrecorded, episode["outcomes"][1]]
     with pytest.raises(ValueError, match="record_every > 0"):
-        recordings.record_episode(tmp_path / "x.rrd", **{**episode, "outcomes": outcomes})
+        recording_views.record_episode(tmp_path / "x.rrd", **{**episode, "outcomes": outcomes})
     assert list(tmp_path.iterdir()) == []
 
 
@@ -322,7 +343,7 @@ def test_crash_mid_write_keeps_the_previous_file(tmp_path):
     target.write_bytes(b"previous")
     with pytest.raises(RuntimeError, match="boom"), recordings.open_recording(target) as rec:
         recordings.set_time(rec, 0.0)
-        recordings.log_robot_pose(rec, (1.0, 2.0, 0.5))
+        recording_views.log_robot_pose(rec, (1.0, 2.0, 0.5))
         raise RuntimeError("boom")
     assert target.read_bytes() == b"previous"
     assert [p.name for p in tmp_path.iterdir()] == ["keep.rrd"]
@@ -332,17 +353,19 @@ def test_lower_layer_writes_a_readable_recording(tmp_path):
     # The layer a wandering recorder reuses: several scans and poses on one timeline.
     target = tmp_path / "sub" / "wander.rrd"
     with recordings.open_recording(target, recording_id="wander") as rec:
-        recordings.log_object_shapes(rec, OBJECTS)
+        recording_views.log_object_shapes(rec, OBJECTS)
         for i in range(3):
             recordings.set_time(rec, 0.5 * i)
-            recordings.log_robot_pose(rec, (0.1 * i, 0.0, 0.0))
-            recordings.log_object_poses(rec, OBJECTS, recordings.rest_states(OBJECTS))
-            recordings.log_scan(rec, np.full((4, 6), 2.0), np.zeros((10, 3)))
-    paths = recordings.read_entity_paths(target)
+            recording_views.log_robot_pose(rec, (0.1 * i, 0.0, 0.0))
+            recording_views.log_object_poses(rec, OBJECTS, recording_views.rest_states(OBJECTS))
+            recording_views.log_scan(rec, np.full((4, 6), 2.0), np.zeros((10, 3)))
+    paths = helpers_recordings.read_entity_paths(target)
     assert paths[recordings.ROBOT] == 3 and paths[recordings.RANGE_IMAGE] == 3
     xs = [
         row[0][0]
-        for row in recordings.read_column(target, recordings.ROBOT, "Transform3D:translation")
+        for row in helpers_recordings.read_column(
+            target, recordings.ROBOT, "Transform3D:translation"
+        )
     ]
     np.testing.assert_allclose(xs, [0.0, 0.1, 0.2], atol=1e-7)
 
@@ -387,7 +410,7 @@ def placements(tmp_path_factory):
             )
             clouds.append(rng.uniform(-3.0, 3.0, (500, 3)))
     path = tmp_path_factory.mktemp("rec06") / "placements.rrd"
-    recordings.record_placements(
+    recording_views.record_placements(
         path, results, clouds, actions, PARAMS.robot, max_range_m=MAX_RANGE_M
     )
     return {"path": path, "results": results, "actions": actions}
@@ -396,7 +419,7 @@ def placements(tmp_path_factory):
 def test_placements_verify_and_open_with_their_layout(placements):
     path = placements["path"]
     assert _rerun_verify(path).returncode == 0
-    blueprint = recordings.read_blueprint(path)
+    blueprint = helpers_recordings.read_blueprint(path)
     assert blueprint["timeline"] == recordings.PLACEMENT
     assert {(v["class"], v["origin"]) for v in blueprint["views"]} == {
         ("3D", recordings.WORLD),
@@ -412,23 +435,25 @@ def test_each_placements_objects_stand_where_its_scene_puts_them(placements):
     # at one timestamp, the Clear won, and every object was drawn at the origin.
     path, results = placements["path"], placements["results"]
     for k, result in enumerate(results):
-        root = recordings.placement_root(recordings.OBJECTS, k)
-        want = recordings.rest_states(result.scan_objects)
+        root = recording_views.placement_root(recordings.OBJECTS, k)
+        want = recording_views.rest_states(result.scan_objects)
         for i, spec in enumerate(result.scan_objects):
-            entity = recordings.object_entity(i, spec, root)
-            ((t, (xyz,)),) = recordings.read_rows(
+            entity = recording_views.object_entity(i, spec, root)
+            ((t, (xyz,)),) = helpers_recordings.read_rows(
                 path, entity, "Transform3D:translation", recordings.PLACEMENT
             )
-            ((_, (quat,)),) = recordings.read_rows(
+            ((_, (quat,)),) = helpers_recordings.read_rows(
                 path, entity, "Transform3D:quaternion", recordings.PLACEMENT
             )
             assert t == k
             np.testing.assert_allclose(xyz, want[i, :3], atol=1e-6)
             np.testing.assert_allclose(quat, want[i, 3:], atol=1e-6)
             # The geometry is logged at the same placement, not static.
-            assert recordings.read_rows(path, entity, "Transform3D:translation", None)
+            assert helpers_recordings.read_rows(path, entity, "Transform3D:translation", None)
         # Placement k's objects and runs are cleared when placement k + 1 begins.
-        clears = recordings.read_rows(path, root, "Clear:is_recursive", recordings.PLACEMENT)
+        clears = helpers_recordings.read_rows(
+            path, root, "Clear:is_recursive", recordings.PLACEMENT
+        )
         assert clears == ([(k + 1, [True])] if k + 1 < len(results) else [])
 
 
@@ -436,7 +461,7 @@ def _clears_hiding_data(path: Path, timeline: str) -> list[tuple[str, int]]:
     """(entity, time) of each row of data logged at the time of a Clear of it (or, if
     recursive, of a parent): the viewer shows the Clear, not the data."""
     clears, data = set(), set()
-    for chunk in recordings.RrdReader(path).stream():
+    for chunk in RrdReader(path).stream():
         batch = chunk.to_record_batch()
         if timeline not in batch.schema.names:
             continue
@@ -460,8 +485,8 @@ def test_no_clear_hides_a_placements_data(placements, tmp_path):
     old = tmp_path / "old.rrd"
     with recordings.open_recording(old) as rec:
         rec.set_time(recordings.PLACEMENT, sequence=1)
-        rec.log(recordings.OBJECTS, recordings.rr.Clear(recursive=True))
-        recordings.log_object_poses(rec, OBJECTS, recordings.rest_states(OBJECTS))
+        rec.log(recordings.OBJECTS, rr.Clear(recursive=True))
+        recording_views.log_object_poses(rec, OBJECTS, recording_views.rest_states(OBJECTS))
     assert _clears_hiding_data(old, recordings.PLACEMENT) == [
         ("/world/objects/0_box", 1),
         ("/world/objects/1_sphere", 1),
@@ -470,17 +495,17 @@ def test_no_clear_hides_a_placements_data(placements, tmp_path):
 
 def test_prediction_arrows_in_action_colours_outside_the_robot(placements):
     path, actions = placements["path"], placements["actions"]
-    rows = recordings.read_rows(
+    rows = helpers_recordings.read_rows(
         path, recordings.PREDICTIONS, "Arrows3D:origins", recordings.PLACEMENT
     )
     assert [t for t, _ in rows] == list(range(len(PLACEMENTS)))
     footprint = math.hypot(PARAMS.robot.length_m / 2, PARAMS.robot.width_m / 2)
     for _, origins in rows:
         assert np.hypot(*np.array(origins)[:, :2].T).min() > footprint
-    colours = recordings.read_column(path, recordings.PREDICTIONS, "Arrows3D:colors")
+    colours = helpers_recordings.read_column(path, recordings.PREDICTIONS, "Arrows3D:colors")
     for row in colours:
-        assert [_rgb(c) for c in row] == [recordings.ACTION_COLORS[a.name] for a in actions]
-    labels = recordings.read_column(path, recordings.PREDICTIONS, "Arrows3D:labels")
+        assert [_rgb(c) for c in row] == [recording_views.ACTION_COLORS[a.name] for a in actions]
+    labels = helpers_recordings.read_column(path, recordings.PREDICTIONS, "Arrows3D:labels")
     result = placements["results"][1]
     assert labels[1] == [
         f"{a.name}: {'right' if p == t else 'WRONG'}"
@@ -491,11 +516,13 @@ def test_prediction_arrows_in_action_colours_outside_the_robot(placements):
 def test_decision_values_per_placement(placements):
     path, results = placements["path"], placements["results"]
     for j, action in enumerate(placements["actions"]):
-        rows = recordings.read_rows(
+        rows = helpers_recordings.read_rows(
             path, f"{recordings.VALUES}/{action.name}", "Scalars:scalars", recordings.PLACEMENT
         )
         assert rows == [(k, [pytest.approx(r.decisions[j])]) for k, r in enumerate(results)]
-    zero = recordings.read_column(path, f"{recordings.VALUES}/{recordings.ZERO}", "Scalars:scalars")
+    zero = helpers_recordings.read_column(
+        path, f"{recordings.VALUES}/{recordings.ZERO}", "Scalars:scalars"
+    )
     assert zero == [[0.0]] * len(results)
 
 
@@ -525,10 +552,10 @@ def wander(tmp_path_factory):
     outcomes = []
     with (
         World(PARAMS.world, PARAMS.robot) as world,
-        recordings.open_wander_recording(path, "wander_test", 6.0) as rec,
+        wander_views.open_wander_recording(path, "wander_test", 6.0) as rec,
     ):
         world.reset(OBJECTS)
-        recorder = recordings.WanderRecorder(
+        recorder = wander_views.WanderRecorder(
             rec, OBJECTS, [], PARAMS.robot, PARAMS.scanner, actions=actions
         )
         for step, (requested, values, executed, random_turn) in enumerate(DECISIONS):
@@ -553,7 +580,7 @@ def wander(tmp_path_factory):
 def test_wander_verifies_and_opens_on_the_decision_timeline(wander):
     path = wander["path"]
     assert _rerun_verify(path).returncode == 0
-    blueprint = recordings.read_blueprint(path)
+    blueprint = helpers_recordings.read_blueprint(path)
     assert blueprint["timeline"] == recordings.DECISION
     assert ("TimeSeries", recordings.VALUES) in {
         (v["class"], v["origin"]) for v in blueprint["views"]
@@ -563,11 +590,13 @@ def test_wander_verifies_and_opens_on_the_decision_timeline(wander):
 
 def test_decision_timeline_is_the_controllers_step(wander):
     path = wander["path"]
-    rows = recordings.read_rows(path, recordings.DECISION_LOG, "TextLog:text", recordings.DECISION)
+    rows = helpers_recordings.read_rows(
+        path, wander_views.DECISION_LOG, "TextLog:text", recordings.DECISION
+    )
     assert [t for t, _ in rows] == list(range(len(DECISIONS)))
     assert all(text.startswith(f"decision {t}: ") for t, (text,) in rows)
     # The robot's samples during a motion are on SIM_TIME only; at each decision, its pose.
-    poses = recordings.read_rows(
+    poses = helpers_recordings.read_rows(
         path, recordings.ROBOT, "Transform3D:translation", recordings.DECISION
     )
     assert [t for t, _ in poses if t is not None] == list(range(len(DECISIONS)))
@@ -579,7 +608,7 @@ def test_decision_timeline_is_the_controllers_step(wander):
 def test_value_plots_leave_gaps_where_an_action_was_not_asked(wander):
     path = wander["path"]
     for name in ("forward", "left_20", "right_20", "right_60"):
-        rows = recordings.read_rows(
+        rows = helpers_recordings.read_rows(
             path, f"{recordings.VALUES}/{name}", "Scalars:scalars", recordings.DECISION
         )
         want = []
@@ -587,34 +616,36 @@ def test_value_plots_leave_gaps_where_an_action_was_not_asked(wander):
             asked = dict(zip(requested, values, strict=True))
             want.append((t, [pytest.approx(asked[name])] if name in asked else []))
         assert rows == want
-    ((rgba,),) = recordings.read_column(path, f"{recordings.VALUES}/left_20", "SeriesPoints:colors")
-    assert _rgb(rgba) == recordings.ACTION_COLORS["left_20"]
+    ((rgba,),) = helpers_recordings.read_column(
+        path, f"{recordings.VALUES}/left_20", "SeriesPoints:colors"
+    )
+    assert _rgb(rgba) == recording_views.ACTION_COLORS["left_20"]
 
 
 def test_requested_and_executed_actions_are_drawn(wander):
     path = wander["path"]
-    labels = recordings.read_column(path, recordings.REQUESTED, "Arrows3D:labels")
+    labels = helpers_recordings.read_column(path, wander_views.REQUESTED, "Arrows3D:labels")
     assert labels[1] == ["forward -0.40", "left_20 +0.30"]
-    executed = recordings.read_column(path, recordings.EXECUTED, "Arrows3D:labels")
+    executed = helpers_recordings.read_column(path, wander_views.EXECUTED, "Arrows3D:labels")
     assert executed == [
         ["executed: forward"],
         ["executed: left_20"],
         ["random turn: right_60"],
         ["random turn: turn in place +135°"],
     ]
-    colours = recordings.read_column(path, recordings.EXECUTED, "Arrows3D:colors")
+    colours = helpers_recordings.read_column(path, wander_views.EXECUTED, "Arrows3D:colors")
     assert [_rgb(c) for (c,) in colours] == [
-        recordings.ACTION_COLORS[n] for n in ("forward", "left_20", "right_60")
-    ] + [recordings.TURN_IN_PLACE_COLOR]
+        recording_views.ACTION_COLORS[n] for n in ("forward", "left_20", "right_60")
+    ] + [wander_views.TURN_IN_PLACE_COLOR]
 
 
 def test_turn_in_place_is_an_arc_by_its_angle_in_its_own_colour(wander):
     path = wander["path"]
-    colour = recordings.TURN_IN_PLACE_COLOR
-    assert colour not in recordings.ACTION_COLORS.values()
+    colour = wander_views.TURN_IN_PLACE_COLOR
+    assert colour not in recording_views.ACTION_COLORS.values()
     # The arc is drawn at the turn's decision only.
-    ((t, (strip,)),) = recordings.read_rows(
-        path, recordings.TURN, "LineStrips3D:strips", recordings.DECISION
+    ((t, (strip,)),) = helpers_recordings.read_rows(
+        path, wander_views.TURN, "LineStrips3D:strips", recordings.DECISION
     )
     assert t == 3
     strip = np.array(strip)
@@ -622,8 +653,12 @@ def test_turn_in_place_is_an_arc_by_its_angle_in_its_own_colour(wander):
     assert yaw[0] == pytest.approx(0.0, abs=1e-6)
     assert np.all(np.diff(yaw) > 0)  # + is left: counter-clockwise
     # The arrowhead carries the arc on to the turn's angle.
-    ((origin,),) = recordings.read_column(path, recordings.EXECUTED, "Arrows3D:origins")[-1:]
-    ((vector,),) = recordings.read_column(path, recordings.EXECUTED, "Arrows3D:vectors")[-1:]
+    ((origin,),) = helpers_recordings.read_column(path, wander_views.EXECUTED, "Arrows3D:origins")[
+        -1:
+    ]
+    ((vector,),) = helpers_recordings.read_column(path, wander_views.EXECUTED, "Arrows3D:vectors")[
+        -1:
+    ]
     tip = np.add(origin, vector)
     assert math.degrees(math.atan2(tip[1], tip[0])) == pytest.approx(135.0, abs=1e-3)
     np.testing.assert_allclose(origin, strip[-1], atol=1e-6)
@@ -631,38 +666,38 @@ def test_turn_in_place_is_an_arc_by_its_angle_in_its_own_colour(wander):
     footprint = math.hypot(PARAMS.robot.length_m / 2, PARAMS.robot.width_m / 2)
     assert np.all(radius > footprint)
     # One colour for the arc, the trail's stretch and both log lines, which name the angle.
-    ((rgba,),) = recordings.read_column(path, recordings.TURN, "LineStrips3D:colors")
+    ((rgba,),) = helpers_recordings.read_column(path, wander_views.TURN, "LineStrips3D:colors")
     assert _rgb(rgba) == colour
-    assert _rgb(recordings.read_column(path, recordings.TRAIL, "LineStrips3D:colors")[-1][-1]) == (
-        colour
-    )
-    for entity in (recordings.DECISION_LOG, recordings.LOG):
-        texts = recordings.read_column(path, entity, "TextLog:text")
-        colours = recordings.read_column(path, entity, "TextLog:color")
+    assert _rgb(
+        helpers_recordings.read_column(path, wander_views.TRAIL, "LineStrips3D:colors")[-1][-1]
+    ) == (colour)
+    for entity in (wander_views.DECISION_LOG, recordings.LOG):
+        texts = helpers_recordings.read_column(path, entity, "TextLog:text")
+        colours = helpers_recordings.read_column(path, entity, "TextLog:color")
         assert "turn in place +135°" in texts[-1][0]
         assert all("turn in place" not in t for (t,) in texts[:-1])
         assert [c and _rgb(c[0]) for c in colours] == [None] * (len(texts) - 1) + [colour]
 
 
 def test_turn_arc_turns_right_for_a_negative_angle():
-    arc, origin, vector = recordings.turn_arc(PARAMS.robot, math.radians(-100.0))
+    arc, origin, vector = wander_views.turn_arc(PARAMS.robot, math.radians(-100.0))
     yaw = np.unwrap(np.arctan2(arc[:, 1], arc[:, 0]))
     assert np.all(np.diff(yaw) < 0)
     tip = np.add(origin, vector)
     assert math.degrees(math.atan2(tip[1], tip[0])) == pytest.approx(-100.0, abs=1e-3)
-    assert recordings.turn_label(math.radians(-100.0)) == "turn in place -100°"
+    assert wander_views.turn_label(math.radians(-100.0)) == "turn in place -100°"
 
 
 def test_trail_grows_along_the_path_in_action_colours(wander):
     path, outcomes = wander["path"], wander["outcomes"]
-    trails = recordings.read_column(path, recordings.TRAIL, "LineStrips3D:strips")
+    trails = helpers_recordings.read_column(path, wander_views.TRAIL, "LineStrips3D:strips")
     assert [len(t) for t in trails] == [1, 2, 3, 4]
     for strip, outcome in zip(trails[-1], outcomes, strict=True):
-        assert len(strip) <= recordings.TRAIL_POINTS_PER_ACTION
+        assert len(strip) <= wander_views.TRAIL_POINTS_PER_ACTION
         np.testing.assert_allclose(np.array(strip)[-1, :2], outcome.end_pose[:2], atol=1e-6)
     for a, b in zip(trails[-1][:-1], trails[-1][1:], strict=True):
         np.testing.assert_allclose(a[-1], b[0], atol=1e-6)  # each stretch starts at the last's end
-    colours = recordings.read_column(path, recordings.TRAIL, "LineStrips3D:colors")[-1]
+    colours = helpers_recordings.read_column(path, wander_views.TRAIL, "LineStrips3D:colors")[-1]
     assert [_rgb(c) for c in colours] == [
-        recordings.ACTION_COLORS[n] for n in ("forward", "left_20", "right_60")
-    ] + [recordings.TURN_IN_PLACE_COLOR]
+        recording_views.ACTION_COLORS[n] for n in ("forward", "left_20", "right_60")
+    ] + [wander_views.TURN_IN_PLACE_COLOR]

@@ -100,9 +100,7 @@ def _cmd_scene_run(args) -> int:
 
     params = _params(args.params)
     objects = load_scene(args.scene)
-    from traversa.experiments.episodes import (
-        run_scene,  # after the checks: importing Bullet is slow
-    )
+    from traversa.experiments.scene_run import run_scene  # after the checks: Bullet is slow
 
     result = run_scene(params, objects, record_path=args.record, where=args.scene)
     if args.json:
@@ -127,13 +125,7 @@ def _cmd_learn(args) -> int:
 
     data = dataset.load_dataset(args.data or params.episodes.out_dir, params)
     if args.section == "experience":
-        from traversa.experiments import experience
-
-        walks = experience.load_walks(params)
-        out = Path(params.experience.models_path)
-        result = experience.learn_with_experience(data, walks, params)
-        fingerprint = experience.models_fingerprint(params)
-        print(f"{len(data.features)} episodes and {len(walks.features)} walk states")
+        out, result, fingerprint = _learn_experience(params, data)
     else:
         out = Path(params.learning.models_path)
         result = training.run_protocol(
@@ -162,6 +154,16 @@ def _cmd_learn(args) -> int:
         )
     print(f"models written to {out}")
     return 0
+
+
+def _learn_experience(params, data):
+    """The wandering robot's models: the scenes' episodes and its own walks' states."""
+    from traversa.experiments import experience
+
+    walks = experience.load_walks(params)
+    result = experience.learn_with_experience(data, walks, params)
+    print(f"{len(data.features)} episodes and {len(walks.features)} walk states")
+    return Path(params.experience.models_path), result, experience.models_fingerprint(params)
 
 
 def _can_write(path: Path) -> bool:

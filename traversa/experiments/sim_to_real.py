@@ -458,33 +458,6 @@ def recorded_indices(placements: list[Placement], n: int) -> list[int]:
     return list(best.values())[: max(n, 0)]
 
 
-def record_reality(
-    path, params: Params, model_set: ModelSet, placements: list[Placement], indices
-) -> list[PlacementResult]:
-    """Re-run the reality-profile placements ``indices`` (first draw, same generator as in
-    ``run_experiment``, so the same scan, predictions and outcomes) with trajectories,
-    and write them to one rerun recording."""
-    from traversa.storage import recordings
-
-    actions = make_actions(params.actions)
-    results, clouds = [], []
-    world = World(params.world, params.robot)
-    try:
-        for i in indices:
-            rng = placement_rng(params.sim_to_real.seed, "reality", i, 0)
-            result = run_placement(
-                world, params, model_set, placements[i], params.reality, rng, record_every=8
-            )
-            results.append(result)
-            clouds.append(points_in_world(result, params, world))
-    finally:
-        world.close()
-    recordings.record_placements(
-        path, results, clouds, actions, params.robot, max_range_m=params.scanner.max_range_m
-    )
-    return results
-
-
 def summary(
     rows: pd.DataFrame,
     table: pd.DataFrame,

@@ -34,7 +34,6 @@ from traversa.control.controller import (
 )
 from traversa.perception import scanner
 from traversa.perception.features import compute_features
-from traversa.storage import recordings
 from traversa.world.robot import make_actions
 from traversa.world.room import Room, objects_at, room_seeds, sample_room
 from traversa.world.sim import World
@@ -509,25 +508,6 @@ def stuck_summary(runs: Iterable[Run], controller: str = "affordance") -> dict:
         "runs_with_an_episode": int(sum(bool(stuck_episodes(r.log)) for r in chosen)),
         "objects_touched_by_shape": dict(sorted(shapes.items())),
     }
-
-
-def record_run(path, params: Params, models, room: Room, run_seed, name: str = "affordance"):
-    """Run one controller again with a ``WanderRecorder`` and write its rerun recording;
-    the log is the same as without recording (the recorder only casts rays)."""
-    with (
-        blas.one_thread(),
-        recordings.open_wander_recording(path, f"wander_{name}", params.room.size_m) as rec,
-    ):
-        observer = recordings.WanderRecorder(
-            rec,
-            room.objects,
-            room.walls,
-            params.robot,
-            params.scanner,
-            actions=make_actions(params.actions),
-        )
-        log, _ = run_room(params, models, room, run_seed, name, observer=observer)
-    return log
 
 
 def final_objects(run: Run):
