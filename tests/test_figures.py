@@ -7,15 +7,50 @@ import pandas as pd
 import pytest
 from PIL import Image
 
-from traversa.reporting import figures
+from traversa.reporting import (
+    generalization_figures,
+    grid_figures,
+    learning_figures,
+    perception_figures,
+    sim_to_real_figures,
+    style,
+    wander_figures,
+)
 
 
-def test_the_style_is_applied_at_import():
-    for key, value in figures.STYLE.items():
+@pytest.fixture(autouse=True)
+def _figure_style():
+    """The figures of these tests are drawn in the notebooks' style."""
+    with style.figure_style():
+        yield
+
+
+def test_the_style_applies_inside_its_context():
+    for key, value in style.STYLE.items():
         if key != "axes.prop_cycle":
             assert plt.rcParams[key] == value, key
     sizes = ("font.size", "xtick.labelsize", "ytick.labelsize", "legend.fontsize")
-    assert min(plt.rcParams[k] for k in sizes) >= figures.MIN_FONT_PT
+    assert min(plt.rcParams[k] for k in sizes) >= style.MIN_FONT_PT
+    assert pd.get_option("display.width") == style.TABLE_STYLE["display.width"]
+
+
+def test_importing_the_reporting_modules_sets_no_option():
+    """The style is a context (or a notebook's explicit ``use_style()``), never a side
+    effect of an import."""
+    import subprocess
+    import sys
+
+    code = (
+        "import matplotlib as mpl, pandas as pd, pkgutil, importlib\n"
+        "before = (dict(mpl.rcParams), pd.get_option('display.width'))\n"
+        "import traversa.reporting as r\n"
+        "for m in pkgutil.iter_modules(r.__path__):\n"
+        "    importlib.import_module('traversa.reporting.' + m.name)\n"
+        "after = (dict(mpl.rcParams), pd.get_option('display.width'))\n"
+        "assert before == after, 'an import set a global option'\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
 
 
 def test_a_wide_figure_is_saved_within_2000_px(tmp_path):
@@ -24,30 +59,30 @@ def test_a_wide_figure_is_saved_within_2000_px(tmp_path):
         fig, ax = plt.subplots(figsize=(30, 3))
         ax.plot([0, 1], [0, 1])
         ax.set_xlabel("x (m)")
-        figures.save_figure(fig, tmp_path / "wide.png")
+        style.save_figure(fig, tmp_path / "wide.png")
     with Image.open(tmp_path / "wide.png") as image:
-        assert 1500 < image.width <= figures.MAX_WIDTH_PX
+        assert 1500 < image.width <= style.MAX_WIDTH_PX
     plt.close(fig)
 
 
 def test_fig1_shows_an_episode_with_both_outcomes():
     labels = np.array([[0, 0, 0], [1, 1, 1], [1, 0, 1], [0, 1, 0]], dtype=bool)
-    assert figures.first_mixed_episode(labels) == 2
-    assert figures.first_mixed_episode(np.ones((3, 2), dtype=bool)) == 0
+    assert perception_figures.first_mixed_episode(labels) == 2
+    assert perception_figures.first_mixed_episode(np.ones((3, 2), dtype=bool)) == 0
 
 
 def test_bin_maps_in_degrees_with_no_normal_masked():
     centres = np.array([-45.0, 0.0, 45.0])
-    shown = figures.bin_map_deg(np.array([[0, 1], [2, 3]]), centres)
+    shown = perception_figures.bin_map_deg(np.array([[0, 1], [2, 3]]), centres)
     assert shown[0, 0] == -45.0 and shown[1, 0] == 45.0
     assert shown.mask.tolist() == [[False, False], [False, True]]
 
 
 def test_ablation_labels_read():
-    assert figures.ablation_label("relieff_selected", "linear_svc") == (
+    assert learning_figures.ablation_label("relieff_selected", "linear_svc") == (
         "ReliefF-selected features, linear SVM"
     )
-    assert figures.ablation_label("all_features", "rbf_svc") == "all features, RBF SVM"
+    assert learning_figures.ablation_label("all_features", "rbf_svc") == "all features, RBF SVM"
 
 
 def test_the_ablation_plot_starts_at_0_with_the_majority_line():
@@ -56,21 +91,21 @@ def test_the_ablation_plot_starts_at_0_with_the_majority_line():
         names=["features", "classifier"],
     )
     table = pd.DataFrame({"forward": [90.0, 92.0], "mean": [90.0, 92.0]}, index=index)
-    ax = figures.plot_ablation(table, majority=0.86)
+    ax = learning_figures.plot_ablation(table, majority=0.86)
     assert ax.get_xlim()[0] == 0
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert labels == ["paper", "majority answer"]
-    assert figures.smallest_font_pt(ax.figure) >= figures.MIN_FONT_PT
+    assert style.smallest_font_pt(ax.figure) >= style.MIN_FONT_PT
     plt.close(ax.figure)
 
 
 def test_the_majority_share_from_the_confusion_counts():
     summary = pd.DataFrame({"tn": [10, 80], "fp": [0, 0], "fn": [0, 0], "tp": [90, 20]})
-    assert figures.majority_share(summary) == pytest.approx(0.85)
+    assert learning_figures.majority_share(summary) == pytest.approx(0.85)
 
 
 def test_legends_list_only_the_shapes_drawn():
-    handles = figures.shape_handles(["sphere", "box", "sphere"])
+    handles = style.shape_handles(["sphere", "box", "sphere"])
     assert [h.get_label() for h in handles] == ["box", "sphere"]
 
 
@@ -80,17 +115,17 @@ def test_figures_keep_their_text_at_9_pt_or_more():
         name: dict.fromkeys(("distance_m", "stops", "pushes", "confirmed"), stat)
         for name in ("affordance", "oracle", "random")
     }
-    balance = figures.class_balance(
+    balance = perception_figures.class_balance(
         np.array([[1, 0], [1, 1], [0, 1]], dtype=bool), ["left_20", "right_20"], [20, -20]
     )
     masks = [np.eye(3, dtype=bool), np.ones((3, 3), dtype=bool)]
     made = [
-        figures.plot_controller_comparison(metrics),
-        figures.plot_class_balance(balance).figure,
-        figures.plot_relevant_grids(masks, ["left_20", "right_20"], [20, -20]),
+        wander_figures.plot_controller_comparison(metrics),
+        perception_figures.plot_class_balance(balance).figure,
+        grid_figures.plot_relevant_grids(masks, ["left_20", "right_20"], [20, -20]),
     ]
     for fig in made:
-        assert figures.smallest_font_pt(fig) >= figures.MIN_FONT_PT
+        assert style.smallest_font_pt(fig) >= style.MIN_FONT_PT
         plt.close(fig)
     comparison = made[0].axes[0]
     assert [t.get_text() for t in comparison.get_yticklabels()] == [
@@ -110,7 +145,7 @@ def _placements(distances, bearings, kind="box"):
 def test_fig6_shows_the_nearest_distances_at_the_ends_and_centre_of_the_bearings():
     placements = _placements([1.3, 0.5, 0.9, 0.7, 1.1], [-60, -40, -20, 0, 20, 40, 60])
     placements += _placements([0.2], [0], kind="sphere")  # another kind: not counted
-    distances, bearings = figures.fig6_selection(placements, ["box"])
+    distances, bearings = sim_to_real_figures.fig6_selection(placements, ["box"])
     assert distances == [0.5, 0.7, 0.9]
     assert bearings == [-60, 0, 60]
 
@@ -127,13 +162,13 @@ def test_fig6_table_counts_the_wrong_runs_of_every_draw():
             "truth": [True, False, True, False],
         }
     )
-    counts = figures.fig6_wrong_counts(rows).set_index("distance_m")
+    counts = sim_to_real_figures.fig6_wrong_counts(rows).set_index("distance_m")
     assert counts.loc[0.5, "runs"] == 3 and counts.loc[0.5, "wrong"] == 2
     assert counts.loc[0.7, "wrong"] == 0
-    fig = figures.plot_fig6_table(rows, ["reality"], ["box"])
+    fig = sim_to_real_figures.plot_fig6_table(rows, ["reality"], ["box"])
     shown = [t.get_text() for t in fig.axes[0].texts]
     assert shown == ["0", "2"]  # far at the top: 0.7 m, then 0.5 m
-    assert figures.smallest_font_pt(fig) >= figures.MIN_FONT_PT
+    assert style.smallest_font_pt(fig) >= style.MIN_FONT_PT
     plt.close(fig)
 
 
@@ -142,17 +177,17 @@ def test_save_figure_refuses_text_that_reads_under_9_pt(tmp_path):
     8 pt at 110 dpi, 8.8 pt; a figure squeezed by the width cap reads smaller too."""
     fig, ax = plt.subplots(figsize=(4, 3))
     ax.set_xlabel("x (m)", fontsize=9)
-    figures.save_figure(fig, tmp_path / "ok.png")
+    style.save_figure(fig, tmp_path / "ok.png")
     with pytest.raises(ValueError, match=r"low\.png: .* 8\.1 pt at 90 dpi"):
-        figures.save_figure(fig, tmp_path / "low.png", dpi=90)
+        style.save_figure(fig, tmp_path / "low.png", dpi=90)
     ax.set_title("a note", fontsize=8)
     with pytest.raises(ValueError, match="small.png"):
-        figures.save_figure(fig, tmp_path / "small.png")
+        style.save_figure(fig, tmp_path / "small.png")
     plt.close(fig)
     wide, ax = plt.subplots(figsize=(40, 3))  # capped to 2000 px: about 49 dpi
     ax.set_xlabel("x (m)")
     with pytest.raises(ValueError, match="wide.png"):
-        figures.save_figure(wide, tmp_path / "wide.png")
+        style.save_figure(wide, tmp_path / "wide.png")
     plt.close(wide)
     assert not (tmp_path / "low.png").exists() and not (tmp_path / "wide.png").exists()
 
@@ -176,7 +211,15 @@ def test_every_figure_function_is_saved_through_the_check():
     )
     makers = {
         name: inspect.getsource(f)
-        for module in (figures, curiosity_verdict)
+        for module in (
+            perception_figures,
+            learning_figures,
+            grid_figures,
+            generalization_figures,
+            sim_to_real_figures,
+            wander_figures,
+            curiosity_verdict,
+        )
         for name, f in inspect.getmembers(module, inspect.isfunction)
         if name.startswith("plot_") and f.__module__ == module.__name__
     }
@@ -204,11 +247,11 @@ def test_the_real_scan_table_folds_formats_that_read_alike():
             "height_error_mm": [0.01, 0.01, 0.02, 0.02],
         }
     )
-    view = figures.real_scan_view(table)
+    view = sim_to_real_figures.real_scan_view(table)
     assert view.index.tolist() == ["a", "b"]
     assert view["formats_read_alike"].tolist() == [2, 2] and view["points"].tolist() == [10, 12]
     table.loc[3, "points"] = 13  # one format reads otherwise: every format shown
-    assert len(figures.real_scan_view(table)) == 4
+    assert len(sim_to_real_figures.real_scan_view(table)) == 4
 
 
 def test_the_accuracy_figure_has_a_panel_per_group():
@@ -221,7 +264,7 @@ def test_the_accuracy_figure_has_a_panel_per_group():
             "accuracy": [0.9, 0.8, 0.7, 0.6],
         }
     )
-    fig = figures.plot_accuracy_by_group(table)
+    fig = sim_to_real_figures.plot_accuracy_by_group(table)
     assert [ax.get_title() for ax in fig.axes] == [
         "fig6: accuracy per action",
         "office: accuracy per action",
@@ -240,9 +283,11 @@ def _scan(first_hit_row: int, last_hit_row: int, shape=(360, 360), max_range=4.0
 
 
 def test_hit_rows_spans_the_rows_with_hits_of_every_image():
-    rows = figures.hit_rows([_scan(200, 300), _scan(190, 280)], 4.0)
+    rows = sim_to_real_figures.hit_rows([_scan(200, 300), _scan(190, 280)], 4.0)
     assert rows == slice(190, 301)
-    assert figures.hit_rows([np.full((5, 5), 4.0)], 4.0) == slice(None)  # no hit: all rows
+    assert sim_to_real_figures.hit_rows([np.full((5, 5), 4.0)], 4.0) == slice(
+        None
+    )  # no hit: all rows
 
 
 def test_real_scans_panels_are_cropped_to_the_rows_with_hits(tmp_path):
@@ -250,12 +295,12 @@ def test_real_scans_panels_are_cropped_to_the_rows_with_hits(tmp_path):
         3: {"level scan": _scan(200, 300), "real": _scan(210, 330)},
         7: {"level scan": _scan(220, 300), "real": _scan(205, 300)},
     }
-    fig = figures.plot_real_scans(images, {3: "box", 7: "sphere"}, 4.0)
+    fig = sim_to_real_figures.plot_real_scans(images, {3: "box", 7: "sphere"}, 4.0)
     shown = [ax.get_images()[0].get_array() for ax in fig.axes if ax.get_images()]
     assert len(shown) == 4
     assert all(a.shape == (131, 360) for a in shown)  # rows 200 to 330
     np.testing.assert_array_equal(shown[1], images[3]["real"][200:331])
     width, height = fig.get_size_inches()
     assert height < width  # two rows of short panels, not two rows of squares
-    figures.save_figure(fig, tmp_path / "real_scans.png")  # every font reads >= 9 pt
+    style.save_figure(fig, tmp_path / "real_scans.png")  # every font reads >= 9 pt
     plt.close(fig)

@@ -11,6 +11,7 @@ from tests.conftest import PARAMS_YAML
 from traversa.config import SHAPES, ConfigError, load_params
 from traversa.experiments import generalization, single_object
 from traversa.learning.training import Split, run_on_split
+from traversa.reporting import generalization_views
 from traversa.storage.dataset import DatasetError
 
 
@@ -182,7 +183,7 @@ def test_table_is_deterministic_and_shaped_like_the_papers(data, tiny_params):
     assert band["episodes"].sum() == tiny_params.generalization.episodes_per_shape
     shares = band["afforded_share"].dropna()
     assert ((0 <= shares) & (shares <= 1)).all()
-    text = generalization.table1_markdown(first, data, tiny_params)
+    text = generalization_views.table1_markdown(first, data, tiny_params)
     assert "(53.4)" in text and "± " in text
 
 

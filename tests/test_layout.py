@@ -22,7 +22,7 @@ PACKAGE = ROOT / "traversa"
 # and the layers before it, never after. Stated, not fitted to the code: an import
 # against it fails test_layers_import_only_downwards.
 LAYERS = (
-    ("config", "blas", "errors", "engine"),
+    ("config", "config_rules", "study_params", "blas", "errors", "engine", "palette"),
     ("world",),
     ("perception",),
     ("storage",),

@@ -10,18 +10,15 @@ from sklearn.svm import SVC
 from tests.conftest import PARAMS_YAML, committed_params
 from traversa.config import ConfigError, load_params
 from traversa.learning.models import AffordanceModel, ConstantModel
+from traversa.learning.protocol_files import PROTOCOL_FILES, save_protocol
+from traversa.learning.studies import ablation, learning_curve, split_spread
 from traversa.learning.training import (
-    PROTOCOL_FILES,
     Split,
-    ablation,
     confusion,
     fit_min_max,
-    learning_curve,
     linear_gram,
     run_protocol,
-    save_protocol,
     split_indices,
-    split_spread,
 )
 
 N_ACTIONS = 7

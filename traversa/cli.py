@@ -120,7 +120,7 @@ def _cmd_scene_run(args) -> int:
 
 def _cmd_learn(args) -> int:
     params = _params(args.params)
-    from traversa.learning import models, training
+    from traversa.learning import models, protocol_files, training
     from traversa.storage import dataset
 
     data = dataset.load_dataset(args.data or params.episodes.out_dir, params)
@@ -138,7 +138,7 @@ def _cmd_learn(args) -> int:
         fingerprint = models.params_fingerprint(params)
     model_set = result.model_set(data.meta["headings_deg"], fingerprint)
     models.save_models(out, model_set)
-    training.save_protocol(result, out.parent)
+    protocol_files.save_protocol(result, out.parent)
     timings = result.timings()
     if args.timings:
         _write_timings(args.timings, timings)

@@ -24,6 +24,7 @@ import pandas as pd
 
 from traversa import engine
 from traversa.config import FeatureParams, Params
+from traversa.experiments.study_labels import noise_label
 from traversa.perception import scanner
 from traversa.perception.features import compute_features, normal_bin_maps
 
@@ -38,7 +39,6 @@ __all__ = [
     "default_variant",
     "feature_times",
     "mark_default",
-    "markdown_table",
     "noise_label",
     "metrics",
     "read_results",
@@ -494,11 +494,6 @@ def mark_default(table: pd.DataFrame, params: Params) -> pd.DataFrame:
     return out
 
 
-def noise_label(noise_std_m: float) -> str:
-    """A training noise level as the study's tables name it: "5 mm"."""
-    return f"{noise_std_m * 1000:g} mm"
-
-
 def feature_times(results: pd.DataFrame) -> dict:
     """Milliseconds per image of each variant at each training noise, from ``run_study``'s
     frame: ``{"ms_per_image": {variant: {"5 mm": ms}}}`` (``reports/metrics``'s
@@ -558,29 +553,3 @@ def metrics(table: pd.DataFrame) -> dict:
     rows = [row(r) for _, r in table.iterrows()]
     (default,) = [row(r) for _, r in table.iterrows() if r["default"]]
     return {"default": default, "variants": rows}
-
-
-def markdown_table(study_metrics: dict, times: dict | None = None) -> str:
-    """The study as a markdown table (README's, kept equal to the metrics by a test):
-    one row per variant and training noise, the pipeline's own in bold; with ``times``
-    (``feature_times``) a column of milliseconds per image."""
-    header = (
-        "| normals | training noise | test accuracy (worst action) | Fig. 6 / office, reality"
-        " | Fig. 6 / office, harsh | floor bin at 1 cm |"
-    )
-    lines = [header + (" ms per image |" if times else ""), "|---" * (7 if times else 6) + "|"]
-    for r in study_metrics["variants"]:
-        mark = "**" if r == study_metrics["default"] else ""
-        noise = noise_label(r["train_noise_m"])
-        cells = [
-            r["variant"],
-            noise,
-            f"{r['test_accuracy']:.1%} ({r['worst_test_accuracy']:.1%})",
-            f"{r['fig6_reality_accuracy']:.1%} / {r['office_reality_accuracy']:.1%}",
-            f"{r['fig6_harsh_accuracy']:.1%} / {r['office_harsh_accuracy']:.1%}",
-            f"{r['floor_bin_share_1cm']:.1%}",
-        ]
-        if times:
-            cells.append(f"{times['ms_per_image'][r['variant']][noise]:.1f}")
-        lines.append("| " + " | ".join(f"{mark}{c}{mark}" for c in cells) + " |")
-    return "\n".join(lines) + "\n"

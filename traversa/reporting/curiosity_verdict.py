@@ -8,10 +8,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from traversa.palette import OKABE_ITO
+
 _TABLE = "| claim (paper) | paper | here | verdict |\n|---|---|---|---|\n"
 #: Okabe-Ito colours: curiosity's bands, then random choice.
-_COLOURS = ("#0072B2", "#009E73", "#CC79A7", "#E69F00")
-_RANDOM = "#D55E00"
+_COLOURS = tuple(OKABE_ITO[k] for k in ("blue", "green", "purple", "orange"))
+_RANDOM = OKABE_ITO["vermillion"]
 
 
 def _pct(x: float | None) -> str:

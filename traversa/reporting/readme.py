@@ -13,7 +13,7 @@ import re
 import sys
 from pathlib import Path
 
-from traversa.experiments.perception_study import markdown_table
+from traversa.reporting.study_table import markdown_table
 from traversa.reporting.verdicts import _pct
 from traversa.reporting.verdicts import _span as _range
 
@@ -168,7 +168,7 @@ def rewrite(readme: Path, reports: Path) -> bool:
 
 
 if __name__ == "__main__":
-    from traversa.reporting.figures import project_root
+    from traversa.reporting.outputs import project_root
 
     root = project_root()
     changed = rewrite(root / "README.md", root / "reports")

@@ -6,6 +6,7 @@ from __future__ import annotations
 import pandas as pd
 
 from traversa.config import Params
+from traversa.experiments.wandering import METRICS
 
 
 def parameters_table(params: Params) -> pd.DataFrame:
@@ -51,3 +52,112 @@ def decisions_by_requests(decisions: pd.DataFrame) -> pd.DataFrame:
         ],
         axis=1,
     ).round(2)
+
+
+def economy_view(summary: dict) -> pd.DataFrame:
+    """Notebook 04's table of the perceptual economy: the paper's savings beside ours, per
+    request and per decision, for the robot as deployed and as in the paper (%)."""
+
+    def pct(x):
+        return None if x is None else round(100 * float(x), 1)
+
+    rows = []
+    for key, label in (("scan_time_saving", "scan time"), ("feature_time_saving", "feature time")):
+        rows.append(
+            {
+                "saving": label,
+                "paper_%": pct(summary["paper"][key]),
+                "per_request_%": pct(summary[key]),
+                "per_decision_%": pct(summary["per_decision"][key]),
+                "as_paper_per_request_%": pct(summary["as_paper"][key]),
+                "as_paper_per_decision_%": pct(summary["as_paper"]["per_decision"][key]),
+            }
+        )
+    for key, label in (("ray_saving", "rays cast"), ("grid_saving", "grids computed")):
+        rows.append(
+            {
+                "saving": label,
+                "paper_%": None,
+                "per_request_%": pct(summary[key.split("_")[0] + "s"]["saving"]),
+                "per_decision_%": pct(summary["per_decision"][key]),
+                "as_paper_per_request_%": pct(
+                    summary["as_paper"][key.split("_")[0] + "s"]["saving"]
+                ),
+                "as_paper_per_decision_%": pct(summary["as_paper"]["per_decision"][key]),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def decision_time_view(summary: dict) -> pd.DataFrame:
+    """Per controller (as deployed, as in the paper; a column each), the decisions' wall
+    times in ms."""
+    rows = []
+    for name, s in (("affordance", summary), ("affordance_as_paper", summary["as_paper"])):
+        d = s["per_decision"]
+        rows.append(
+            {
+                "controller": name,
+                "decisions": d["decisions"],
+                "requests_per_decision": round(d["requests_per_decision"], 2),
+                **{
+                    f"decision_{k}_ms": round(v, 2)
+                    for k, v in d["decision_ms"].items()
+                    if k != "share_over_30"
+                },
+                "share_over_30_ms_%": round(100 * d["decision_ms"]["share_over_30"], 1),
+                "full_perception_median_ms": round(d["full_perception_ms"]["median"], 2),
+            }
+        )
+    return pd.DataFrame(rows).set_index("controller").T.rename_axis("decision time")
+
+
+def controller_view(metrics: dict, quantities=METRICS) -> pd.DataFrame:
+    """One row per controller (``wandering_metrics``' controllers and variants), the mean
+    over rooms of each quantity; its std in the ``_std`` columns when asked."""
+    merged = {**metrics["controllers"], **metrics["variants"]}
+    return pd.DataFrame(
+        [{"controller": n, **{q: m[q]["mean"] for q in quantities}} for n, m in merged.items()]
+    ).round(2)
+
+
+def stuck_view(metrics: dict) -> pd.DataFrame:
+    """Per learned controller, its stuck episodes (two or more stops in a row) and the
+    shapes of the objects touched in them."""
+    rows = []
+    for name, s in metrics["stuck"].items():
+        rows.append(
+            {
+                "controller": name,
+                "stuck_episodes": s["episodes"],
+                "stuck_actions": s["stuck_steps"],
+                "share_of_actions_%": round(100 * s["share_of_actions"], 1),
+                "longest": s["longest"],
+                "runs_with_one": s["runs_with_an_episode"],
+                **{
+                    f"touched {SHORT_SHAPES.get(k, k)}": v
+                    for k, v in s["objects_touched_by_shape"].items()
+                },
+            }
+        )
+    return pd.DataFrame(rows).fillna(0).convert_dtypes()
+
+
+#: Shape names short enough for a table's column.
+SHORT_SHAPES = {"cylinder_upright": "upright cyl.", "cylinder_lying": "lying cyl."}
+
+
+def stuck_shapes_sentence(metrics: dict, controller: str = "affordance_as_paper") -> str:
+    """Which shapes a controller's stuck episodes touched, most first, in a sentence."""
+    s = metrics["stuck"].get(controller)
+    if not s or not s["episodes"]:
+        return f"`{controller}` got stuck in no run."
+    touched = sorted(s["objects_touched_by_shape"].items(), key=lambda kv: -kv[1])
+    parts = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in touched)
+    most = [k.replace("_", " ") for k, v in touched if v == touched[0][1]] if touched else []
+    top = " and ".join(most) if most else "none"
+    return (
+        f"`{controller}` got stuck {s['episodes']} times ({s['stuck_steps']} actions); the"
+        f" objects touched while stuck, by shape: {parts}. Most often: {top}"
+        + (" (tied)." if len(most) > 1 else ".")
+    )
