@@ -8,6 +8,7 @@ stages:
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
@@ -16,8 +17,11 @@ stages:
       - traversa/perception/scanner.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
+      - traversa/study_params.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -44,20 +48,28 @@ stages:
       - data/episodes
       - traversa/blas.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
+      - traversa/palette.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
-      - traversa/reporting/figures.py
+      - traversa/reporting/drawing.py
+      - traversa/reporting/outputs.py
+      - traversa/reporting/perception_figures.py
+      - traversa/reporting/style.py
       - traversa/reporting/verdicts.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/storage/recording_views.py
       - traversa/storage/recordings.py
+      - traversa/study_params.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -90,8 +102,10 @@ stages:
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/errors.py
       - traversa/learning/models.py
+      - traversa/learning/protocol_files.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
       - traversa/perception/features.py
@@ -99,6 +113,7 @@ stages:
       - traversa/perception/scanner.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
+      - traversa/study_params.py
     params:
       - learning
     outs:
@@ -114,6 +129,7 @@ stages:
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
@@ -126,8 +142,11 @@ stages:
       - traversa/perception/scanner.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
+      - traversa/study_params.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -156,23 +175,32 @@ stages:
       - data/scene_sweep
       - traversa/blas.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/label_noise.py
       - traversa/experiments/sweep.py
       - traversa/learning/models.py
+      - traversa/learning/protocol_files.py
       - traversa/learning/relieff.py
+      - traversa/learning/studies.py
       - traversa/learning/training.py
+      - traversa/palette.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
-      - traversa/reporting/figures.py
+      - traversa/reporting/learning_figures.py
+      - traversa/reporting/outputs.py
+      - traversa/reporting/style.py
       - traversa/reporting/verdicts.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
+      - traversa/study_params.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -220,18 +248,24 @@ stages:
       - data/models
       - traversa/blas.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/errors.py
       - traversa/learning/models.py
+      - traversa/learning/protocol_files.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/palette.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
-      - traversa/reporting/figures.py
+      - traversa/reporting/grid_figures.py
+      - traversa/reporting/learning_figures.py
+      - traversa/reporting/outputs.py
+      - traversa/reporting/style.py
       - traversa/reporting/verdicts.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/world/scene.py
+      - traversa/study_params.py
     params:
       - learning
       - features
@@ -256,6 +290,7 @@ stages:
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/control/priorities.py
       - traversa/engine.py
       - traversa/errors.py
@@ -269,9 +304,12 @@ stages:
       - traversa/perception/scanner.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
+      - traversa/study_params.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/room.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -299,12 +337,14 @@ stages:
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/control/priorities.py
       - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
       - traversa/learning/models.py
+      - traversa/learning/protocol_files.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
       - traversa/perception/features.py
@@ -312,9 +352,12 @@ stages:
       - traversa/perception/scanner.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
+      - traversa/study_params.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/room.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -346,6 +389,7 @@ stages:
       - data/episodes
       - traversa/blas.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/control/baselines.py
       - traversa/control/controller.py
       - traversa/control/priorities.py
@@ -356,22 +400,31 @@ stages:
       - traversa/experiments/wander_recording.py
       - traversa/experiments/wandering.py
       - traversa/learning/models.py
+      - traversa/learning/protocol_files.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/palette.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
-      - traversa/reporting/figures.py
+      - traversa/reporting/drawing.py
+      - traversa/reporting/learning_figures.py
+      - traversa/reporting/outputs.py
+      - traversa/reporting/style.py
       - traversa/reporting/verdicts.py
+      - traversa/reporting/wander_figures.py
       - traversa/reporting/wandering_views.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/storage/recording_views.py
       - traversa/storage/recordings.py
       - traversa/storage/wander_views.py
+      - traversa/study_params.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/room.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -429,6 +482,7 @@ stages:
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
@@ -438,8 +492,11 @@ stages:
       - traversa/perception/scanner.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
+      - traversa/study_params.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -471,6 +528,7 @@ stages:
       - data/generalization
       - traversa/blas.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/episodes.py
@@ -479,15 +537,23 @@ stages:
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/palette.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
-      - traversa/reporting/figures.py
+      - traversa/reporting/drawing.py
+      - traversa/reporting/generalization_figures.py
+      - traversa/reporting/generalization_views.py
+      - traversa/reporting/outputs.py
+      - traversa/reporting/style.py
       - traversa/reporting/verdicts.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
+      - traversa/study_params.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -524,11 +590,13 @@ stages:
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/perception_study.py
       - traversa/experiments/reality.py
       - traversa/experiments/sim_to_real.py
+      - traversa/experiments/study_labels.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
@@ -538,8 +606,11 @@ stages:
       - traversa/perception/tilt.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
+      - traversa/study_params.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -580,6 +651,7 @@ stages:
       - data/perception_study
       - traversa/blas.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/control/priorities.py
       - traversa/engine.py
       - traversa/errors.py
@@ -590,9 +662,11 @@ stages:
       - traversa/experiments/reality.py
       - traversa/experiments/reality_recording.py
       - traversa/experiments/sim_to_real.py
+      - traversa/experiments/study_labels.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/palette.py
       - traversa/perception/clouds/cloud_formats.py
       - traversa/perception/clouds/input_files.py
       - traversa/perception/clouds/inputs.py
@@ -602,15 +676,23 @@ stages:
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
       - traversa/perception/tilt.py
-      - traversa/reporting/figures.py
+      - traversa/reporting/drawing.py
+      - traversa/reporting/outputs.py
+      - traversa/reporting/sim_to_real_figures.py
+      - traversa/reporting/study_table.py
+      - traversa/reporting/style.py
       - traversa/reporting/verdicts.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
+      - traversa/storage/placement_views.py
       - traversa/storage/recording_views.py
       - traversa/storage/recordings.py
+      - traversa/study_params.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/room.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:                   # the models' fingerprint covers the dataset's sections
@@ -670,6 +752,7 @@ stages:
       - data/episodes
       - traversa/blas.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/engine.py
       - traversa/envs/source.py
       - traversa/envs/world_envs.py
@@ -679,16 +762,21 @@ stages:
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/palette.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
       - traversa/reporting/curiosity_verdict.py
-      - traversa/reporting/figures.py
+      - traversa/reporting/outputs.py
+      - traversa/reporting/style.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
+      - traversa/study_params.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/room.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -733,29 +821,12 @@ stages:
       - reports/metrics/relevant_grids.json
       - reports/metrics/sim_to_real.json
       - reports/metrics/wandering.json
-      - traversa/blas.py
-      - traversa/config.py
-      - traversa/engine.py
-      - traversa/errors.py
-      - traversa/experiments/perception_study.py
-      - traversa/experiments/reality.py
-      - traversa/experiments/sim_to_real.py
-      - traversa/learning/models.py
-      - traversa/learning/relieff.py
-      - traversa/learning/training.py
-      - traversa/perception/features.py
-      - traversa/perception/plane_fit.py
-      - traversa/perception/scanner.py
-      - traversa/perception/tilt.py
-      - traversa/reporting/figures.py
+      - traversa/experiments/study_labels.py
+      - traversa/reporting/outputs.py
       - traversa/reporting/readme.py
+      - traversa/reporting/study_table.py
       - traversa/reporting/verdicts.py
       - traversa/storage/atomic.py
-      - traversa/storage/dataset.py
-      - traversa/world/raycast.py
-      - traversa/world/robot.py
-      - traversa/world/scene.py
-      - traversa/world/sim.py
     outs:
       - README.md:
           cache: false

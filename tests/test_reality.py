@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import PARAMS_YAML, committed_params
+from tests.helpers_world import object_dynamics
 from traversa.config import ConfigError, RealityParams, load_params
 from traversa.experiments import reality
 from traversa.experiments.sim_to_real import OFFICE_OBJECTS, office_object
@@ -119,7 +120,7 @@ def test_mass_and_friction_change_in_bullet(world, params):
     world.reset(objects)
     masses, frictions = [], []
     for i, o in enumerate(objects):
-        info = world.object_dynamics(i)
+        info = object_dynamics(world, i)
         assert info["mass_kg"] == pytest.approx(o.mass_kg)
         assert info["friction"] == pytest.approx(o.friction)
         masses.append(info["mass_kg"] / params.world.object_mass_kg)

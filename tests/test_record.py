@@ -20,7 +20,7 @@ from rerun.chunk import RrdReader
 from tests import helpers_recordings
 from tests.conftest import committed_params
 from traversa.experiments.sim_to_real import Placement, PlacementResult
-from traversa.storage import recording_views, recordings, wander_views
+from traversa.storage import placement_views, recording_views, recordings, wander_views
 from traversa.world.robot import make_actions, turn_in_place
 from traversa.world.scene import ObjectSpec
 from traversa.world.sim import World
@@ -410,7 +410,7 @@ def placements(tmp_path_factory):
             )
             clouds.append(rng.uniform(-3.0, 3.0, (500, 3)))
     path = tmp_path_factory.mktemp("rec06") / "placements.rrd"
-    recording_views.record_placements(
+    placement_views.record_placements(
         path, results, clouds, actions, PARAMS.robot, max_range_m=MAX_RANGE_M
     )
     return {"path": path, "results": results, "actions": actions}
@@ -435,7 +435,7 @@ def test_each_placements_objects_stand_where_its_scene_puts_them(placements):
     # at one timestamp, the Clear won, and every object was drawn at the origin.
     path, results = placements["path"], placements["results"]
     for k, result in enumerate(results):
-        root = recording_views.placement_root(recordings.OBJECTS, k)
+        root = placement_views.placement_root(recordings.OBJECTS, k)
         want = recording_views.rest_states(result.scan_objects)
         for i, spec in enumerate(result.scan_objects):
             entity = recording_views.object_entity(i, spec, root)

@@ -12,7 +12,7 @@ from traversa.experiments.sim_to_real import (
     run_placement,
 )
 from traversa.learning.models import ModelSet
-from traversa.storage import recording_views
+from traversa.storage import placement_views
 from traversa.world.robot import make_actions
 from traversa.world.sim import World
 
@@ -36,7 +36,7 @@ def record_reality(
             clouds.append(points_in_world(result, params, world))
     finally:
         world.close()
-    recording_views.record_placements(
+    placement_views.record_placements(
         path, results, clouds, actions, params.robot, max_range_m=params.scanner.max_range_m
     )
     return results

@@ -1,7 +1,7 @@
 """What a recording shows: one colour per action, the blueprint every recording opens
 with, and a small layer that logs one thing each (scene objects, robot, scan, trajectory)
-at the stream's current time; ``record_episode`` (notebook 01) and ``record_placements``
-(06) compose it into one file each (``wander_views.WanderRecorder``, 04's, too).
+at the stream's current time; ``record_episode`` (notebook 01) composes it into one file,
+as ``placement_views.record_placements`` (06) and ``wander_views.WanderRecorder`` (04) do.
 
 Every file opens ready: it carries its blueprint (a large 3D view, the range image on a
 fixed 0 to max-range colour scale with no-return pixels as no data, one plot of a value
@@ -20,7 +20,9 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from traversa import palette
 from traversa.config import RobotParams
+from traversa.palette import rgb
 from traversa.perception import scanner
 from traversa.storage.recordings import (
     APPLICATION_ID,
@@ -29,21 +31,19 @@ from traversa.storage.recordings import (
     LOG,
     MAX_CLOUD_POINTS,
     OBJECTS,
-    PLACEMENT,
-    PREDICTIONS,
     PROGRESS,
     RANGE_IMAGE,
     ROBOT,
     ROBOT_BODY,
     SIM_TIME,
     TRAJECTORIES,
-    VALUES,
     WORLD,
     ZERO,
     open_recording,
     set_time,
 )
 from traversa.world.robot import Action
+from traversa.world.rotations import yaw_quaternion
 from traversa.world.scene import ObjectSpec
 from traversa.world.sim import ActionOutcome
 
@@ -59,13 +59,16 @@ _ARROW_Z_M = 0.03
 #: Okabe & Ito's colour-blind-safe palette, without its black (invisible on the viewer's
 #: dark background).
 OKABE_ITO = {
-    "orange": (230, 159, 0),
-    "sky_blue": (86, 180, 233),
-    "bluish_green": (0, 158, 115),
-    "yellow": (240, 228, 66),
-    "blue": (0, 114, 178),
-    "vermillion": (213, 94, 0),
-    "reddish_purple": (204, 121, 167),
+    name: rgb(palette.OKABE_ITO[key])
+    for name, key in (
+        ("orange", "orange"),
+        ("sky_blue", "sky"),
+        ("bluish_green", "green"),
+        ("yellow", "yellow"),
+        ("blue", "blue"),
+        ("vermillion", "vermillion"),
+        ("reddish_purple", "purple"),
+    )
 }
 #: One colour per action, for its value plot, its paths and its arrows: warm to the
 #: left, cool to the right.
@@ -148,7 +151,7 @@ def object_entity(index: int, spec: ObjectSpec, root: str = OBJECTS) -> str:
 
 
 def _yaw_quaternion(yaw_rad: float) -> np.ndarray:
-    return np.array([0.0, 0.0, math.sin(yaw_rad / 2.0), math.cos(yaw_rad / 2.0)])
+    return np.array(yaw_quaternion(yaw_rad))
 
 
 def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -542,105 +545,3 @@ def record_episode(
         set_time(rec, t0 - _RESET_GAP_S)
         rec.log(f"{PROGRESS}/{ZERO}", rr.Scalars(0.0))
     return path
-
-
-def placements_blueprint() -> rrb.Blueprint:
-    """Notebook 06's layout: the placement, its scan, each model's decision value, the log."""
-    return make_blueprint(
-        values=VALUES,
-        values_name="decision value per action (> 0: afforded)",
-        timeline=PLACEMENT,
-        eye=_SCENE_EYE,
-    )
-
-
-def placement_root(root: str, k: int) -> str:
-    """The subtree of placement ``k`` under ``root`` (its objects, its runs): cleared when
-    the next placement begins, so no placement's data shares a timestamp with a Clear."""
-    return f"{root}/placement_{k}"
-
-
-def record_placements(
-    path: str | Path,
-    results: Sequence,
-    clouds: Sequence[np.ndarray],
-    actions: Sequence[Action],
-    robot_params: RobotParams,
-    *,
-    ray_m: float = 0.6,
-    max_points: int = MAX_CLOUD_POINTS,
-    max_range_m: float = DEFAULT_MAX_RANGE_M,
-) -> Path:
-    """Sim-to-real placements (``sim_to_real.PlacementResult``), placement k at k on the
-    PLACEMENT timeline: the objects as scanned (under ``placement_root(OBJECTS, k)``, where
-    the scene puts them), the scan, an arrow per action in its colour (long where the
-    models afford it, short where they eliminate it; labelled with whether the physics
-    agrees), each action's run (thick if it succeeded), each decision value in the plot,
-    and a text line of all. Placement k's objects and runs are cleared at k + 1."""
-    if len(results) != len(clouds):
-        raise ValueError(f"got {len(results)} placements but {len(clouds)} clouds")
-    names = [a.name for a in actions]
-    with open_recording(
-        path, blueprint=placements_blueprint(), application_id=f"{APPLICATION_ID}_sim_to_real"
-    ) as rec:
-        log_robot_shape(rec, robot_params)
-        log_value_styles(rec, VALUES, names, lines=False)
-        for k, (result, cloud) in enumerate(zip(results, clouds, strict=True)):
-            rec.reset_time()
-            rec.set_time(PLACEMENT, sequence=k)
-            if k > 0:
-                rec.log(placement_root(OBJECTS, k - 1), rr.Clear(recursive=True))
-                rec.log(placement_root(TRAJECTORIES, k - 1), rr.Clear(recursive=True))
-            objects_root = placement_root(OBJECTS, k)
-            log_object_shapes(rec, result.scan_objects, objects_root, static=False)
-            log_object_poses(
-                rec, result.scan_objects, rest_states(result.scan_objects), objects_root
-            )
-            log_robot_pose(rec, (0.0, 0.0, 0.0))
-            log_scan(rec, result.image, cloud, max_points, max_range_m)
-            lengths, labels, lines = [], [], []
-            for a, predicted, truth, value in zip(
-                actions, result.predicted, result.truth, result.decisions, strict=True
-            ):
-                lengths.append(ray_m if predicted else 0.3 * ray_m)
-                labels.append(f"{a.name}: {'right' if predicted == truth else 'WRONG'}")
-                lines.append(
-                    f"{a.name}: model {'affords' if predicted else 'eliminates'} "
-                    f"({value:+.2f}), physics {'success' if truth else 'failure'}"
-                )
-                rec.log(f"{VALUES}/{a.name}", rr.Scalars(float(value)))
-            rec.log(f"{VALUES}/{ZERO}", rr.Scalars(0.0))
-            origins, vectors = _arrows(robot_params, [a.heading_deg for a in actions], lengths)
-            rec.log(
-                PREDICTIONS,
-                rr.Arrows3D(
-                    origins=origins,
-                    vectors=vectors,
-                    colors=[action_color(n, i) for i, n in enumerate(names)],
-                    labels=labels,
-                    radii=0.012,
-                ),
-            )
-            runs_root = placement_root(TRAJECTORIES, k)
-            for i, (a, outcome) in enumerate(zip(actions, result.outcomes, strict=True)):
-                if len(outcome.trajectory):
-                    poses = np.vstack([[0.0, 0.0], outcome.trajectory[:, 1:3]])
-                    log_trajectory(
-                        rec,
-                        a.name,
-                        poses,
-                        outcome.success,
-                        root=runs_root,
-                        color=action_color(a.name, i),
-                    )
-            p = result.placement
-            rec.log(
-                LOG,
-                rr.TextLog(
-                    f"placement {k}: {result.world} world, {p.kind} at {p.distance_m:.2f} m, "
-                    f"{p.bearing_deg:+.0f} deg, tilt {result.tilt_deg[0]:+.2f}/"
-                    f"{result.tilt_deg[1]:+.2f} deg: " + "; ".join(lines),
-                    level=rr.TextLogLevel.INFO,
-                ),
-            )
-    return Path(path)

@@ -3,10 +3,10 @@
 ``open_recording`` gives a stream whose file appears only once its ``with`` block
 completes, compacted (few, large chunks) and carrying its blueprint; ``set_time`` puts
 the stream at one instant. The timelines and entity paths are named here, for the
-drawing modules (``recording_views`` for notebooks 01 and 06, ``wander_views`` for 04)
-and for the readers of the tests. Files are written atomically; they are not
-byte-for-byte reproducible (rerun stamps chunk and row ids, and the recording's start
-time).
+drawing modules (``recording_views`` for notebook 01, ``placement_views`` for 06,
+``wander_views`` for 04) and for the readers of the tests. Files are written atomically;
+they are not byte-for-byte reproducible (rerun stamps chunk and row ids, and the
+recording's start time).
 """
 
 from __future__ import annotations

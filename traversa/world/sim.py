@@ -19,9 +19,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from traversa.config import RobotParams, WorldParams
-from traversa.world import raycast
+from traversa.world import bodies, raycast
+from traversa.world.bodies import ROBOT_GROUP
 from traversa.world.robot import Action
-from traversa.world.scene import BIN_WALL_M, ObjectSpec, WallSpec
+from traversa.world.scene import ObjectSpec, WallSpec
 
 
 @contextlib.contextmanager
@@ -49,9 +50,8 @@ with _silenced_c_output():
 
 #: pybullet silently drops rays at its batch limit of 16384 (bullet3 issue 4215).
 RAY_BATCH = 16383
-#: Collision group of the robot; rays cast with a mask that excludes it.
-_ROBOT_GROUP = 4
-_RAY_MASK = 0xFFFF & ~_ROBOT_GROUP
+#: Rays are cast with a mask that excludes the robot's collision group.
+_RAY_MASK = 0xFFFF & ~ROBOT_GROUP
 #: Contacts are sampled every this many steps during an action.
 _CONTACT_EVERY = 8
 #: Gains of the drive's arc tracking (1/s) and its velocity loop time constant (s).
@@ -59,9 +59,6 @@ _POSITION_GAIN = 4.0
 _YAW_GAIN = 4.0
 _VELOCITY_TAU = 0.05
 _MAX_YAW_RATE = 3.0
-#: Wall segments of a trash bin's compound shape: with the bottom, pybullet's limit of 16
-#: children per compound (MAX_COMPOUND_COLLISION_SHAPES; more are silently dropped).
-_BIN_SEGMENTS = 15
 
 
 @dataclass
@@ -84,10 +81,6 @@ class ActionOutcome:
     """(samples, objects, 7): position and quaternion of each object, when recorded."""
     touched_wall: bool = False
     """The robot touched a wall (a static body of ``reset(..., walls)``)."""
-
-
-def _yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
-    return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
 
 
 def _yaw_of(quat) -> float:
@@ -157,9 +150,12 @@ class World:
         floor_shape = b.createCollisionShape(pybullet.GEOM_PLANE)
         self.floor_id = b.createMultiBody(0, floor_shape)
         b.changeDynamics(self.floor_id, -1, lateralFriction=self.params.floor_friction)
-        self._build_robot()
-        self.object_ids = [self._build_object(o) for o in objects]
-        self.wall_ids = [self._build_wall(w) for w in walls]
+        r = self.robot_params
+        self.robot_id = bodies.build_robot(b, r)
+        self._robot_mass = r.mass_kg
+        self._robot_yaw_inertia = r.mass_kg * (r.length_m**2 + r.width_m**2) / 12.0
+        self.object_ids = [bodies.build_object(b, self.params, o) for o in objects]
+        self.wall_ids = [bodies.build_wall(b, self.params, w) for w in walls]
 
     def overlaps(
         self, objects: list[ObjectSpec], walls: Sequence[WallSpec] = (), tolerance_m: float = 0.002
@@ -185,148 +181,6 @@ class World:
                 if depth > tolerance_m:
                     found.append(f"{name_a} and {name_b} overlap by {depth * 100:.1f} cm")
         return found
-
-    def _build_robot(self) -> None:
-        """One rigid body: the chassis box, the scanner head on it, four caster spheres.
-
-        The whole robot is frictionless: its drive force, not floor friction, moves and
-        holds it, and its smooth shell slides along what it touches. One rigid body (not a
-        multibody of fixed links) makes a step 20% cheaper.
-        """
-        b, r = self._bullet, self.robot_params
-        caster_r = r.ground_clearance_m / 2.0 if r.ground_clearance_m > 0 else 0.005
-        head_h = r.height_m - r.ground_clearance_m - r.body_height_m
-        base_z = r.ground_clearance_m + r.body_height_m / 2
-        corners = [
-            (sx * (r.length_m / 2 - caster_r), sy * (r.width_m / 2 - caster_r))
-            for sx in (1, -1)
-            for sy in (1, -1)
-        ]
-        shape = b.createCollisionShapeArray(
-            shapeTypes=[pybullet.GEOM_BOX, pybullet.GEOM_BOX] + [pybullet.GEOM_SPHERE] * 4,
-            halfExtents=[
-                [r.length_m / 2, r.width_m / 2, r.body_height_m / 2],
-                [0.07, 0.09, head_h / 2],
-            ]
-            + [[0.0, 0.0, 0.0]] * 4,
-            radii=[0.0, 0.0] + [caster_r] * 4,
-            collisionFramePositions=[
-                [0.0, 0.0, 0.0],
-                [r.scanner_forward_m, 0.0, r.body_height_m / 2 + head_h / 2],
-            ]
-            + [[cx, cy, caster_r - base_z] for cx, cy in corners],
-        )
-        self.robot_id = b.createMultiBody(
-            baseMass=r.mass_kg, baseCollisionShapeIndex=shape, basePosition=[0, 0, base_z]
-        )
-        b.changeDynamics(
-            self.robot_id, -1, lateralFriction=0.0, rollingFriction=0.0, spinningFriction=0.0
-        )
-        b.setCollisionFilterGroupMask(self.robot_id, -1, _ROBOT_GROUP, 0xFFFF)
-        self._robot_mass = r.mass_kg
-        self._robot_yaw_inertia = r.mass_kg * (r.length_m**2 + r.width_m**2) / 12.0
-
-    def _build_object(self, o: ObjectSpec) -> int:
-        b, w = self._bullet, self.params
-        yaw = math.radians(o.yaw_deg)
-        quat = _yaw_quaternion(yaw)
-        inertia = None
-        if o.shape == "box" and o.extents is not None:
-            shape = b.createCollisionShape(
-                pybullet.GEOM_BOX, halfExtents=[e / 2 for e in o.extents]
-            )
-            z = o.extents[2] / 2
-        elif o.shape == "box":
-            shape = b.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[o.size / 2] * 3)
-            z = o.size / 2
-        elif o.shape in ("bin_upright", "bin_lying"):
-            shape, inertia = self._bin_shape(o)
-            z = o.cylinder_length / 2 if o.shape == "bin_upright" else o.size / 2
-            if o.shape == "bin_lying":
-                quat = b.multiplyTransforms(
-                    [0, 0, 0], quat, [0, 0, 0], b.getQuaternionFromEuler([0, math.pi / 2, 0])
-                )[1]
-        elif o.shape == "sphere":
-            shape = b.createCollisionShape(pybullet.GEOM_SPHERE, radius=o.size / 2)
-            z = o.size / 2
-        elif o.shape == "cylinder_upright":
-            shape = b.createCollisionShape(
-                pybullet.GEOM_CYLINDER, radius=o.size / 2, height=o.cylinder_length
-            )
-            z = o.cylinder_length / 2
-        else:  # cylinder_lying: Bullet's cylinder axis is z; lay it along x, then yaw.
-            shape = b.createCollisionShape(
-                pybullet.GEOM_CYLINDER, radius=o.size / 2, height=o.cylinder_length
-            )
-            z = o.size / 2
-            quat = b.multiplyTransforms(
-                [0, 0, 0], quat, [0, 0, 0], b.getQuaternionFromEuler([0, math.pi / 2, 0])
-            )[1]
-        mass = w.object_mass_kg if o.mass_kg is None else o.mass_kg
-        body = b.createMultiBody(
-            baseMass=mass,
-            baseCollisionShapeIndex=shape,
-            basePosition=[o.x, o.y, z],
-            baseOrientation=quat,
-        )
-        if inertia is not None:
-            b.changeDynamics(body, -1, localInertiaDiagonal=[mass * i for i in inertia])
-        b.changeDynamics(
-            body,
-            -1,
-            lateralFriction=w.object_friction if o.friction is None else o.friction,
-            rollingFriction=w.object_rolling_friction,
-            spinningFriction=w.object_rolling_friction,
-            restitution=0.0,
-            # Placed exactly at rest, an object starts asleep, as Bullet puts resting
-            # bodies to sleep; a touch wakes it. Ten awake objects make a step 5x dearer.
-            activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING
-            | pybullet.ACTIVATION_STATE_SLEEP,
-        )
-        return body
-
-    def _bin_shape(self, o: ObjectSpec) -> tuple[int, tuple[float, float, float]]:
-        """An open-top hollow cylinder as one compound: ``_BIN_SEGMENTS`` thin wall boxes
-        on a ring and a bottom disc, axis along local z, centred at the body's origin.
-
-        Bullet gives a compound the inertia of its bounding box; a bin's is a thin tube's
-        (plus the disc), so the per-kilogram inertia diagonal is returned to be set.
-        """
-        b = self._bullet
-        r, h, t = o.size / 2, o.cylinder_length, BIN_WALL_M
-        n = _BIN_SEGMENTS
-        # Segments touch at their outer corners: a polygon circumscribing the outer circle.
-        half_width = r * math.tan(math.pi / n)
-        angles = [2 * math.pi * k / n for k in range(n)]
-        mid = r - t / 2
-        shape = b.createCollisionShapeArray(
-            shapeTypes=[pybullet.GEOM_BOX] * n + [pybullet.GEOM_CYLINDER],
-            halfExtents=[[t / 2, half_width, h / 2]] * n + [[0.0, 0.0, 0.0]],
-            radii=[0.0] * n + [r - t],
-            lengths=[0.0] * n + [t],
-            collisionFramePositions=[[mid * math.cos(a), mid * math.sin(a), 0.0] for a in angles]
-            + [[0.0, 0.0, -h / 2 + t / 2]],
-            collisionFrameOrientations=[_yaw_quaternion(a) for a in angles]
-            + [(0.0, 0.0, 0.0, 1.0)],
-        )
-        # Per kg: the tube's I_axis = r^2, I_across = r^2 / 2 + h^2 / 12 (bottom neglected).
-        across = r * r / 2 + h * h / 12
-        return shape, (across, across, r * r)
-
-    def _build_wall(self, wall: WallSpec) -> int:
-        """A static (mass 0) box standing on the floor: it never moves; the robot's contact
-        with it is reported as ``touched_wall``, not among the touched objects."""
-        b = self._bullet
-        shape = b.createCollisionShape(
-            pybullet.GEOM_BOX, halfExtents=[wall.half_x_m, wall.half_y_m, wall.height_m / 2]
-        )
-        body = b.createMultiBody(
-            baseMass=0.0,
-            baseCollisionShapeIndex=shape,
-            basePosition=[wall.x, wall.y, wall.height_m / 2],
-        )
-        b.changeDynamics(body, -1, lateralFriction=self.params.object_friction, restitution=0.0)
-        return body
 
     # -- look-ahead ---------------------------------------------------------------
 
@@ -525,16 +379,6 @@ class World:
         b = self._bullet
         rows = [sum(b.getBasePositionAndOrientation(i), ()) for i in self.object_ids]
         return np.array(rows, dtype=np.float64).reshape(len(self.object_ids), 7)
-
-    def object_dynamics(self, index: int) -> dict:
-        """Mass, friction and inertia Bullet holds for scene object ``index`` (for checks)."""
-        info = self._bullet.getDynamicsInfo(self.object_ids[index], -1)
-        return {
-            "mass_kg": info[0],
-            "friction": info[1],
-            "inertia": tuple(info[2]),
-            "rolling_friction": info[6],
-        }
 
     def _touching(self) -> set[int]:
         found = set()
