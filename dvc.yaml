@@ -5,19 +5,24 @@ stages:
   episodes:
     cmd: traversa generate --params params.yaml --quiet
     deps:
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
       - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/study_params.py
+      - traversa/world/__init__.py
       - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
@@ -46,26 +51,32 @@ stages:
     deps:
       - notebooks/01_perception.ipynb
       - data/episodes
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/config.py
       - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/palette.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/reporting/__init__.py
       - traversa/reporting/drawing.py
       - traversa/reporting/outputs.py
       - traversa/reporting/perception_figures.py
       - traversa/reporting/style.py
       - traversa/reporting/verdicts.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/storage/recording_views.py
       - traversa/storage/recordings.py
       - traversa/study_params.py
+      - traversa/world/__init__.py
       - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
@@ -99,18 +110,22 @@ stages:
     cmd: traversa learn --params params.yaml --timings reports/metrics/learn_times.json
     deps:
       - data/episodes
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
       - traversa/config_rules.py
       - traversa/errors.py
+      - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/protocol_files.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/study_params.py
@@ -126,23 +141,29 @@ stages:
     cmd: traversa sweep --params params.yaml --quiet
     deps:
       - data/episodes
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
       - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/sweep.py
+      - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/study_params.py
+      - traversa/world/__init__.py
       - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
@@ -173,30 +194,37 @@ stages:
       - data/episodes
       - data/models
       - data/scene_sweep
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/config.py
       - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/label_noise.py
       - traversa/experiments/sweep.py
+      - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/protocol_files.py
       - traversa/learning/relieff.py
       - traversa/learning/studies.py
       - traversa/learning/training.py
       - traversa/palette.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/reporting/__init__.py
       - traversa/reporting/learning_figures.py
       - traversa/reporting/outputs.py
       - traversa/reporting/style.py
       - traversa/reporting/verdicts.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/study_params.py
+      - traversa/world/__init__.py
       - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
@@ -246,23 +274,28 @@ stages:
       - notebooks/03_relevant_grids.ipynb
       - data/episodes
       - data/models
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/config.py
       - traversa/config_rules.py
       - traversa/errors.py
+      - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/protocol_files.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
       - traversa/palette.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/reporting/__init__.py
       - traversa/reporting/grid_figures.py
       - traversa/reporting/learning_figures.py
       - traversa/reporting/outputs.py
       - traversa/reporting/style.py
       - traversa/reporting/verdicts.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/study_params.py
@@ -287,24 +320,31 @@ stages:
   experience:
     cmd: traversa generate --params params.yaml --section experience --quiet
     deps:
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
       - traversa/config_rules.py
+      - traversa/control/__init__.py
       - traversa/control/priorities.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
+      - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/study_params.py
+      - traversa/world/__init__.py
       - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
@@ -334,25 +374,32 @@ stages:
     deps:
       - data/episodes
       - data/experience
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
       - traversa/config_rules.py
+      - traversa/control/__init__.py
       - traversa/control/priorities.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
+      - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/protocol_files.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/study_params.py
+      - traversa/world/__init__.py
       - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
@@ -387,26 +434,32 @@ stages:
       - data/models_experienced/search_curves.csv
       - data/experience
       - data/episodes
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/config.py
       - traversa/config_rules.py
+      - traversa/control/__init__.py
       - traversa/control/baselines.py
       - traversa/control/controller.py
       - traversa/control/priorities.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
       - traversa/experiments/wander_recording.py
       - traversa/experiments/wandering.py
+      - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/protocol_files.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
       - traversa/palette.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/reporting/__init__.py
       - traversa/reporting/drawing.py
       - traversa/reporting/learning_figures.py
       - traversa/reporting/outputs.py
@@ -414,12 +467,14 @@ stages:
       - traversa/reporting/verdicts.py
       - traversa/reporting/wander_figures.py
       - traversa/reporting/wandering_views.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/storage/recording_views.py
       - traversa/storage/recordings.py
       - traversa/storage/wander_views.py
       - traversa/study_params.py
+      - traversa/world/__init__.py
       - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
@@ -479,20 +534,25 @@ stages:
   generalization_episodes:
     cmd: traversa generate --params params.yaml --section generalization --quiet
     deps:
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
       - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/single_object.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/study_params.py
+      - traversa/world/__init__.py
       - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
@@ -526,30 +586,37 @@ stages:
     deps:
       - notebooks/05_generalization.ipynb
       - data/generalization
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/config.py
       - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/generalization.py
       - traversa/experiments/single_object.py
+      - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
       - traversa/palette.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/reporting/__init__.py
       - traversa/reporting/drawing.py
       - traversa/reporting/generalization_figures.py
       - traversa/reporting/generalization_views.py
       - traversa/reporting/outputs.py
       - traversa/reporting/style.py
       - traversa/reporting/verdicts.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/study_params.py
+      - traversa/world/__init__.py
       - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
@@ -587,26 +654,32 @@ stages:
       --timings reports/metrics/perception_study_times.json
     deps:
       - data/episodes
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
       - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/perception_study.py
       - traversa/experiments/reality.py
       - traversa/experiments/sim_to_real.py
       - traversa/experiments/study_labels.py
+      - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
       - traversa/perception/tilt.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/study_params.py
+      - traversa/world/__init__.py
       - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
@@ -649,12 +722,15 @@ stages:
       - data/models
       - data/models_experienced/affordances.json
       - data/perception_study
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/config.py
       - traversa/config_rules.py
+      - traversa/control/__init__.py
       - traversa/control/priorities.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
       - traversa/experiments/perception_study.py
@@ -663,10 +739,13 @@ stages:
       - traversa/experiments/reality_recording.py
       - traversa/experiments/sim_to_real.py
       - traversa/experiments/study_labels.py
+      - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
       - traversa/palette.py
+      - traversa/perception/__init__.py
+      - traversa/perception/clouds/__init__.py
       - traversa/perception/clouds/cloud_formats.py
       - traversa/perception/clouds/input_files.py
       - traversa/perception/clouds/inputs.py
@@ -676,18 +755,21 @@ stages:
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
       - traversa/perception/tilt.py
+      - traversa/reporting/__init__.py
       - traversa/reporting/drawing.py
       - traversa/reporting/outputs.py
       - traversa/reporting/sim_to_real_figures.py
       - traversa/reporting/study_table.py
       - traversa/reporting/style.py
       - traversa/reporting/verdicts.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/storage/placement_views.py
       - traversa/storage/recording_views.py
       - traversa/storage/recordings.py
       - traversa/study_params.py
+      - traversa/world/__init__.py
       - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
@@ -750,28 +832,37 @@ stages:
     deps:
       - notebooks/07_curiosity.ipynb
       - data/episodes
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/config.py
       - traversa/config_rules.py
       - traversa/engine.py
+      - traversa/envs/__init__.py
+      - traversa/envs/registration.py
       - traversa/envs/source.py
       - traversa/envs/world_envs.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/curiosity.py
       - traversa/experiments/episodes.py
+      - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
       - traversa/palette.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/reporting/__init__.py
       - traversa/reporting/curiosity_verdict.py
       - traversa/reporting/outputs.py
       - traversa/reporting/style.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
       - traversa/study_params.py
+      - traversa/world/__init__.py
       - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
@@ -821,11 +912,15 @@ stages:
       - reports/metrics/relevant_grids.json
       - reports/metrics/sim_to_real.json
       - reports/metrics/wandering.json
+      - traversa/__init__.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/study_labels.py
+      - traversa/reporting/__init__.py
       - traversa/reporting/outputs.py
       - traversa/reporting/readme.py
       - traversa/reporting/study_table.py
       - traversa/reporting/verdicts.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
     outs:
       - README.md:

@@ -71,18 +71,29 @@ def file_imports(path: Path) -> frozenset[Path]:
     return frozenset(imported_files(ast.parse(path.read_text())))
 
 
+def packages_of(path: Path) -> list[Path]:
+    """The package ``__init__`` files Python runs before it runs ``path``."""
+    inits, folder = [], path.parent
+    while folder.is_relative_to(PACKAGE):
+        inits.append(folder / "__init__.py")
+        folder = folder.parent
+    return inits
+
+
 def closure(files) -> set[Path]:
-    """The files ``files`` import, transitively (the packages' __init__ files hold only
-    docstrings, checked below, so they are left out)."""
+    """The files ``files`` import, transitively, with the package ``__init__`` files an
+    import runs first (they re-export a few names: what they import is followed too)."""
     todo, seen = list(files), set()
     while todo:
         path = todo.pop()
         if path in seen:
             continue
         seen.add(path)
+        if path.is_relative_to(PACKAGE):
+            todo.extend(packages_of(path))
         if path != PACKAGE / "cli.py":  # its commands' imports are followed one by one
             todo.extend(file_imports(path))
-    return {p for p in seen if p.name != "__init__.py"}
+    return seen
 
 
 def layer(path: Path) -> str:
@@ -101,23 +112,35 @@ def test_every_module_sits_in_a_known_layer():
 
 
 #: traversa/envs/__init__.py registers the Gymnasium environments on import (Gymnasium's
-#: convention: ``import traversa.envs`` is all ``gymnasium.make`` needs). It holds one
-#: import of traversa.envs.registration and nothing else; a stage that makes an env by id
-#: must import the env modules it runs by name, so the closure sees them.
+#: convention: ``import traversa.envs`` is all ``gymnasium.make`` needs).
 INIT_IMPORTS = {PACKAGE / "envs" / "__init__.py": "from traversa.envs import registration"}
 
 
-def test_package_init_files_hold_only_docstrings():
-    """Stages do not depend on the __init__ files, so they must not hold code."""
+def test_package_init_files_hold_only_docstrings_and_re_exports():
+    """A package's ``__init__`` holds its docstring, re-exports of its own modules' names
+    (``from traversa.<package>.<module> import ...``) and their ``__all__``: no code of its
+    own, and the stages list it (the closure follows what it imports)."""
     for path in PACKAGE.rglob("__init__.py"):
-        body = ast.parse(path.read_text()).body
-        if path in INIT_IMPORTS:
-            allowed = INIT_IMPORTS[path]
-            body = [n for n in body if not ast.unparse(n).startswith(allowed)]
-        code = [
-            n for n in body if not (isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant))
-        ]
-        assert not code, f"{path.relative_to(ROOT)} holds code; stages would not see it change"
+        package = ".".join(("traversa", *path.parent.relative_to(PACKAGE).parts))
+        code = []
+        for node in ast.parse(path.read_text()).body:
+            if isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant):
+                continue
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith(package + "."):
+                continue
+            if path in INIT_IMPORTS and ast.unparse(node).startswith(INIT_IMPORTS[path]):
+                continue
+            if isinstance(node, ast.Assign) and [ast.unparse(t) for t in node.targets] == [
+                "__all__"
+            ]:
+                continue
+            code.append(ast.unparse(node))
+        assert not code, f"{path.relative_to(ROOT)} holds code: {code}"
+
+
+def test_a_stage_depends_on_the_package_init_files_it_runs():
+    files = closure({PACKAGE / "learning" / "training.py"})
+    assert {PACKAGE / "__init__.py", PACKAGE / "learning" / "__init__.py"} <= files
 
 
 def test_layers_import_only_downwards():
@@ -304,3 +327,59 @@ def test_every_committed_report_is_a_declared_output():
         f for f in listed if f not in outs and not any(f.startswith(o + "/") for o in outs)
     ]
     assert not undeclared, f"reports no stage declares: {undeclared}"
+
+
+# --- what a change re-runs --------------------------------------------------------------
+
+#: A module that grows past this holds two concerns (docs/DESIGN: keep modules under it).
+MAX_MODULE_LINES = 650
+#: The recording writer and the modules that draw recordings: a change to any of them
+#: must re-run only the stages that write a recording.
+RECORDING_MODULES = {
+    PACKAGE / "storage" / name
+    for name in ("recordings.py", "recording_views.py", "placement_views.py", "wander_views.py")
+}
+#: The figures' style and palette: a change re-runs only the stages that draw.
+STYLE_MODULES = {PACKAGE / "reporting" / "style.py", PACKAGE / "palette.py"}
+
+
+def stage_outputs(stage: dict) -> list[str]:
+    return [
+        next(iter(out)) if isinstance(out, dict) else out
+        for key in ("outs", "metrics", "plots")
+        for out in stage.get(key, [])
+    ]
+
+
+def test_no_module_is_over_650_lines():
+    long = {
+        str(p.relative_to(ROOT)): n
+        for p in package_modules()
+        if (n := len(p.read_text().splitlines())) > MAX_MODULE_LINES
+    }
+    assert not long, f"modules over {MAX_MODULE_LINES} lines: {long}"
+
+
+@pytest.mark.parametrize("name", sorted(stages()))
+def test_only_the_stages_that_record_depend_on_the_recordings(name):
+    stage = stages()[name]
+    records = any(out.endswith(".rrd") for out in stage_outputs(stage))
+    recording = sorted(str(p.relative_to(ROOT)) for p in declared_code(stage) & RECORDING_MODULES)
+    if not records:
+        assert not recording, f"stage {name} writes no recording but depends on {recording}"
+    else:
+        assert PACKAGE / "storage" / "recordings.py" in declared_code(stage)
+
+
+@pytest.mark.parametrize("name", sorted(stages()))
+def test_only_the_stages_that_draw_depend_on_the_style(name):
+    stage = stages()[name]
+    draws = any(out.endswith(".png") for out in stage_outputs(stage))
+    style = sorted(str(p.relative_to(ROOT)) for p in declared_code(stage) & STYLE_MODULES)
+    if not draws:
+        assert not style, f"stage {name} draws no figure but depends on {style}"
+
+
+def test_readme_depends_on_at_most_12_files():
+    code = declared_code(stages()["readme"])
+    assert len(code) <= 12, sorted(str(p.relative_to(ROOT)) for p in code)

@@ -155,7 +155,23 @@ class ModelSet:
         raise KeyError(f"no model for action {name!r}; have {self.names}")
 
     def predict(self, feature_vector) -> dict[str, tuple[bool, float]]:
-        """Per action: (afforded, decision value) for one full feature vector."""
+        """Per action: (afforded, decision value) for one full feature vector.
+
+        Parameters
+        ----------
+        feature_vector : array_like of shape (n_features,)
+            ``perception.compute_features`` of a range image.
+
+        Returns
+        -------
+        dict of str to (bool, float)
+            Action name -> (afforded: the decision value > 0, the SVM's decision value).
+
+        Raises
+        ------
+        ValueError
+            A vector of another length than the models were learned on.
+        """
         x = np.asarray(feature_vector)
         if x.shape != (self.n_features,):
             raise ValueError(
@@ -295,6 +311,25 @@ def load_models(
     ``params_fingerprint(params)``).
 
     Every problem is a one-line :class:`ModelError` that names the file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A model file written by ``save_models`` (``traversa learn``).
+    params : Params, optional
+        The parameters the models must have been learned with.
+    expected_fingerprint : str or tuple of str, optional
+        The fingerprint(s) accepted instead of ``params_fingerprint(params)``.
+
+    Returns
+    -------
+    ModelSet
+        One model per action; ``ModelSet.predict`` decides a feature vector.
+
+    Raises
+    ------
+    ModelError
+        An unreadable or malformed file, or models learned with other parameters.
     """
     path = Path(path)
     document = read_document(path, ModelError, hint="; run the learning stage")

@@ -317,6 +317,28 @@ def compute_features(
     A subset reads only the grids' pixels and the ring of ``normal_halo_px`` around them
     (``pixels_for_grids``), so the rest of the image may be left at max_range_m. A caller
     that computes the same grids again and again (a model's) holds a :class:`GridSubset`.
+
+    Parameters
+    ----------
+    range_image : array_like of shape (rows, cols)
+        Ranges in metres, misses at ``scanner_params.max_range_m`` (``scanner.scan``).
+    scanner_params : ScannerParams
+        The scanner that took the image (its geometry gives each pixel's ray).
+    feature_params : FeatureParams
+        Grid size and histogram bins.
+    grids : sequence of int, optional
+        Grid indices: compute only their features, in this order.
+
+    Returns
+    -------
+    numpy.ndarray
+        float32 features: per grid, min, max and mean distance, then the latitude and
+        longitude histograms of its surface normals.
+
+    Raises
+    ------
+    ValueError
+        An image of the wrong shape or values, or grid indices out of range.
     """
     if grids is not None:
         return GridSubset(grids, scanner_params, feature_params).compute(range_image)

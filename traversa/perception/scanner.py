@@ -99,6 +99,28 @@ def scan(world, params: ScannerParams, pixels=None, rng: np.random.Generator | N
     Noise (noise_std_m > 0, needs ``rng``) is added to hit pixels after averaging, clipped
     to [0, max_range_m]; it is drawn for the whole image from ``rng`` on every call and
     then indexed, so equal rng states give equal noise at a pixel, subset or not.
+
+    Parameters
+    ----------
+    world : object with ``scanner_pose()`` and ``cast_rays(starts, ends)``
+        What the rays hit: a ``traversa.world.sim.World``, or any object with that
+        interface (the scanner knows no simulator).
+    params : ScannerParams
+        The scanner: rows, columns, spans, range, supersampling, noise.
+    pixels : array of int or bool, optional
+        Flat pixel indices, or a (rows, cols) mask: scan only these.
+    rng : numpy.random.Generator, optional
+        Draws the range noise; required when ``params.noise_std_m > 0``.
+
+    Returns
+    -------
+    numpy.ndarray
+        float32 ranges in metres: (rows, cols), or 1-D in the order of ``pixels``.
+
+    Raises
+    ------
+    ValueError
+        Noise without an ``rng``, or pixel indices out of the image.
     """
     if params.noise_std_m > 0 and rng is None:
         raise ValueError(f"noise_std_m is {params.noise_std_m}: scan needs an rng to draw it")
