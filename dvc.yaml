@@ -14,6 +14,7 @@ stages:
       - traversa/errors.py
       - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
+      - traversa/fingerprints.py
       - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
@@ -59,6 +60,7 @@ stages:
       - traversa/errors.py
       - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
+      - traversa/fingerprints.py
       - traversa/palette.py
       - traversa/perception/__init__.py
       - traversa/perception/features.py
@@ -116,6 +118,7 @@ stages:
       - traversa/config.py
       - traversa/config_rules.py
       - traversa/errors.py
+      - traversa/fingerprints.py
       - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/protocol_files.py
@@ -151,6 +154,7 @@ stages:
       - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/sweep.py
+      - traversa/fingerprints.py
       - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
@@ -204,6 +208,7 @@ stages:
       - traversa/experiments/episodes.py
       - traversa/experiments/label_noise.py
       - traversa/experiments/sweep.py
+      - traversa/fingerprints.py
       - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/protocol_files.py
@@ -279,6 +284,7 @@ stages:
       - traversa/config.py
       - traversa/config_rules.py
       - traversa/errors.py
+      - traversa/fingerprints.py
       - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/protocol_files.py
@@ -332,6 +338,7 @@ stages:
       - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
+      - traversa/fingerprints.py
       - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
@@ -386,6 +393,7 @@ stages:
       - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
+      - traversa/fingerprints.py
       - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/protocol_files.py
@@ -449,6 +457,7 @@ stages:
       - traversa/experiments/experience.py
       - traversa/experiments/wander_recording.py
       - traversa/experiments/wandering.py
+      - traversa/fingerprints.py
       - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/protocol_files.py
@@ -544,6 +553,7 @@ stages:
       - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/single_object.py
+      - traversa/fingerprints.py
       - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
@@ -596,6 +606,7 @@ stages:
       - traversa/experiments/episodes.py
       - traversa/experiments/generalization.py
       - traversa/experiments/single_object.py
+      - traversa/fingerprints.py
       - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
@@ -666,6 +677,7 @@ stages:
       - traversa/experiments/reality.py
       - traversa/experiments/sim_to_real.py
       - traversa/experiments/study_labels.py
+      - traversa/fingerprints.py
       - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
@@ -739,6 +751,7 @@ stages:
       - traversa/experiments/reality_recording.py
       - traversa/experiments/sim_to_real.py
       - traversa/experiments/study_labels.py
+      - traversa/fingerprints.py
       - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
@@ -845,6 +858,7 @@ stages:
       - traversa/experiments/__init__.py
       - traversa/experiments/curiosity.py
       - traversa/experiments/episodes.py
+      - traversa/fingerprints.py
       - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
@@ -858,6 +872,7 @@ stages:
       - traversa/reporting/curiosity_verdict.py
       - traversa/reporting/outputs.py
       - traversa/reporting/style.py
+      - traversa/reporting/verdicts.py
       - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py

@@ -3,7 +3,7 @@
 of every ray and object (what it used before session 4), alternating, for the full image,
 one action's relevant pixels and the union of all seven (a decision that asks them all),
 in the first wandering room (40 objects, 26 wall blocks) and in an episode scene (10
-objects). Both give the same bits (tests/test_scanner.py). Prints a table; asserts nothing.
+objects). Both give the same bits (tests/perception/test_scanner.py). Prints a table; asserts nothing.
 
     .venv/bin/python benchmarks/bench_scan.py [--repeats 30]
 """

@@ -5,6 +5,7 @@ serve checks only, so they live here rather than in the package."""
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 
@@ -14,6 +15,7 @@ from traversa.learning import training
 from traversa.learning.models import ModelSet, params_fingerprint
 from traversa.perception import features, scanner
 from traversa.perception.clouds import pointcloud
+from traversa.perception.clouds.inputs import read_input
 from traversa.world.scene import ObjectSpec
 
 #: Tilts (pitch, roll in degrees) of the raised scanners the checks level back.
@@ -74,3 +76,8 @@ def sparse_scan_images(world, params: Params, rows: int, seeds):
         filled.append(pointcloud.cloud_image(points, sp, params.features)[0])
         unfilled.append(pointcloud.project_points(points, sp))
     return full, filled, unfilled
+
+
+def range_image_of(path: str | Path, params: Params) -> np.ndarray:
+    """The range image ``read_input`` makes of a file, without a pose."""
+    return read_input(path, params).image

@@ -22,7 +22,16 @@ PACKAGE = ROOT / "traversa"
 # and the layers before it, never after. Stated, not fitted to the code: an import
 # against it fails test_layers_import_only_downwards.
 LAYERS = (
-    ("config", "config_rules", "study_params", "blas", "errors", "engine", "palette"),
+    (
+        "config",
+        "config_rules",
+        "study_params",
+        "blas",
+        "errors",
+        "engine",
+        "palette",
+        "fingerprints",
+    ),
     ("world",),
     ("perception",),
     ("storage",),

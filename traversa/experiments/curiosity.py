@@ -471,17 +471,6 @@ def curves(table: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
-def full_data(table: pd.DataFrame, pool_size: int) -> pd.DataFrame:
-    """Per bootstrap size and action, mean and std over seeds of the accuracy of the SVM
-    on every training episode (random choice once it read the whole pool)."""
-    full = table[(table["learner"] == "random") & (table["used"] == pool_size)]
-    return (
-        full.groupby(["bootstrap", "action"], sort=False)["test_accuracy"]
-        .agg(["mean", "std"])
-        .reset_index()
-    )
-
-
 def curiosity_metrics(table: pd.DataFrame, cp: CuriosityParams, pool_size: int) -> dict:
     """The content of ``reports/metrics/curiosity.json``. The full-data accuracy is the SVM
     on all ``pool_size`` training episodes with the learners' features (the headline

@@ -20,8 +20,6 @@ world from its own seed (the same bytes whatever the number of workers).
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,6 +30,7 @@ import pandas as pd
 from traversa.config import ExperienceParams, Params, RoomParams
 from traversa.control.priorities import default_priorities
 from traversa.experiments.episodes import EpisodeResult
+from traversa.fingerprints import fingerprint
 from traversa.learning.models import ModelSet, load_models, params_fingerprint
 from traversa.learning.training import (
     ProtocolResult,
@@ -109,16 +108,14 @@ def models_fingerprint(params: Params) -> str:
     """Hash of what makes the experienced models: the episodes' and learning parameters
     (``models.params_fingerprint``), the walks' dataset and how the walks are split."""
     e = params.experience
-    text = json.dumps(
+    return fingerprint(
         {
             "models": params_fingerprint(params),
             "walks": dataset_fingerprint(experience_params(params), walks_of(params)),
             "test_share": e.test_share,
             "max_features": e.max_features,
-        },
-        sort_keys=True,
+        }
     )
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def load_walks(params: Params, root: str | Path = "."):

@@ -7,7 +7,6 @@ LibSVM's ``w`` and ``b``; a controller computes only ``feature_indices`` (percep
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
 import math
 from dataclasses import dataclass
@@ -17,6 +16,7 @@ import numpy as np
 
 from traversa.config import Params
 from traversa.errors import TraversaError, read_document
+from traversa.fingerprints import fingerprint
 from traversa.storage.atomic import atomic_write
 from traversa.storage.dataset import fingerprint as dataset_fingerprint
 
@@ -42,11 +42,9 @@ class ModelError(TraversaError):
 
 def params_fingerprint(params: Params) -> str:
     """Hash of what makes the models: the dataset's parameters and the learning section."""
-    text = json.dumps(
-        {"dataset": dataset_fingerprint(params), "learning": dataclasses.asdict(params.learning)},
-        sort_keys=True,
+    return fingerprint(
+        {"dataset": dataset_fingerprint(params), "learning": dataclasses.asdict(params.learning)}
     )
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def _subset_2d(model, features_subset) -> tuple[np.ndarray, bool]:

@@ -9,15 +9,11 @@ import numpy as np
 import pandas as pd
 
 from traversa.palette import OKABE_ITO
+from traversa.reporting.verdicts import _pct, _rows
 
-_TABLE = "| claim (paper) | paper | here | verdict |\n|---|---|---|---|\n"
 #: Okabe-Ito colours: curiosity's bands, then random choice.
 _COLOURS = tuple(OKABE_ITO[k] for k in ("blue", "green", "purple", "orange"))
 _RANDOM = OKABE_ITO["vermillion"]
-
-
-def _pct(x: float | None) -> str:
-    return "-" if x is None else f"{100 * x:.1f}%"
 
 
 def _n(x) -> str:
@@ -184,4 +180,4 @@ def curiosity(metrics: dict, live: dict | None = None) -> str:
                 "holds" if live["as_recorded"] else "fails: the live world differs",
             )
         )
-    return _TABLE + "".join(f"| {a} | {b} | {c_} | {d} |\n" for a, b, c_, d in rows)
+    return _rows(rows)

@@ -3,7 +3,7 @@ sees first are the pipeline's, never typed by hand.
 
 Each table sits in README.md between ``<!-- NAME:begin -->`` and ``<!-- NAME:end -->``;
 ``python -m traversa.reporting.readme`` rewrites them from the committed metrics, and
-``tests/test_readme.py`` fails when README and metrics disagree.
+``tests/reporting/test_readme.py`` fails when README and metrics disagree.
 """
 
 from __future__ import annotations

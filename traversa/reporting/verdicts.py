@@ -12,8 +12,8 @@ HEADER = ""
 _TABLE = "| claim (paper) | paper | here | verdict |\n|---|---|---|---|\n"
 
 
-def _pct(x: float) -> str:
-    return f"{100 * x:.1f}%"
+def _pct(x: float | None) -> str:
+    return "-" if x is None else f"{100 * x:.1f}%"
 
 
 def _span(values, pct: bool = True) -> str:

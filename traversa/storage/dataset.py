@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import hashlib
 import json
 import shutil
 import zipfile
@@ -29,6 +28,7 @@ import pandas as pd
 
 from traversa.config import FeatureParams, Params, ScannerParams
 from traversa.errors import TraversaError
+from traversa.fingerprints import fingerprint as fingerprint_of
 from traversa.perception import features as feature_module
 from traversa.storage.atomic import atomic_write
 
@@ -77,8 +77,7 @@ def fingerprint(params: Params, sampler=None) -> str:
         "chunk_size": params.episodes.chunk_size,
         "format": FORMAT_VERSION,
     }
-    text = json.dumps(relevant, sort_keys=True)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    return fingerprint_of(relevant)
 
 
 def storage_layout(scanner: ScannerParams, feats: FeatureParams) -> tuple[np.ndarray, np.ndarray]:

@@ -101,7 +101,7 @@ def _drop_renderer(client) -> None:
     """Unload pybullet's built-in software renderer (``getCameraImage``'s TinyRenderer) from
     ``client``: it turns every new body's shapes into a render mesh (a convex hull each),
     half the cost of a rebuild, and nothing here renders. The physics is untouched
-    (tests/test_physics.py); a static plugin once unloaded cannot be loaded again."""
+    (tests/world/test_sim.py); a static plugin once unloaded cannot be loaded again."""
     client.unloadPlugin(client.loadPlugin("tinyRendererPlugin"))
 
 
@@ -232,7 +232,7 @@ class World:
         ``rayTestBatch`` (its per-ray, per-object GJK). The caster is exact; Bullet's GJK
         stops within 1 mm of a shape, so it reads up to 1 mm / cos(incidence) short:
         about 98.4% of pixels agree to 1 mm, 99.9% lie on the same surface, the rest on
-        silhouettes (tests/test_raycast.py). If any body is not a primitive the caster
+        silhouettes (tests/world/test_raycast.py). If any body is not a primitive the caster
         knows (a mesh, a compound, a body with links), every ray goes to Bullet, so one
         scan never mixes the two sources. ``near``: see ``raycast.cast`` (a speed hint
         only; Bullet needs none).

@@ -96,8 +96,3 @@ def _cloud_input(path, points, params: Params, pose, level: bool) -> PredictInpu
     points = pointcloud.drop_robot_body(points, params.robot)
     image, coverage = pointcloud.cloud_image(points, params.scanner, params.features)
     return PredictInput(image, coverage, pose)
-
-
-def range_image_of(path: str | Path, params: Params) -> np.ndarray:
-    """The range image ``read_input`` makes of a file, without a pose."""
-    return read_input(path, params).image

@@ -202,7 +202,7 @@ def test_every_figure_function_is_saved_through_the_check():
 
     from traversa.reporting import curiosity_verdict
 
-    notebooks = sorted((Path(__file__).parent.parent / "notebooks").glob("*.ipynb"))
+    notebooks = sorted((Path(__file__).parents[2] / "notebooks").glob("*.ipynb"))
     code = "\n".join(
         "".join(cell["source"])
         for notebook in notebooks

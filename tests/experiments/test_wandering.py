@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from tests.test_control import ORDER, StubModel, StubModels, stubs
+from tests.control.test_controller import ORDER, StubModel, StubModels, stubs
 from traversa.control.baselines import (
     ObstacleAvoidanceController,
     RandomController,

@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from tests import helpers_features
 from tests.conftest import committed_params
 from traversa.config import FeatureParams
 from traversa.perception import features
@@ -76,7 +77,7 @@ def share_with_normals() -> np.ndarray:
 def test_layout_is_the_papers_35100_features():
     vector = features.compute_features(np.full((360, 360), 2.0), SP, FP)
     assert vector.shape == (35100,) and vector.dtype == np.float32
-    assert len(features.feature_names(SP, FP)) == 35100
+    assert len(helpers_features.feature_names(SP, FP)) == 35100
     assert len(TABLE) == 35100
     assert (TABLE["feature"] == np.arange(35100)).all()
     per_grid = TABLE[TABLE["grid"] == 0]["kind"].value_counts()
@@ -198,7 +199,7 @@ def test_subset_reads_only_its_grids_and_their_ring(fp):
 
 def _angular_error_deg(image, truth, fp) -> np.ndarray:
     """Per pixel with a normal and a hit, the angle between its normal and ``truth``."""
-    normals = features.normal_vectors(image, SP, fp)
+    normals = helpers_features.normal_vectors(image, SP, fp)
     ok = ~np.isnan(normals[..., 0])
     return np.degrees(np.arccos(np.clip(np.abs(normals[ok] @ truth), 0.0, 1.0)))
 
@@ -256,7 +257,7 @@ def test_no_plane_normal_across_a_depth_edge():
     for shifted in (padded[:-2, 1:-1], padded[2:, 1:-1], padded[1:-1, :-2], padded[1:-1, 2:]):
         on_jump |= shifted != inside
     for fp in (FP, CENTRAL):
-        normals = features.normal_vectors(image, SP, fp)
+        normals = helpers_features.normal_vectors(image, SP, fp)
         ok = ~np.isnan(normals[..., 0])
         error = np.degrees(np.arccos(np.clip(np.abs((normals * own).sum(-1)), 0, 1)))
         if fp.normals == "central":

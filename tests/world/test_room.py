@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from tests.test_raycast import scan_rays, silhouette, surface_ids
+from tests.world.test_raycast import scan_rays, silhouette, surface_ids
 from traversa.perception import scanner
 from traversa.world.robot import make_actions
 from traversa.world.room import RoomError, objects_at, room_walls, sample_room

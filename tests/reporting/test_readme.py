@@ -6,7 +6,7 @@ import pytest
 
 from traversa.reporting import readme
 
-ROOT = Path(__file__).parent.parent
+ROOT = Path(__file__).parents[2]
 
 
 def test_readme_tables_are_written_from_the_metrics():

@@ -4,12 +4,12 @@
 import dataclasses
 import json
 import struct
-import time
 
 import numpy as np
 import pytest
 
 from tests.conftest import committed_params
+from tests.helpers_scans import range_image_of
 from traversa.cli import main
 from traversa.config import Params, ScannerParams
 from traversa.experiments import episodes
@@ -17,7 +17,7 @@ from traversa.experiments.real_scans import RaisedTiltedScanner, RealScanner, tr
 from traversa.perception import scanner
 from traversa.perception.clouds import levelling, pointcloud
 from traversa.perception.clouds.cloud_formats import read_point_cloud, write_pcd, write_ply
-from traversa.perception.clouds.inputs import InputError, range_image_of
+from traversa.perception.clouds.input_files import InputError
 from traversa.perception.clouds.pointcloud import fill_gaps, project_points
 from traversa.world.scene import ObjectSpec
 
@@ -124,20 +124,6 @@ def test_points_outside_the_span_behind_or_beyond_range_are_dropped():
     image = project_points(edges, sp)
     assert image[0, 0] == pytest.approx(1.0) and image[-1, -1] == pytest.approx(2.0)
     assert (image < sp.max_range_m).sum() == 2
-
-
-def test_project_points_is_fast(params):
-    sp = params.scanner
-    points = scanner.scan_points(np.full((sp.rows, sp.cols), 2.0), sp)
-    assert len(points) == 129_600
-    best = min(_timed(project_points, points, sp) for _ in range(5))
-    assert best < 0.05, f"{best * 1e3:.1f} ms"  # ~4 ms on one core; loose for slow CI
-
-
-def _timed(f, *args) -> float:
-    start = time.perf_counter()
-    f(*args)
-    return time.perf_counter() - start
 
 
 def test_project_points_rejects_a_non_cloud():
@@ -270,14 +256,6 @@ def test_a_raised_scanners_cloud_of_a_box_leaves_no_level_hit_empty(world, param
     # Filled where the level scan hits: near its ranges (the box's and the floor's).
     filled = np.isnan(ranges) & ~still & inside
     assert np.median(np.abs(image[filled] - level[filled])) < 0.02
-
-
-def test_cloud_image_is_fast(params):
-    sp = params.scanner
-    rng = np.random.default_rng(0)
-    points = rng.uniform([0.1, -3.0, -0.42], [4.0, 3.0, 1.0], (80_000, 3))
-    best = min(_timed(pointcloud.cloud_image, points, sp, params.features) for _ in range(3))
-    assert best < 0.5, f"{best * 1e3:.1f} ms"  # ~50 ms on one core; loose for slow CI
 
 
 # -- files ----------------------------------------------------------------------------

@@ -163,7 +163,7 @@ def test_experienced_models_learn_and_are_checked_against_their_params(tmp_path,
 
 
 def test_accuracy_table_scores_each_model_set_on_each_part():
-    from tests.test_control import ORDER
+    from tests.control.test_controller import ORDER
     from traversa.learning.models import ConstantModel, ModelSet
 
     yes = ModelSet(tuple(ConstantModel(n, 0.0, True) for n in ORDER), n_features=6)

@@ -16,7 +16,7 @@ from traversa.experiments.episodes import generate
 from traversa.reporting import curiosity_verdict
 
 N_FEATURES = 40
-NOTEBOOK = Path(__file__).parent.parent / "notebooks" / "07_curiosity.ipynb"
+NOTEBOOK = Path(__file__).parents[2] / "notebooks" / "07_curiosity.ipynb"
 
 
 def synthetic(n=400, seed=0):
