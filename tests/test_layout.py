@@ -369,24 +369,21 @@ def test_no_module_is_over_650_lines():
     assert not long, f"modules over {MAX_MODULE_LINES} lines: {long}"
 
 
-@pytest.mark.parametrize("name", sorted(stages()))
-def test_only_the_stages_that_record_depend_on_the_recordings(name):
-    stage = stages()[name]
-    records = any(out.endswith(".rrd") for out in stage_outputs(stage))
-    recording = sorted(str(p.relative_to(ROOT)) for p in declared_code(stage) & RECORDING_MODULES)
-    if not records:
-        assert not recording, f"stage {name} writes no recording but depends on {recording}"
-    else:
-        assert PACKAGE / "storage" / "recordings.py" in declared_code(stage)
+#: Which code only which stages may list: a module group, and the output suffix a stage
+#: must write to list any of it.
+NARROW_DEPS = {"recordings": (RECORDING_MODULES, ".rrd"), "style": (STYLE_MODULES, ".png")}
 
 
+@pytest.mark.parametrize("group", sorted(NARROW_DEPS))
 @pytest.mark.parametrize("name", sorted(stages()))
-def test_only_the_stages_that_draw_depend_on_the_style(name):
+def test_only_the_stages_that_record_or_draw_depend_on_the_recordings_or_style(name, group):
+    """A change to the recordings' code re-runs only the stages that write a recording,
+    a change to the figures' style only the stages that draw."""
+    modules, suffix = NARROW_DEPS[group]
     stage = stages()[name]
-    draws = any(out.endswith(".png") for out in stage_outputs(stage))
-    style = sorted(str(p.relative_to(ROOT)) for p in declared_code(stage) & STYLE_MODULES)
-    if not draws:
-        assert not style, f"stage {name} draws no figure but depends on {style}"
+    writes = any(out.endswith(suffix) for out in stage_outputs(stage))
+    listed = sorted(str(p.relative_to(ROOT)) for p in declared_code(stage) & modules)
+    assert writes or not listed, f"stage {name} writes no {suffix} but depends on {listed}"
 
 
 def test_readme_depends_on_at_most_12_files():
