@@ -1,7 +1,8 @@
 """Rewrite dvc.yaml's code deps to what each stage runs: ``python -m tests.stage_deps``.
 
 Each stage's ``traversa/...`` deps become the import closure of its command (a notebook's
-imports, a ``traversa`` subcommand with its ``--section``, a ``python -m`` module), the
+imports, a ``traversa`` subcommand with its ``--section``, a ``python -m`` module, with the
+package ``__init__`` files those imports run), the
 same closure ``tests/test_layout.py`` checks; other deps (data, notebooks) and the rest of
 the file are kept as written. Run it after changing what a stage imports.
 """
