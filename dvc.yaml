@@ -5,20 +5,29 @@ stages:
   episodes:
     cmd: traversa generate --params params.yaml --quiet
     deps:
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
+      - traversa/fingerprints.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
+      - traversa/study_params.py
+      - traversa/world/__init__.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -43,21 +52,37 @@ stages:
     deps:
       - notebooks/01_perception.ipynb
       - data/episodes
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
+      - traversa/fingerprints.py
+      - traversa/palette.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
-      - traversa/reporting/figures.py
+      - traversa/reporting/__init__.py
+      - traversa/reporting/drawing.py
+      - traversa/reporting/outputs.py
+      - traversa/reporting/perception_figures.py
+      - traversa/reporting/style.py
       - traversa/reporting/verdicts.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
+      - traversa/storage/recording_views.py
       - traversa/storage/recordings.py
+      - traversa/study_params.py
+      - traversa/world/__init__.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -87,28 +112,26 @@ stages:
     cmd: traversa learn --params params.yaml --timings reports/metrics/learn_times.json
     deps:
       - data/episodes
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
-      - traversa/control/priorities.py
-      - traversa/engine.py
+      - traversa/config_rules.py
       - traversa/errors.py
-      - traversa/experiments/episodes.py
-      - traversa/experiments/experience.py
+      - traversa/fingerprints.py
+      - traversa/learning/__init__.py
       - traversa/learning/models.py
+      - traversa/learning/protocol_files.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
-      - traversa/world/raycast.py
-      - traversa/world/robot.py
-      - traversa/world/room.py
-      - traversa/world/scene.py
-      - traversa/world/sim.py
+      - traversa/study_params.py
     params:
       - learning
     outs:
@@ -121,24 +144,34 @@ stages:
     cmd: traversa sweep --params params.yaml --quiet
     deps:
       - data/episodes
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/sweep.py
+      - traversa/fingerprints.py
+      - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
+      - traversa/study_params.py
+      - traversa/world/__init__.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -165,26 +198,42 @@ stages:
       - data/episodes
       - data/models
       - data/scene_sweep
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/label_noise.py
       - traversa/experiments/sweep.py
+      - traversa/fingerprints.py
+      - traversa/learning/__init__.py
       - traversa/learning/models.py
+      - traversa/learning/protocol_files.py
       - traversa/learning/relieff.py
+      - traversa/learning/studies.py
       - traversa/learning/training.py
+      - traversa/palette.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
-      - traversa/reporting/figures.py
+      - traversa/reporting/__init__.py
+      - traversa/reporting/learning_figures.py
+      - traversa/reporting/outputs.py
+      - traversa/reporting/style.py
       - traversa/reporting/verdicts.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
+      - traversa/study_params.py
+      - traversa/world/__init__.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -230,20 +279,32 @@ stages:
       - notebooks/03_relevant_grids.ipynb
       - data/episodes
       - data/models
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/errors.py
+      - traversa/fingerprints.py
+      - traversa/learning/__init__.py
       - traversa/learning/models.py
+      - traversa/learning/protocol_files.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/palette.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
-      - traversa/reporting/figures.py
+      - traversa/reporting/__init__.py
+      - traversa/reporting/grid_figures.py
+      - traversa/reporting/learning_figures.py
+      - traversa/reporting/outputs.py
+      - traversa/reporting/style.py
       - traversa/reporting/verdicts.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/world/scene.py
+      - traversa/study_params.py
     params:
       - learning
       - features
@@ -265,26 +326,37 @@ stages:
   experience:
     cmd: traversa generate --params params.yaml --section experience --quiet
     deps:
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/config_rules.py
+      - traversa/control/__init__.py
       - traversa/control/priorities.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
+      - traversa/fingerprints.py
+      - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
+      - traversa/study_params.py
+      - traversa/world/__init__.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/room.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -309,26 +381,38 @@ stages:
     deps:
       - data/episodes
       - data/experience
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/config_rules.py
+      - traversa/control/__init__.py
       - traversa/control/priorities.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
+      - traversa/fingerprints.py
+      - traversa/learning/__init__.py
       - traversa/learning/models.py
+      - traversa/learning/protocol_files.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
+      - traversa/study_params.py
+      - traversa/world/__init__.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/room.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -358,32 +442,54 @@ stages:
       - data/models_experienced/search_curves.csv
       - data/experience
       - data/episodes
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/config.py
+      - traversa/config_rules.py
+      - traversa/control/__init__.py
       - traversa/control/baselines.py
       - traversa/control/controller.py
       - traversa/control/priorities.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
+      - traversa/experiments/wander_recording.py
       - traversa/experiments/wandering.py
+      - traversa/fingerprints.py
+      - traversa/learning/__init__.py
       - traversa/learning/known.py
       - traversa/learning/models.py
+      - traversa/learning/protocol_files.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/palette.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
-      - traversa/reporting/figures.py
+      - traversa/reporting/__init__.py
+      - traversa/reporting/drawing.py
+      - traversa/reporting/learning_figures.py
+      - traversa/reporting/outputs.py
+      - traversa/reporting/style.py
       - traversa/reporting/verdicts.py
+      - traversa/reporting/wander_figures.py
       - traversa/reporting/wandering_views.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
+      - traversa/storage/recording_views.py
       - traversa/storage/recordings.py
+      - traversa/storage/wander_views.py
+      - traversa/study_params.py
+      - traversa/world/__init__.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/room.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -438,21 +544,30 @@ stages:
   generalization_episodes:
     cmd: traversa generate --params params.yaml --section generalization --quiet
     deps:
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/single_object.py
+      - traversa/fingerprints.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
+      - traversa/study_params.py
+      - traversa/world/__init__.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -482,26 +597,42 @@ stages:
     deps:
       - notebooks/05_generalization.ipynb
       - data/generalization
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/generalization.py
       - traversa/experiments/single_object.py
+      - traversa/fingerprints.py
+      - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/palette.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
-      - traversa/reporting/figures.py
+      - traversa/reporting/__init__.py
+      - traversa/reporting/drawing.py
+      - traversa/reporting/generalization_figures.py
+      - traversa/reporting/generalization_views.py
+      - traversa/reporting/outputs.py
+      - traversa/reporting/style.py
       - traversa/reporting/verdicts.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
+      - traversa/study_params.py
+      - traversa/world/__init__.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -535,26 +666,38 @@ stages:
       --timings reports/metrics/perception_study_times.json
     deps:
       - data/episodes
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/perception_study.py
       - traversa/experiments/reality.py
       - traversa/experiments/sim_to_real.py
+      - traversa/experiments/study_labels.py
+      - traversa/fingerprints.py
+      - traversa/learning/__init__.py
       - traversa/learning/known.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/perception/tilt.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
+      - traversa/study_params.py
+      - traversa/world/__init__.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -592,24 +735,36 @@ stages:
       - data/episodes
       - data/models
       - data/models_experienced
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/cli.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/missing_data.py
+      - traversa/fingerprints.py
+      - traversa/learning/__init__.py
       - traversa/learning/known.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/perception/__init__.py
+      - traversa/perception/clouds/__init__.py
+      - traversa/perception/clouds/pointcloud.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
-      - traversa/scans/pointcloud.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
+      - traversa/study_params.py
+      - traversa/world/__init__.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -648,37 +803,62 @@ stages:
       - data/models
       - data/models_experienced/affordances.json
       - data/perception_study
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/config.py
+      - traversa/config_rules.py
+      - traversa/control/__init__.py
       - traversa/control/priorities.py
       - traversa/engine.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
       - traversa/experiments/perception_study.py
+      - traversa/experiments/real_scans.py
       - traversa/experiments/reality.py
+      - traversa/experiments/reality_recording.py
       - traversa/experiments/sim_to_real.py
+      - traversa/experiments/study_labels.py
+      - traversa/fingerprints.py
+      - traversa/learning/__init__.py
       - traversa/learning/known.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/palette.py
+      - traversa/perception/__init__.py
+      - traversa/perception/clouds/__init__.py
+      - traversa/perception/clouds/cloud_formats.py
+      - traversa/perception/clouds/input_files.py
+      - traversa/perception/clouds/inputs.py
+      - traversa/perception/clouds/levelling.py
+      - traversa/perception/clouds/pointcloud.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
-      - traversa/reporting/figures.py
+      - traversa/perception/tilt.py
+      - traversa/reporting/__init__.py
+      - traversa/reporting/drawing.py
       - traversa/reporting/missing_data_views.py
+      - traversa/reporting/outputs.py
+      - traversa/reporting/sim_to_real_figures.py
+      - traversa/reporting/study_table.py
+      - traversa/reporting/style.py
       - traversa/reporting/verdicts.py
-      - traversa/scans/cloud_formats.py
-      - traversa/scans/inputs.py
-      - traversa/scans/levelling.py
-      - traversa/scans/pointcloud.py
-      - traversa/scans/synthetic.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
+      - traversa/storage/placement_views.py
+      - traversa/storage/recording_views.py
       - traversa/storage/recordings.py
+      - traversa/study_params.py
+      - traversa/world/__init__.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/room.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:                   # the models' fingerprint covers the dataset's sections
@@ -736,28 +916,44 @@ stages:
     deps:
       - notebooks/07_curiosity.ipynb
       - data/episodes
+      - traversa/__init__.py
       - traversa/blas.py
       - traversa/config.py
+      - traversa/config_rules.py
       - traversa/engine.py
+      - traversa/envs/__init__.py
+      - traversa/envs/registration.py
       - traversa/envs/source.py
       - traversa/envs/world_envs.py
       - traversa/errors.py
+      - traversa/experiments/__init__.py
       - traversa/experiments/curiosity.py
       - traversa/experiments/episodes.py
+      - traversa/fingerprints.py
+      - traversa/learning/__init__.py
       - traversa/learning/models.py
       - traversa/learning/relieff.py
       - traversa/learning/training.py
+      - traversa/palette.py
+      - traversa/perception/__init__.py
       - traversa/perception/features.py
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
+      - traversa/reporting/__init__.py
       - traversa/reporting/curiosity_verdict.py
-      - traversa/reporting/figures.py
+      - traversa/reporting/outputs.py
+      - traversa/reporting/style.py
+      - traversa/reporting/verdicts.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
+      - traversa/study_params.py
+      - traversa/world/__init__.py
+      - traversa/world/bodies.py
       - traversa/world/raycast.py
       - traversa/world/robot.py
       - traversa/world/room.py
+      - traversa/world/rotations.py
       - traversa/world/scene.py
       - traversa/world/sim.py
     params:
@@ -804,31 +1000,17 @@ stages:
       - reports/metrics/relevant_grids.json
       - reports/metrics/sim_to_real.json
       - reports/metrics/wandering.json
-      - traversa/blas.py
-      - traversa/config.py
-      - traversa/engine.py
-      - traversa/errors.py
-      - traversa/experiments/perception_study.py
-      - traversa/experiments/reality.py
-      - traversa/experiments/sim_to_real.py
-      - traversa/learning/known.py
-      - traversa/learning/models.py
-      - traversa/learning/relieff.py
-      - traversa/learning/training.py
-      - traversa/perception/features.py
-      - traversa/perception/plane_fit.py
-      - traversa/perception/scanner.py
-      - traversa/reporting/figures.py
+      - traversa/__init__.py
+      - traversa/experiments/__init__.py
+      - traversa/experiments/study_labels.py
+      - traversa/reporting/__init__.py
       - traversa/reporting/missing_data_views.py
+      - traversa/reporting/outputs.py
       - traversa/reporting/readme.py
+      - traversa/reporting/study_table.py
       - traversa/reporting/verdicts.py
+      - traversa/storage/__init__.py
       - traversa/storage/atomic.py
-      - traversa/storage/dataset.py
-      - traversa/storage/recordings.py
-      - traversa/world/raycast.py
-      - traversa/world/robot.py
-      - traversa/world/scene.py
-      - traversa/world/sim.py
     outs:
       - README.md:
           cache: false

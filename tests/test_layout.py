@@ -17,9 +17,21 @@ import yaml
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "traversa"
 
-# Lowest first: a module may import its own layer and the layers before it, never after.
+# The intended order (docs/DESIGN's layer table, the paper's: world, perception, learning,
+# control, experiments, reporting, cli), lowest first: a module may import its own layer
+# and the layers before it, never after. Stated, not fitted to the code: an import
+# against it fails test_layers_import_only_downwards.
 LAYERS = (
-    ("config", "blas", "errors", "engine"),
+    (
+        "config",
+        "config_rules",
+        "study_params",
+        "blas",
+        "errors",
+        "engine",
+        "palette",
+        "fingerprints",
+    ),
     ("world",),
     ("perception",),
     ("storage",),
@@ -27,7 +39,6 @@ LAYERS = (
     ("control",),
     ("experiments",),
     ("envs",),
-    ("scans",),
     ("reporting",),
     ("cli",),
 )
@@ -69,18 +80,29 @@ def file_imports(path: Path) -> frozenset[Path]:
     return frozenset(imported_files(ast.parse(path.read_text())))
 
 
+def packages_of(path: Path) -> list[Path]:
+    """The package ``__init__`` files Python runs before it runs ``path``."""
+    inits, folder = [], path.parent
+    while folder.is_relative_to(PACKAGE):
+        inits.append(folder / "__init__.py")
+        folder = folder.parent
+    return inits
+
+
 def closure(files) -> set[Path]:
-    """The files ``files`` import, transitively (the packages' __init__ files hold only
-    docstrings, checked below, so they are left out)."""
+    """The files ``files`` import, transitively, with the package ``__init__`` files an
+    import runs first (they re-export a few names: what they import is followed too)."""
     todo, seen = list(files), set()
     while todo:
         path = todo.pop()
         if path in seen:
             continue
         seen.add(path)
+        if path.is_relative_to(PACKAGE):
+            todo.extend(packages_of(path))
         if path != PACKAGE / "cli.py":  # its commands' imports are followed one by one
             todo.extend(file_imports(path))
-    return {p for p in seen if p.name != "__init__.py"}
+    return seen
 
 
 def layer(path: Path) -> str:
@@ -99,23 +121,35 @@ def test_every_module_sits_in_a_known_layer():
 
 
 #: traversa/envs/__init__.py registers the Gymnasium environments on import (Gymnasium's
-#: convention: ``import traversa.envs`` is all ``gymnasium.make`` needs). It holds one
-#: import of traversa.envs.registration and nothing else; a stage that makes an env by id
-#: must import the env modules it runs by name, so the closure sees them.
+#: convention: ``import traversa.envs`` is all ``gymnasium.make`` needs).
 INIT_IMPORTS = {PACKAGE / "envs" / "__init__.py": "from traversa.envs import registration"}
 
 
-def test_package_init_files_hold_only_docstrings():
-    """Stages do not depend on the __init__ files, so they must not hold code."""
+def test_package_init_files_hold_only_docstrings_and_re_exports():
+    """A package's ``__init__`` holds its docstring, re-exports of its own modules' names
+    (``from traversa.<package>.<module> import ...``) and their ``__all__``: no code of its
+    own, and the stages list it (the closure follows what it imports)."""
     for path in PACKAGE.rglob("__init__.py"):
-        body = ast.parse(path.read_text()).body
-        if path in INIT_IMPORTS:
-            allowed = INIT_IMPORTS[path]
-            body = [n for n in body if not ast.unparse(n).startswith(allowed)]
-        code = [
-            n for n in body if not (isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant))
-        ]
-        assert not code, f"{path.relative_to(ROOT)} holds code; stages would not see it change"
+        package = ".".join(("traversa", *path.parent.relative_to(PACKAGE).parts))
+        code = []
+        for node in ast.parse(path.read_text()).body:
+            if isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant):
+                continue
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith(package + "."):
+                continue
+            if path in INIT_IMPORTS and ast.unparse(node).startswith(INIT_IMPORTS[path]):
+                continue
+            if isinstance(node, ast.Assign) and [ast.unparse(t) for t in node.targets] == [
+                "__all__"
+            ]:
+                continue
+            code.append(ast.unparse(node))
+        assert not code, f"{path.relative_to(ROOT)} holds code: {code}"
+
+
+def test_a_stage_depends_on_the_package_init_files_it_runs():
+    files = closure({PACKAGE / "learning" / "training.py"})
+    assert {PACKAGE / "__init__.py", PACKAGE / "learning" / "__init__.py"} <= files
 
 
 def test_layers_import_only_downwards():
@@ -127,6 +161,61 @@ def test_layers_import_only_downwards():
             if RANK[layer(target)] > RANK[layer(path)]:
                 upward.append(f"{path.relative_to(ROOT)} -> {target.relative_to(ROOT)}")
     assert not upward, "imports against the layers' direction:\n" + "\n".join(upward)
+
+
+def import_circles(graph: dict[Path, set[Path]]) -> list[list[Path]]:
+    """The strongly connected groups of more than one file (or a file importing itself)
+    of an import graph (Tarjan's algorithm, iterative)."""
+    index, low, on_stack, stack, circles, counter = {}, {}, set(), [], [], [0]
+    for root in graph:
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph.get(root, ()))))]
+        index[root] = low[root] = counter[0]
+        counter[0] += 1
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            node, children = work[-1]
+            child = next(children, None)
+            if child is not None:
+                if child not in index:
+                    index[child] = low[child] = counter[0]
+                    counter[0] += 1
+                    stack.append(child)
+                    on_stack.add(child)
+                    work.append((child, iter(sorted(graph.get(child, ())))))
+                elif child in on_stack:
+                    low[node] = min(low[node], index[child])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[node])
+            if low[node] == index[node]:
+                group = []
+                while True:
+                    member = stack.pop()
+                    on_stack.discard(member)
+                    group.append(member)
+                    if member == node:
+                        break
+                if len(group) > 1 or node in graph.get(node, ()):
+                    circles.append(sorted(group))
+    return circles
+
+
+def test_no_import_circles():
+    """No two modules import each other, directly or round a loop, lazy imports included."""
+    graph = {p: set(file_imports(p)) for p in package_modules()}
+    circles = [" <-> ".join(str(p.relative_to(ROOT)) for p in c) for c in import_circles(graph)]
+    assert not circles, "import circles:\n" + "\n".join(circles)
+
+
+def test_the_circle_test_sees_a_circle():
+    a, b, c = Path("a.py"), Path("b.py"), Path("c.py")
+    assert import_circles({a: {b}, b: {c}, c: {a}}) == [[a, b, c]]
+    assert import_circles({a: {b}, b: set(), c: {c}}) == [[c]]
+    assert import_circles({a: {b}, b: {c}, c: set()}) == []
 
 
 def test_the_layer_test_sees_a_violation(tmp_path):
@@ -247,3 +336,56 @@ def test_every_committed_report_is_a_declared_output():
         f for f in listed if f not in outs and not any(f.startswith(o + "/") for o in outs)
     ]
     assert not undeclared, f"reports no stage declares: {undeclared}"
+
+
+# --- what a change re-runs --------------------------------------------------------------
+
+#: A module that grows past this holds two concerns (docs/DESIGN: keep modules under it).
+MAX_MODULE_LINES = 650
+#: The recording writer and the modules that draw recordings: a change to any of them
+#: must re-run only the stages that write a recording.
+RECORDING_MODULES = {
+    PACKAGE / "storage" / name
+    for name in ("recordings.py", "recording_views.py", "placement_views.py", "wander_views.py")
+}
+#: The figures' style and palette: a change re-runs only the stages that draw.
+STYLE_MODULES = {PACKAGE / "reporting" / "style.py", PACKAGE / "palette.py"}
+
+
+def stage_outputs(stage: dict) -> list[str]:
+    return [
+        next(iter(out)) if isinstance(out, dict) else out
+        for key in ("outs", "metrics", "plots")
+        for out in stage.get(key, [])
+    ]
+
+
+def test_no_module_is_over_650_lines():
+    long = {
+        str(p.relative_to(ROOT)): n
+        for p in package_modules()
+        if (n := len(p.read_text().splitlines())) > MAX_MODULE_LINES
+    }
+    assert not long, f"modules over {MAX_MODULE_LINES} lines: {long}"
+
+
+#: Which code only which stages may list: a module group, and the output suffix a stage
+#: must write to list any of it.
+NARROW_DEPS = {"recordings": (RECORDING_MODULES, ".rrd"), "style": (STYLE_MODULES, ".png")}
+
+
+@pytest.mark.parametrize("group", sorted(NARROW_DEPS))
+@pytest.mark.parametrize("name", sorted(stages()))
+def test_only_the_stages_that_record_or_draw_depend_on_the_recordings_or_style(name, group):
+    """A change to the recordings' code re-runs only the stages that write a recording,
+    a change to the figures' style only the stages that draw."""
+    modules, suffix = NARROW_DEPS[group]
+    stage = stages()[name]
+    writes = any(out.endswith(suffix) for out in stage_outputs(stage))
+    listed = sorted(str(p.relative_to(ROOT)) for p in declared_code(stage) & modules)
+    assert writes or not listed, f"stage {name} writes no {suffix} but depends on {listed}"
+
+
+def test_readme_depends_on_at_most_12_files():
+    code = declared_code(stages()["readme"])
+    assert len(code) <= 12, sorted(str(p.relative_to(ROOT)) for p in code)

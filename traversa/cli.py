@@ -100,9 +100,7 @@ def _cmd_scene_run(args) -> int:
 
     params = _params(args.params)
     objects = load_scene(args.scene)
-    from traversa.experiments.episodes import (
-        run_scene,  # after the checks: importing Bullet is slow
-    )
+    from traversa.experiments.scene_run import run_scene  # after the checks: Bullet is slow
 
     result = run_scene(params, objects, record_path=args.record, where=args.scene)
     if args.json:
@@ -122,18 +120,12 @@ def _cmd_scene_run(args) -> int:
 
 def _cmd_learn(args) -> int:
     params = _params(args.params)
-    from traversa.learning import models, training
+    from traversa.learning import models, protocol_files, training
     from traversa.storage import dataset
 
     data = dataset.load_dataset(args.data or params.episodes.out_dir, params)
     if args.section == "experience":
-        from traversa.experiments import experience
-
-        walks = experience.load_walks(params)
-        out = Path(params.experience.models_path)
-        result = experience.learn_with_experience(data, walks, params)
-        fingerprint = experience.models_fingerprint(params)
-        print(f"{len(data.features)} episodes and {len(walks.features)} walk states")
+        out, result, fingerprint = _learn_experience(params, data)
     else:
         out = Path(params.learning.models_path)
         result = training.run_protocol(
@@ -146,7 +138,7 @@ def _cmd_learn(args) -> int:
         fingerprint = models.params_fingerprint(params)
     model_set = result.model_set(data.meta["headings_deg"], fingerprint)
     models.save_models(out, model_set)
-    training.save_protocol(result, out.parent)
+    protocol_files.save_protocol(result, out.parent)
     timings = result.timings()
     if args.timings:
         _write_timings(args.timings, timings)
@@ -162,6 +154,16 @@ def _cmd_learn(args) -> int:
         )
     print(f"models written to {out}")
     return 0
+
+
+def _learn_experience(params, data):
+    """The wandering robot's models: the scenes' episodes and its own walks' states."""
+    from traversa.experiments import experience
+
+    walks = experience.load_walks(params)
+    result = experience.learn_with_experience(data, walks, params)
+    print(f"{len(data.features)} episodes and {len(walks.features)} walk states")
+    return Path(params.experience.models_path), result, experience.models_fingerprint(params)
 
 
 def _can_write(path: Path) -> bool:
@@ -276,11 +278,11 @@ def _cmd_predict(args) -> int:
     import numpy as np
 
     from traversa.experiments.experience import models_fingerprint
+    from traversa.experiments.predict_input import read_predict_input
     from traversa.learning import known
     from traversa.learning.models import load_models, params_fingerprint
     from traversa.perception import features
-    from traversa.scans.inputs import read_input
-    from traversa.scans.levelling import ScannerPose
+    from traversa.perception.clouds.levelling import ScannerPose
 
     params = _params(args.params)
     # The wandering robot's models by default (committed); the paper's, or any model file
@@ -296,7 +298,7 @@ def _cmd_predict(args) -> int:
             pitch_deg=args.scanner_pitch or 0.0,
             roll_deg=args.scanner_roll or 0.0,
         )
-    given = read_input(args.input, params, pose=pose, level=args.level)
+    given = read_predict_input(args.input, params, pose=pose, level=args.level)
     vector = features.compute_features(given.image, params.scanner, params.features)
     per_grid = features.feature_layout(params.scanner, params.features).per_grid
     rows = [a.to_dict() for a in known.answers(models, vector, per_grid)]

@@ -32,8 +32,8 @@ from traversa.config import Params, ScannerParams
 from traversa.learning import known
 from traversa.learning.training import split_indices
 from traversa.perception import scanner
+from traversa.perception.clouds import pointcloud
 from traversa.perception.features import compute_features, feature_layout
-from traversa.scans import pointcloud
 
 __all__ = ["Condition", "conditions", "run_study", "summary", "metrics", "TARGETS"]
 

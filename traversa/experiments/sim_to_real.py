@@ -20,6 +20,7 @@ from traversa.learning import known
 from traversa.learning.models import ModelSet
 from traversa.perception import scanner
 from traversa.perception.features import compute_features, feature_layout
+from traversa.perception.tilt import tilt_rotation
 from traversa.world.robot import make_actions
 from traversa.world.scene import ObjectSpec
 from traversa.world.sim import ActionOutcome, World
@@ -441,7 +442,7 @@ def points_in_world(result: PlacementResult, params: Params, world: World) -> np
     """The scan's points in the world frame the world was built in for the scan."""
     world.reset(result.scan_objects)
     origin, rotation = world.scanner_pose()
-    tilt = reality.tilt_rotation(*result.tilt_deg)
+    tilt = tilt_rotation(*result.tilt_deg)
     return scanner.scan_points(result.image, params.scanner) @ (rotation @ tilt).T + origin
 
 
@@ -508,33 +509,6 @@ def recorded_indices(placements: list[Placement], n: int) -> list[int]:
         ):
             best[p.kind] = i
     return list(best.values())[: max(n, 0)]
-
-
-def record_reality(
-    path, params: Params, model_set: ModelSet, placements: list[Placement], indices
-) -> list[PlacementResult]:
-    """Re-run the reality-profile placements ``indices`` (first draw, same generator as in
-    ``run_experiment``, so the same scan, predictions and outcomes) with trajectories,
-    and write them to one rerun recording."""
-    from traversa.storage import recordings
-
-    actions = make_actions(params.actions)
-    results, clouds = [], []
-    world = World(params.world, params.robot)
-    try:
-        for i in indices:
-            rng = placement_rng(params.sim_to_real.seed, "reality", i, 0)
-            result = run_placement(
-                world, params, model_set, placements[i], params.reality, rng, record_every=8
-            )
-            results.append(result)
-            clouds.append(points_in_world(result, params, world))
-    finally:
-        world.close()
-    recordings.record_placements(
-        path, results, clouds, actions, params.robot, max_range_m=params.scanner.max_range_m
-    )
-    return results
 
 
 def summary(

@@ -7,7 +7,6 @@ LibSVM's ``w`` and ``b``; a controller computes only ``feature_indices`` (percep
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
 import math
 from dataclasses import dataclass
@@ -17,6 +16,7 @@ import numpy as np
 
 from traversa.config import Params
 from traversa.errors import TraversaError, read_document
+from traversa.fingerprints import fingerprint
 from traversa.storage.atomic import atomic_write
 from traversa.storage.dataset import fingerprint as dataset_fingerprint
 
@@ -42,11 +42,9 @@ class ModelError(TraversaError):
 
 def params_fingerprint(params: Params) -> str:
     """Hash of what makes the models: the dataset's parameters and the learning section."""
-    text = json.dumps(
-        {"dataset": dataset_fingerprint(params), "learning": dataclasses.asdict(params.learning)},
-        sort_keys=True,
+    return fingerprint(
+        {"dataset": dataset_fingerprint(params), "learning": dataclasses.asdict(params.learning)}
     )
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def _subset_2d(model, features_subset) -> tuple[np.ndarray, bool]:
@@ -155,7 +153,23 @@ class ModelSet:
         raise KeyError(f"no model for action {name!r}; have {self.names}")
 
     def predict(self, feature_vector) -> dict[str, tuple[bool, float]]:
-        """Per action: (afforded, decision value) for one full feature vector."""
+        """Per action: (afforded, decision value) for one full feature vector.
+
+        Parameters
+        ----------
+        feature_vector : array_like of shape (n_features,)
+            ``perception.compute_features`` of a range image.
+
+        Returns
+        -------
+        dict of str to (bool, float)
+            Action name -> (afforded: the decision value > 0, the SVM's decision value).
+
+        Raises
+        ------
+        ValueError
+            A vector of another length than the models were learned on.
+        """
         x = np.asarray(feature_vector)
         if x.shape != (self.n_features,):
             raise ValueError(
@@ -295,6 +309,25 @@ def load_models(
     ``params_fingerprint(params)``).
 
     Every problem is a one-line :class:`ModelError` that names the file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A model file written by ``save_models`` (``traversa learn``).
+    params : Params, optional
+        The parameters the models must have been learned with.
+    expected_fingerprint : str or tuple of str, optional
+        The fingerprint(s) accepted instead of ``params_fingerprint(params)``.
+
+    Returns
+    -------
+    ModelSet
+        One model per action; ``ModelSet.predict`` decides a feature vector.
+
+    Raises
+    ------
+    ModelError
+        An unreadable or malformed file, or models learned with other parameters.
     """
     path = Path(path)
     document = read_document(path, ModelError, hint="; run the learning stage")

@@ -362,6 +362,28 @@ def compute_features(
     A subset reads only the grids' pixels and the ring of ``normal_halo_px`` around them
     (``pixels_for_grids``), so the rest of the image may be left at max_range_m. A caller
     that computes the same grids again and again (a model's) holds a :class:`GridSubset`.
+
+    Parameters
+    ----------
+    range_image : array_like of shape (rows, cols)
+        Ranges in metres, misses at ``scanner_params.max_range_m`` (``scanner.scan``).
+    scanner_params : ScannerParams
+        The scanner that took the image (its geometry gives each pixel's ray).
+    feature_params : FeatureParams
+        Grid size and histogram bins.
+    grids : sequence of int, optional
+        Grid indices: compute only their features, in this order.
+
+    Returns
+    -------
+    numpy.ndarray
+        float32 features: per grid, min, max and mean distance, then the latitude and
+        longitude histograms of its surface normals.
+
+    Raises
+    ------
+    ValueError
+        An image of the wrong shape or values, or grid indices out of range.
     """
     if grids is not None:
         return GridSubset(grids, scanner_params, feature_params).compute(range_image)
@@ -594,28 +616,6 @@ def feature_index_table(scanner_params: ScannerParams, feature_params: FeaturePa
     ]
     table.insert(1, "name", names)
     return table
-
-
-def feature_names(scanner_params: ScannerParams, feature_params: FeatureParams) -> list[str]:
-    """Names like ``r03c17_min`` and ``r03c17_phi08``: grid row, column, kind and bin."""
-    return feature_index_table(scanner_params, feature_params)["name"].tolist()
-
-
-def normal_vectors(range_image, scanner_params: ScannerParams, feature_params: FeatureParams):
-    """(rows, cols, 3) unit normals in the scanner frame, turned toward the scanner, from
-    the estimator of ``feature_params``; NaN where a pixel has none."""
-    image = check_range_image(range_image, scanner_params)
-    if feature_params.normals == "plane":
-        return _plane_image(image, scanner_params, feature_params)[2]
-    halo = normal_halo_px(feature_params)
-    padded = np.pad(image, halo, constant_values=scanner_params.max_range_m)
-    normals, valid = _central_normals(
-        padded, _padded_directions(scanner_params, halo), scanner_params
-    )
-    out = np.full((*valid.shape, 3), np.nan)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        out[valid] = (normals / np.sqrt((normals * normals).sum(axis=0))).T
-    return out
 
 
 def normal_bin_maps(range_image, scanner_params: ScannerParams, feature_params: FeatureParams):

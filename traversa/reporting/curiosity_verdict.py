@@ -8,14 +8,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-_TABLE = "| claim (paper) | paper | here | verdict |\n|---|---|---|---|\n"
+from traversa.palette import OKABE_ITO
+from traversa.reporting.verdicts import _pct, _rows
+
 #: Okabe-Ito colours: curiosity's bands, then random choice.
-_COLOURS = ("#0072B2", "#009E73", "#CC79A7", "#E69F00")
-_RANDOM = "#D55E00"
-
-
-def _pct(x: float | None) -> str:
-    return "-" if x is None else f"{100 * x:.1f}%"
+_COLOURS = tuple(OKABE_ITO[k] for k in ("blue", "green", "purple", "orange"))
+_RANDOM = OKABE_ITO["vermillion"]
 
 
 def _n(x) -> str:
@@ -182,4 +180,4 @@ def curiosity(metrics: dict, live: dict | None = None) -> str:
                 "holds" if live["as_recorded"] else "fails: the live world differs",
             )
         )
-    return _TABLE + "".join(f"| {a} | {b} | {c_} | {d} |\n" for a, b, c_, d in rows)
+    return _rows(rows)

@@ -3,7 +3,7 @@ sees first are the pipeline's, never typed by hand.
 
 Each table sits in README.md between ``<!-- NAME:begin -->`` and ``<!-- NAME:end -->``;
 ``python -m traversa.reporting.readme`` rewrites them from the committed metrics, and
-``tests/test_readme.py`` fails when README and metrics disagree.
+``tests/reporting/test_readme.py`` fails when README and metrics disagree.
 """
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ import re
 import sys
 from pathlib import Path
 
-from traversa.experiments.perception_study import markdown_table
 from traversa.reporting import missing_data_views
+from traversa.reporting.study_table import markdown_table
 from traversa.reporting.verdicts import _pct
 from traversa.reporting.verdicts import _span as _range
 
@@ -183,7 +183,7 @@ def rewrite(readme: Path, reports: Path) -> bool:
 
 
 if __name__ == "__main__":
-    from traversa.reporting.figures import project_root
+    from traversa.reporting.outputs import project_root
 
     root = project_root()
     changed = rewrite(root / "README.md", root / "reports")
