@@ -175,7 +175,7 @@ perception_study:             # normal estimator x training noise, measured side
   out_dir: data/perception_study
 
 missing_data:                 # unknown is not free: lost echoes, sparse clouds, a camera's view (06, docs/perception.md)
-  n_scenes: 600                # test episodes of the learning split, rescanned
+  n_scenes: 400                # test episodes of the learning split, rescanned
   lost_shares: [0.02, 0.05]   # hit pixels lost at 360 x 360 (a SICK reads max range)
   noise_std_m: 0.01           # ... and with 1 cm of range noise on top
   sparse_share: 0.15          # a dense cloud decimated at random to 15% of its points

@@ -140,6 +140,10 @@ def _make_worker(params: Params, model_paths: tuple[str, ...]) -> _Worker:
     from traversa.world.sim import World
 
     model_sets = [load_models(p) for p in model_paths]
+    # The compiled plane fit loads before any image is timed (a first call reads its cache).
+    warm = np.ones((params.scanner.rows, params.scanner.cols), dtype=np.float32)
+    warm[0, 0] = np.nan
+    compute_features(warm, params.scanner, params.features)
     return _Worker(params, model_sets, World(params.world, params.robot))
 
 
