@@ -155,7 +155,10 @@ def test_02_learning(workspace):
         assert set(action["spread"]["test_accuracy"]) == {"mean", "std"}
     for figure in ("search_curves.png", "learning_curve.png", "ablation.png"):
         assert (reports / "figures" / figure).stat().st_size > 5_000
-    assert (reports / "tables" / "learning_ablation.csv").exists()
+    # No table holds a time: a re-run writes the same bytes.
+    for table in ("learning_ablation.csv", "learning_curve.csv"):
+        header = (reports / "tables" / table).read_text().splitlines()[0].split(",")
+        assert not {"seconds", "fit_s"} & set(header), table
     assert [row["distance_max_m"] for row in metrics["scene_sweep"]] == [1.0, 1.6]
     assert (reports / "figures" / "scene_sweep.png").stat().st_size > 5_000
     for action in metrics["actions"]:
