@@ -220,6 +220,31 @@ def test_a_saved_protocol_holds_no_times_so_a_rerun_writes_the_same_bytes(data, 
     assert 0 < timings["relieff_s"] <= timings["total_s"]
 
 
+def test_what_learning_writes_is_the_same_bytes_when_a_kernel_sums_in_another_order(
+    data, result, tmp_path, monkeypatch
+):
+    """Another CPU's BLAS sums ReliefF's pair differences and the SVMs' Gram matrices in
+    another order: the weights and thresholds differ in their last bit. Stored at
+    ``models.STORED_DIGITS`` digits, the files are the same bytes."""
+    from traversa.learning import models, training
+
+    X, Y = data
+    exact_weights, exact_gram = training.relieff_weights_from_distances, training.linear_gram
+
+    def last_bit_up(function):
+        return lambda *a, **k: np.nextafter(function(*a, **k), np.inf)
+
+    monkeypatch.setattr(training, "relieff_weights_from_distances", last_bit_up(exact_weights))
+    monkeypatch.setattr(training, "linear_gram", last_bit_up(exact_gram))
+    other = run_protocol(X, Y, NAMES, SMALL, seed=0)
+    assert not np.array_equal(other.weights, result.weights)  # the kernels did differ
+    for name, run in (("first", result), ("other", other)):
+        save_protocol(run, tmp_path / name)
+        models.save_models(tmp_path / name / "models.json", run.model_set([0.0] * len(NAMES)))
+    for name in (*PROTOCOL_FILES, "models.json"):
+        assert (tmp_path / "first" / name).read_bytes() == (tmp_path / "other" / name).read_bytes()
+
+
 def test_summary_and_curves_have_a_row_per_action_and_candidate(result):
     summary = result.summary()
     assert summary["action"].tolist() == NAMES

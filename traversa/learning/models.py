@@ -205,17 +205,30 @@ def _model_to_json(m: Model) -> dict:
         "heading_deg": m.heading_deg,
         "kind": "linear_svm",
         "feature_indices": [int(i) for i in m.feature_indices],
-        "scaler_min": [float(v) for v in m.scaler_min],
-        "scaler_range": [float(v) for v in m.scaler_range],
-        "weights": [float(v) for v in m.weights],
-        "intercept": float(m.intercept),
+        "scaler_min": [stored(v) for v in m.scaler_min],
+        "scaler_range": [stored(v) for v in m.scaler_range],
+        "weights": [stored(v) for v in m.weights],
+        "intercept": stored(m.intercept),
     }
+
+
+#: Significant digits of every float a learning stage writes. BLAS kernels sum in an order
+#: that depends on the CPU, so a weight or threshold computed on another machine differs
+#: in its last digits (the 16th, measured); at 10 digits the files are the same bytes.
+STORED_DIGITS = 10
+
+
+def stored(value) -> float:
+    """``value`` at ``STORED_DIGITS`` significant digits: what a model file holds."""
+    return float(f"{float(value):.{STORED_DIGITS}g}")
 
 
 def save_models(path: str | Path, model_set: ModelSet) -> None:
     """Write the models as one JSON file, atomically (temp file, then rename).
 
-    JSON floats are written with ``repr``, so float64 values round-trip exactly.
+    Floats are rounded to ``STORED_DIGITS`` significant digits (the same bytes whatever
+    the CPU's summation order) and written with ``repr``, so what is read back is exactly
+    what was written.
     """
     document = {
         "format": FORMAT,

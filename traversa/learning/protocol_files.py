@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from traversa.learning.models import STORED_DIGITS
 from traversa.learning.training import (
     ProtocolResult,
 )
@@ -31,10 +32,16 @@ def save_protocol(result: ProtocolResult, folder) -> None:
             np.save(f, result.weights.astype(np.float32))
 
     atomic_write(folder / "relieff_weights.npy", save_weights)
+    digits = f"%.{STORED_DIGITS}g"  # thresholds the same bytes whatever the CPU (models.py)
     summary = result.summary(times=False)
-    atomic_write(folder / "protocol_summary.csv", lambda t: summary.to_csv(t, index=False))
+    atomic_write(
+        folder / "protocol_summary.csv",
+        lambda t: summary.to_csv(t, index=False, float_format=digits),
+    )
     curves = result.search_curves()
-    atomic_write(folder / "search_curves.csv", lambda t: curves.to_csv(t, index=False))
+    atomic_write(
+        folder / "search_curves.csv", lambda t: curves.to_csv(t, index=False, float_format=digits)
+    )
 
 
 def load_protocol(folder) -> tuple[np.ndarray, pd.DataFrame, pd.DataFrame]:

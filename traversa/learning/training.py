@@ -21,7 +21,7 @@ from sklearn.svm import SVC
 
 from traversa import blas
 from traversa.config import LearningParams
-from traversa.learning.models import AffordanceModel, ConstantModel, ModelSet
+from traversa.learning.models import AffordanceModel, ConstantModel, ModelSet, stored
 from traversa.learning.relieff import (
     n_threads,
     pairwise_manhattan,
@@ -298,15 +298,21 @@ def _fit_final(features, train, test, selected, y_train, name: str, C: float):
     svm = SVC(kernel="linear", C=C).fit(X_train, y_train)
     if not svm.classes_.tolist() == [False, True]:
         raise AssertionError(f"unexpected classes {svm.classes_}")  # sign convention of w, b
+    # Held as the model file holds them (``models.stored``): the model a stage computes
+    # with is the one every later stage reads, whatever the CPU's summation order.
     return AffordanceModel(
         name=name,
         heading_deg=float("nan"),
         feature_indices=np.asarray(selected, dtype=np.int64),
-        scaler_min=minimum,
-        scaler_range=spread,
-        weights=svm.coef_[0].copy(),
-        intercept=float(svm.intercept_[0]),
+        scaler_min=_stored(minimum),
+        scaler_range=_stored(spread),
+        weights=_stored(svm.coef_[0]),
+        intercept=stored(svm.intercept_[0]),
     )
+
+
+def _stored(values) -> np.ndarray:
+    return np.array([stored(v) for v in np.asarray(values, dtype=np.float64)])
 
 
 def _run_on_split(features, labels, names, params: LearningParams, split: Split, seed):
