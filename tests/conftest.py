@@ -64,8 +64,8 @@ def world(params):
 
 @pytest.fixture(scope="session")
 def model_file(tmp_path_factory, params):
-    """Two hand-made models on the mean range of the central grid ahead: 'forward' is
-    afforded when that grid is far (>1.5 m), 'never' never is."""
+    """Hand-made models, one per action, on the mean range of the central grid ahead:
+    'forward' is afforded when that grid is far (>1.5 m), the other actions never are."""
     p = params
     table = features.feature_index_table(p.scanner, p.features)
     # The grid straight ahead and a little below the horizon: where a box 0.8 m ahead is.
@@ -74,9 +74,13 @@ def model_file(tmp_path_factory, params):
         table.index[(table.grid_row == row) & (table.grid_col == col) & (table.kind == "mean")][0]
     )
     one = np.array([mean_index])
+    forward, *others = zip(p.actions.names, p.actions.headings_deg, strict=True)
     models = (
-        AffordanceModel("forward", 0.0, one, np.zeros(1), np.ones(1), np.array([1.0]), -1.5),
-        AffordanceModel("never", 20.0, one, np.zeros(1), np.ones(1), np.array([0.0]), -1.0),
+        AffordanceModel(*forward, one, np.zeros(1), np.ones(1), np.array([1.0]), -1.5),
+        *(
+            AffordanceModel(name, heading, one, np.zeros(1), np.ones(1), np.array([0.0]), -1.0)
+            for name, heading in others
+        ),
     )
     path = tmp_path_factory.mktemp("models") / "affordances.json"
     save_models(path, ModelSet(models, len(table), params_fingerprint(p)))

@@ -13,7 +13,6 @@ from traversa.learning.models import (
     AffordanceModel,
     ConstantModel,
     ModelError,
-    ModelSet,
     load_models,
     params_fingerprint,
     save_models,
@@ -147,10 +146,8 @@ def test_truncated_file_is_one_line(tmp_path, model_set):
     assert "\n" not in str(info.value)
 
 
-def test_fingerprint_is_checked_when_params_are_given(tmp_path, model_set, params):
-    models, _ = model_set
-    path = tmp_path / "m.json"
-    save_models(path, ModelSet(models.models, models.n_features, params_fingerprint(params)))
+def test_fingerprint_is_checked_when_params_are_given(model_file, params):
+    path = model_file  # one model per action of params, with their fingerprint
     assert load_models(path, params).fingerprint == params_fingerprint(params)
     learning = dataclasses.replace(params.learning, svm_c=params.learning.svm_c * 2)
     other = dataclasses.replace(params, learning=learning)

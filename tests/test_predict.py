@@ -24,7 +24,7 @@ def test_predict_a_range_image(model_file, tmp_path, capsys):
     assert code == 0
     rows = {r["name"]: r for r in json.loads(out.out)["actions"]}
     assert rows["forward"] == {"name": "forward", "afforded": True, "decision": 2.5}
-    assert rows["never"]["afforded"] is False
+    assert not any(rows[name]["afforded"] for name in list(rows)[1:])
 
 
 def test_predict_a_scene(model_file, tmp_path, capsys):

@@ -25,7 +25,7 @@ from pydantic import AfterValidator, ConfigDict, Strict, TypeAdapter, Validation
 from pydantic.dataclasses import dataclass
 from pydantic_core import PydanticCustomError
 
-from traversa.errors import TraversaError, read_document
+from traversa.errors import TraversaError, clip, read_document, shorten
 
 SHAPES = ("box", "sphere", "cylinder_upright", "cylinder_lying")
 
@@ -100,7 +100,7 @@ Shapes = Annotated[
     _rule(len, "needs at least one shape"),
     _rule(
         lambda v: set(v) <= set(SHAPES),
-        lambda v: f"unknown shape {next(s for s in v if s not in SHAPES)!r}; known: {SHAPES}",
+        lambda v: f"unknown shape {clip(next(s for s in v if s not in SHAPES))}; known: {SHAPES}",
     ),
 ]
 Seeds = Annotated[
@@ -242,7 +242,7 @@ class FeatureParams:
         Str,
         _rule(
             lambda v: v in ("plane", "central"),
-            lambda v: f"must be 'plane' or 'central', got {v!r}",
+            lambda v: f"must be 'plane' or 'central', got {clip(v)}",
         ),
     ]
     """Normal estimator (see ``traversa.perception.features``): "plane", a least-squares plane over a
@@ -525,7 +525,7 @@ class ExperienceParams:
         Str,
         _rule(
             lambda v: v in ("random", "mixed"),
-            lambda v: f"unknown {v!r}; known: ['random', 'mixed']",
+            lambda v: f"unknown {clip(v)}; known: ['random', 'mixed']",
         ),
     ]
     """How the walking robot moves on: ``random`` (any action) or ``mixed`` (half the time
@@ -672,7 +672,7 @@ class Params:
         _require(
             self.generalization.action in self.actions.names,
             "generalization.action",
-            f"{self.generalization.action!r} is not one of actions.names {list(self.actions.names)}",
+            f"{clip(self.generalization.action)} is not one of actions.names {list(self.actions.names)}",
         )
 
 
@@ -709,9 +709,9 @@ def _one_line(error: dict) -> str:
     elif kind == "missing":
         message = "missing key" if len(loc) > 1 else "missing section"
     elif kind in _MESSAGES:
-        message = f"{_MESSAGES[kind]}, got {error['input']!r}"
+        message = f"{_MESSAGES[kind]}, got {clip(error['input'])}"
     else:
-        message = " ".join(error["msg"].split())
+        message = shorten(" ".join(error["msg"].split()), 200)
     return f"{where}: {message}" if where else message
 
 
@@ -737,7 +737,7 @@ def read_yaml(path: str | Path) -> dict:
     """The mapping a YAML file holds, or a one-line ConfigError naming the file."""
     data = read_document(path, ConfigError, syntax="yaml")
     if not isinstance(data, dict):
-        raise ConfigError(f"{path}: expected a mapping of sections, got {data!r}")
+        raise ConfigError(f"{path}: expected a mapping of sections, got {clip(data)}")
     return data
 
 

@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from traversa.config import Params
-from traversa.errors import TraversaError, read_document
+from traversa.errors import TraversaError, clip, read_document
+from traversa.perception.features import feature_layout
 from traversa.storage.atomic import atomic_write
 from traversa.storage.dataset import fingerprint as dataset_fingerprint
 
@@ -221,13 +222,29 @@ def _array(entry: dict, key: str, where: str, dtype) -> np.ndarray:
         raise ModelError(f"{where}: {key!r} missing or not a list")
     try:
         array = np.asarray(value, dtype=dtype)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ModelError(f"{where}: {key!r} holds non-numbers") from None
     if array.ndim != 1:
         raise ModelError(f"{where}: {key!r} must be a flat list")
     if dtype is np.float64 and not np.all(np.isfinite(array)):
         raise ModelError(f"{where}: {key!r} holds non-finite values")
     return array
+
+
+def _indices(entry: dict, where: str, n_features: int) -> np.ndarray:
+    """Feature indices as written: integers (a float would be truncated to another
+    feature) in [0, n_features), checked before numpy sees them (10**30 overflows it)."""
+    value = entry.get("feature_indices")
+    if not isinstance(value, list):
+        raise ModelError(f"{where}: 'feature_indices' missing or not a list")
+    for k, i in enumerate(value):
+        if isinstance(i, bool) or not isinstance(i, int):
+            raise ModelError(f"{where}: feature_indices[{k}] is {clip(i)}, not an integer")
+        if not 0 <= i < n_features:
+            raise ModelError(
+                f"{where}: feature_indices[{k}] = {clip(i)} is outside [0, {n_features})"
+            )
+    return np.asarray(value, dtype=np.int64)
 
 
 def _model_from_json(entry, where: str, n_features: int) -> Model:
@@ -248,8 +265,8 @@ def _model_from_json(entry, where: str, n_features: int) -> Model:
             raise ModelError(f"{where}: 'constant' must be true or false")
         return ConstantModel(name=name, heading_deg=float(heading), constant=entry["constant"])
     if kind != "linear_svm":
-        raise ModelError(f"{where}: unknown kind {kind!r}")
-    indices = _array(entry, "feature_indices", where, np.int64)
+        raise ModelError(f"{where}: unknown kind {clip(kind)}")
+    indices = _indices(entry, where, n_features)
     scaler_min = _array(entry, "scaler_min", where, np.float64)
     scaler_range = _array(entry, "scaler_range", where, np.float64)
     weights = _array(entry, "weights", where, np.float64)
@@ -261,8 +278,6 @@ def _model_from_json(entry, where: str, n_features: int) -> Model:
         )
     if k == 0:
         raise ModelError(f"{where}: a linear model needs at least one feature")
-    if indices.min() < 0 or indices.max() >= n_features:
-        raise ModelError(f"{where}: feature indices outside [0, {n_features})")
     if np.unique(indices).size != k:
         raise ModelError(f"{where}: repeated feature indices")
     if not np.all(scaler_range > 0):
@@ -285,6 +300,28 @@ def _model_from_json(entry, where: str, n_features: int) -> Model:
     )
 
 
+def _check_against(path, params: Params, models: tuple[Model, ...], n_features: int) -> None:
+    """Models for exactly the parameters' actions (names, order, headings) and feature
+    layout: a model file missing an action would leave it silently unanswered."""
+    names, headings = list(params.actions.names), list(params.actions.headings_deg)
+    have = [m.name for m in models]
+    if have != names:
+        raise ModelError(
+            f"{path}: models for actions {clip(have)}, the parameters' actions are {names}"
+        )
+    for m, heading in zip(models, headings, strict=True):
+        if m.heading_deg != heading:
+            raise ModelError(
+                f"{path}: action {m.name!r} has heading {m.heading_deg:g} deg,"
+                f" the parameters say {heading:g}"
+            )
+    expected = feature_layout(params.scanner, params.features).n_features
+    if n_features != expected:
+        raise ModelError(
+            f"{path}: 'n_features' is {n_features}, the parameters' feature layout has {expected}"
+        )
+
+
 def load_models(
     path: str | Path,
     params: Params | None = None,
@@ -294,7 +331,9 @@ def load_models(
     (``expected_fingerprint``, or one of several, if given, else
     ``params_fingerprint(params)``).
 
-    Every problem is a one-line :class:`ModelError` that names the file.
+    With ``params``, the file must hold one model per action of ``params.actions``, in
+    order, for their feature layout. Every problem is a one-line :class:`ModelError`
+    that names the file.
     """
     path = Path(path)
     document = read_document(path, ModelError, hint="; run the learning stage")
@@ -302,7 +341,7 @@ def load_models(
         raise ModelError(f"{path}: not a traversa model file")
     if document.get("format_version") != FORMAT_VERSION:
         raise ModelError(
-            f"{path}: format version {document.get('format_version')!r}, expected {FORMAT_VERSION}"
+            f"{path}: format version {clip(document.get('format_version'))}, expected {FORMAT_VERSION}"
         )
     n_features = document.get("n_features")
     if not isinstance(n_features, int) or isinstance(n_features, bool) or n_features < 1:
@@ -316,7 +355,9 @@ def load_models(
     )
     names = [m.name for m in models]
     if len(set(names)) != len(names):
-        raise ModelError(f"{path}: repeated action names {names}")
+        raise ModelError(f"{path}: repeated action names {clip(names)}")
+    if params is not None:
+        _check_against(path, params, models, n_features)
     fp = document.get("params_fingerprint", "")
     if not isinstance(fp, str):
         raise ModelError(f"{path}: 'params_fingerprint' must be a string")

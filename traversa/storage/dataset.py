@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 from traversa.config import FeatureParams, Params, ScannerParams
-from traversa.errors import TraversaError
+from traversa.errors import TraversaError, clip, read_document
 from traversa.perception import features as feature_module
 from traversa.storage.atomic import atomic_write
 
@@ -287,6 +287,37 @@ class Dataset:
         )
 
 
+#: meta.json's keys and their types, all read by load_dataset.
+_META_KEYS = {
+    "format_version": int,
+    "fingerprint": str,
+    "n_episodes": int,
+    "actions": list,
+    "headings_deg": list,
+}
+
+
+def _read_meta(path: Path) -> dict:
+    """meta.json as a mapping holding every key load_dataset reads, or one line."""
+    meta = read_document(path, DatasetError)
+    if not isinstance(meta, dict):
+        raise DatasetError(f"{path}: expected a JSON object, got {clip(meta)}")
+    for key, kind in _META_KEYS.items():
+        value = meta.get(key)
+        if not isinstance(value, kind) or isinstance(value, bool):
+            raise DatasetError(f"{path}: {key!r} missing or not a {kind.__name__}")
+    if meta["n_episodes"] < 0:
+        raise DatasetError(f"{path}: 'n_episodes' is {meta['n_episodes']}, expected >= 0")
+    actions, headings = meta["actions"], meta["headings_deg"]
+    if not actions or not all(isinstance(a, str) for a in actions):
+        raise DatasetError(f"{path}: 'actions' must be a list of action names")
+    if len(headings) != len(actions) or not all(
+        isinstance(h, int | float) and not isinstance(h, bool) for h in headings
+    ):
+        raise DatasetError(f"{path}: 'headings_deg' must be one number per action")
+    return meta
+
+
 def load_dataset(out_dir: str | Path, params: Params, sampler=None) -> Dataset:
     """Load and check a complete dataset made with ``params``' perception settings (and
     with ``sampler``'s scenes, if it was made with a scene sampler)."""
@@ -297,10 +328,7 @@ def load_dataset(out_dir: str | Path, params: Params, sampler=None) -> Dataset:
         raise DatasetError(
             f"{out_dir}: no complete dataset (meta.json missing); run `traversa generate`"
         )
-    try:
-        meta = json.loads(meta_path.read_text())
-    except json.JSONDecodeError as exc:
-        raise DatasetError(f"{meta_path}: corrupt ({exc.msg})") from None
+    meta = _read_meta(meta_path)
     if meta.get("fingerprint") != fingerprint(params, sampler):
         raise DatasetError(
             f"{out_dir}: made with other parameters than the given ones; run `traversa generate`"

@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from traversa.config import SHAPES, RobotParams
-from traversa.errors import TraversaError, read_document
+from traversa.errors import TraversaError, clip, read_document
 
 #: Shapes that scenes may hold but the training sampler never draws: a trash bin is an
 #: open-top hollow cylinder of outer diameter ``size`` and height ``length``, with a
@@ -144,9 +144,9 @@ def _number(obj: dict, key: str, where: str, *, positive: bool = False) -> float
         raise SceneError(f"{where}: missing key {key!r}")
     value = obj[key]
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise SceneError(f"{where}.{key}: expected a finite number, got {value!r}")
+        raise SceneError(f"{where}.{key}: expected a finite number, got {clip(value)}")
     if positive and value <= 0:
-        raise SceneError(f"{where}.{key}: must be > 0, got {value!r}")
+        raise SceneError(f"{where}.{key}: must be > 0, got {clip(value)}")
     return float(value)
 
 
@@ -156,13 +156,13 @@ _OBJECT_KEYS = {"shape", "size", "x", "y", "yaw_deg", *_OPTIONAL}
 def _extents(obj: dict, where: str) -> tuple[float, float, float]:
     value = obj["extents"]
     if not isinstance(value, list | tuple) or len(value) != 3:
-        raise SceneError(f"{where}.extents: expected a list of 3 numbers, got {value!r}")
+        raise SceneError(f"{where}.extents: expected a list of 3 numbers, got {clip(value)}")
     out = []
     for k, v in enumerate(value):
         if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            raise SceneError(f"{where}.extents[{k}]: expected a finite number, got {v!r}")
+            raise SceneError(f"{where}.extents[{k}]: expected a finite number, got {clip(v)}")
         if not 0 < v <= 5.0:
-            raise SceneError(f"{where}.extents[{k}]: must be in (0, 5] m, got {v!r}")
+            raise SceneError(f"{where}.extents[{k}]: must be in (0, 5] m, got {clip(v)}")
         out.append(float(v))
     return tuple(out)
 
@@ -170,13 +170,13 @@ def _extents(obj: dict, where: str) -> tuple[float, float, float]:
 def object_from_dict(obj: dict, where: str) -> ObjectSpec:
     """Parse and check one object of a scene file."""
     if not isinstance(obj, dict):
-        raise SceneError(f"{where}: expected an object, got {obj!r}")
+        raise SceneError(f"{where}: expected an object, got {clip(obj)}")
     unknown = sorted(set(obj) - _OBJECT_KEYS)
     if unknown:
-        raise SceneError(f"{where}: unknown key {unknown[0]!r}; known: {sorted(_OBJECT_KEYS)}")
+        raise SceneError(f"{where}: unknown key {clip(unknown[0])}; known: {sorted(_OBJECT_KEYS)}")
     shape = obj.get("shape")
     if shape not in ALL_SHAPES:
-        raise SceneError(f"{where}.shape: {shape!r} is not one of {list(ALL_SHAPES)}")
+        raise SceneError(f"{where}.shape: {clip(shape)} is not one of {list(ALL_SHAPES)}")
     extents = None
     if "extents" in obj:
         if shape != "box":
@@ -226,7 +226,7 @@ def scene_from_dict(data: dict, where: str = "scene") -> list[ObjectSpec]:
         raise SceneError(f"{where}: expected a JSON object with key 'objects'")
     unknown = sorted(set(data) - {"objects"})
     if unknown:
-        raise SceneError(f"{where}: unknown key {unknown[0]!r}; a scene has only 'objects'")
+        raise SceneError(f"{where}: unknown key {clip(unknown[0])}; a scene has only 'objects'")
     objects = data.get("objects")
     if not isinstance(objects, list):
         raise SceneError(f"{where}.objects: expected a list of objects")
