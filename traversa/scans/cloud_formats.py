@@ -19,6 +19,7 @@ import pandas as pd
 import plyfile
 
 from traversa.config import ScannerParams
+from traversa.errors import clip
 from traversa.scans.inputs import InputError, load_npy_array
 
 #: File suffixes ``read_point_cloud`` reads.
@@ -27,6 +28,14 @@ CLOUD_SUFFIXES = (".ply", ".pcd", ".3d", ".npy")
 #: A 2-D ``.npy`` array with this many columns or fewer (and at least 3) is a point cloud
 #: (x, y, z, then e.g. intensity, colour or a normal); a wider one is a range image.
 MAX_CLOUD_COLUMNS = 16
+
+#: More points than any scan we read (a 3D laser scan holds a few million): a header that
+#: promises more is refused before anything is allocated.
+MAX_CLOUD_POINTS = 20_000_000
+#: More fields than any PCD or PLY cloud has (x y z, normals, colour, intensity, ...).
+MAX_FIELDS = 256
+#: A uos point line holds a handful of numbers; a longer first line is no uos scan.
+MAX_UOS_LINE_BYTES = 4096
 
 _PCD_TYPES = {("F", 4), ("F", 8), *((t, s) for t in "IU" for s in (1, 2, 4, 8))}
 _XYZ = ("x", "y", "z")
@@ -173,11 +182,55 @@ def _binary_table(path, data: bytes, offset: int, dtype: np.dtype, n: int, what:
     return np.frombuffer(data, dtype=dtype, count=n, offset=offset)
 
 
+_PLY_SIZES = {
+    **dict.fromkeys(("char", "uchar", "int8", "uint8"), 1),
+    **dict.fromkeys(("short", "ushort", "int16", "uint16"), 2),
+    **dict.fromkeys(("int", "uint", "int32", "uint32", "float", "float32"), 4),
+    **dict.fromkeys(("double", "float64"), 8),
+}
+
+
+def _check_ply_counts(path, data: bytes) -> None:
+    """Refuse a PLY header whose element counts need more bytes than the file holds,
+    before plyfile allocates the arrays: each ascii value takes at least two bytes (a
+    digit and a separator), each binary row its scalars and list lengths. A header that
+    cannot be read is left to plyfile to name."""
+    end = data.find(b"end_header")
+    if end < 0:
+        return
+    lines = data[:end].decode("ascii", "replace").splitlines()
+    ascii = any(line.split()[:2] == ["format", "ascii"] for line in lines)
+    newline = data.find(b"\n", end)
+    body = len(data) - newline - 1 if newline >= 0 else 0
+    elements: list[list] = []  # [name, count, minimal bytes a row]
+    for line in lines:
+        words = line.split()
+        if len(words) == 3 and words[0] == "element" and words[2].isdigit():
+            elements.append([words[1], int(words[2]), 0])
+        elif words[:1] == ["property"] and elements and len(words) >= 3:
+            kind = words[2] if words[1] == "list" else words[1]
+            elements[-1][2] += 2 if ascii else _PLY_SIZES.get(kind, 1)
+    need = 0
+    for name, count, row in elements:
+        if count > MAX_CLOUD_POINTS:
+            raise InputError(
+                f"{path}: PLY element {clip(name)} has {count} rows, more than the"
+                f" {MAX_CLOUD_POINTS} points of any scan"
+            )
+        need += count * max(row, 1)
+    if need > body + 1:
+        raise InputError(
+            f"{path}: truncated: the PLY header's elements need at least {need} bytes,"
+            f" the file has {body}"
+        )
+
+
 def _read_ply(path: Path, data: bytes) -> np.ndarray:
     """The x, y, z of the ``vertex`` element of a PLY file, read by ``plyfile`` (ascii,
     binary of either byte order, any other elements and properties)."""
     if not data.startswith(b"ply"):
         raise InputError(f"{path}: not a PLY file (it does not start with 'ply')")
+    _check_ply_counts(path, data)
     try:
         # From the file, not the bytes: plyfile memory-maps binary data, 100 x faster.
         ply = plyfile.PlyData.read(str(path))
@@ -235,6 +288,8 @@ def _read_pcd(path: Path, data: bytes) -> np.ndarray:
     if not names:
         raise InputError(f"{path}: PCD header has no FIELDS line")
     k = len(names)
+    if k > MAX_FIELDS:
+        raise InputError(f"{path}: PCD header has {k} FIELDS, more than any cloud's {MAX_FIELDS}")
     sizes = _pcd_ints(path, fields, "SIZE", k)
     types = fields.get("TYPE", [])
     counts = _pcd_ints(path, fields, "COUNT", k) if "COUNT" in fields else [1] * k
@@ -255,17 +310,32 @@ def _read_pcd(path: Path, data: bytes) -> np.ndarray:
     n = width * height if n is None else n
     if width is not None and width * height != n:
         raise InputError(f"{path}: PCD WIDTH x HEIGHT = {width * height} but POINTS = {n}")
+    if n > MAX_CLOUD_POINTS or sum(counts) > MAX_FIELDS:
+        raise InputError(
+            f"{path}: PCD header promises {n} points of {sum(counts)} values, more than any"
+            f" scan's {MAX_CLOUD_POINTS} of {MAX_FIELDS}"
+        )
     mode = fields["DATA"][0].lower() if fields["DATA"] else ""
     dtypes = [np.dtype(f"<{t.lower()}{s}") for t, s in zip(types, sizes, strict=True)]
     if mode == "ascii":
         offsets = np.cumsum([0, *counts])
-        table = _ascii_table(path, data[pos:], n, int(offsets[-1]), "point")
+        table = _ascii_table(path, data[pos:], None, int(offsets[-1]), "point")
+        if len(table) != n:
+            raise InputError(
+                f"{path}: {'truncated: ' if len(table) < n else ''}the PCD data holds"
+                f" {len(table)} point lines, its header says POINTS {n}"
+            )
         points = table[:, [int(offsets[c]) for c in columns]]
     elif mode == "binary":
         dtype = np.dtype(
             [(f"f{j}", dt, (c,)) for j, (dt, c) in enumerate(zip(dtypes, counts, strict=True))]
         )
         records = _binary_table(path, data, pos, dtype, n, "points")
+        if len(data) - pos > n * dtype.itemsize:
+            raise InputError(
+                f"{path}: the PCD data holds {len(data) - pos} bytes, its header's POINTS"
+                f" {n} make {n * dtype.itemsize}"
+            )
         points = np.stack([records[f"f{c}"][:, 0].astype(np.float64) for c in columns], axis=-1)
     elif mode == "binary_compressed":
         # Struct of arrays: each field's n values (times its COUNT) one after the other.
@@ -284,6 +354,10 @@ def _read_pcd(path: Path, data: bytes) -> np.ndarray:
     return _returns_of_organized(path, points) if height > 1 else _finite(path, points)
 
 
+#: LZF's densest code, a back reference of 264 bytes in 3: no block expands more.
+_LZF_MAX_RATIO = 88
+
+
 def _lzf_block(path, data: bytes, pos: int, expected: int) -> bytes:
     """The data of a PCD binary_compressed body: uint32 compressed size, uint32
     uncompressed size, then that many bytes of LZF (liblzf, as PCL writes it)."""
@@ -300,6 +374,16 @@ def _lzf_block(path, data: bytes, pos: int, expected: int) -> bytes:
         raise InputError(
             f"{path}: truncated: {compressed} bytes of compressed PCD data, the file has"
             f" {len(block)}"
+        )
+    if len(data) - pos - 8 > compressed:
+        raise InputError(
+            f"{path}: the PCD data holds {len(data) - pos - 8} bytes after its size header,"
+            f" which says {compressed}"
+        )
+    if expected > _LZF_MAX_RATIO * compressed + 16:
+        raise InputError(
+            f"{path}: PCD binary_compressed data of {compressed} bytes cannot hold the"
+            f" {expected} its header promises (LZF expands at most {_LZF_MAX_RATIO} times)"
         )
     if expected == 0:
         return b""
@@ -354,6 +438,7 @@ def _read_uos(path: Path, data: bytes) -> np.ndarray:
     """
     header = _UOS_HEADER.match(data)
     body = data[header.end() :] if header else data
+    _check_uos_shape(path, body)
     table = _ascii_table(path, body, None, None, "point")
     if len(table) == 0:
         return np.zeros((0, 3))
@@ -364,6 +449,26 @@ def _read_uos(path: Path, data: bytes) -> np.ndarray:
         )
     x_right, y_up, z_forward = (table[:, k] / UOS_CM_PER_M for k in range(3))
     return _finite(path, np.column_stack([z_forward, -x_right, y_up]))
+
+
+def _check_uos_shape(path, body: bytes) -> None:
+    """Refuse, before parsing, a uos scan whose first line is not a point (3 to
+    MAX_CLOUD_COLUMNS numbers) or that has more lines than any scan has points: pandas
+    would spend minutes on a line of a million numbers."""
+    first = body.lstrip()[: MAX_UOS_LINE_BYTES + 1].split(b"\n", 1)[0]
+    if len(first) > MAX_UOS_LINE_BYTES:
+        raise InputError(
+            f"{path}: uos line 1 is longer than {MAX_UOS_LINE_BYTES} bytes; a point line"
+            " holds x y z and a few extra values"
+        )
+    n_values = len(first.split())
+    if first and not 3 <= n_values <= MAX_CLOUD_COLUMNS:
+        raise InputError(
+            f"{path}: uos points have {n_values} values a line, expected x y z"
+            f" (and at most {MAX_CLOUD_COLUMNS - 3} extra columns)"
+        )
+    if body.count(b"\n") > MAX_CLOUD_POINTS:
+        raise InputError(f"{path}: more lines than the {MAX_CLOUD_POINTS} points of any scan")
 
 
 # -- writing --------------------------------------------------------------------------
