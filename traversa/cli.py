@@ -13,9 +13,14 @@ import sys
 from pathlib import Path
 
 from traversa.config import ConfigError, load_params
-from traversa.errors import TraversaError
+from traversa.errors import TraversaError, shorten
+from traversa.storage import outputs
 
 EXIT_USAGE = 2
+#: A shell's status for a command ended by SIGPIPE (``traversa predict ... | head -1``).
+EXIT_BROKEN_PIPE = 128 + 13
+#: Characters of an error message: every echoed value is capped, this caps the rest.
+MAX_MESSAGE = 500
 PARAMS_HELP = "parameter file (default: ./params.yaml; without one, an error)"
 
 
@@ -37,12 +42,27 @@ def _params(path: str | None, scheduler: str | None = None):
     return dataclasses.replace(params, engine=EngineParams(scheduler=scheduler))
 
 
+def _params_path(args) -> str:
+    return args.params or "params.yaml"
+
+
 def _cmd_generate(args) -> int:
     params = _params(args.params, args.scheduler)
-    if args.section == "generalization":
-        return _generate_generalization(params, args)
-    if args.section == "experience":
-        return _generate_experience(params, args)
+    flag, out = "--out", args.out
+    if out is None:
+        flag = f"{args.section}.out_dir"
+        out = getattr(params, args.section).out_dir
+    outputs.check_folder(out, flag)
+    outputs.refuse_inputs([(flag, out)], [_params_path(args)])
+    with outputs.folder_lock(out):
+        if args.section == "generalization":
+            return _generate_generalization(params, args)
+        if args.section == "experience":
+            return _generate_experience(params, args)
+        return _generate_episodes(params, args)
+
+
+def _generate_episodes(params, args) -> int:
     from traversa.experiments.episodes import generate  # after the checks: importing Bullet is slow
 
     meta = generate(params, out_dir=args.out, workers=args.workers, progress=not args.quiet)
@@ -99,6 +119,9 @@ def _cmd_scene_run(args) -> int:
     from traversa.world.scene import load_scene
 
     params = _params(args.params)
+    if args.record:
+        outputs.check_file(args.record, "--record")
+        outputs.refuse_inputs([("--record", args.record)], [args.scene, _params_path(args)])
     objects = load_scene(args.scene)
     from traversa.experiments.episodes import (
         run_scene,  # after the checks: importing Bullet is slow
@@ -125,6 +148,14 @@ def _cmd_learn(args) -> int:
     from traversa.learning import models, training
     from traversa.storage import dataset
 
+    flag = f"{args.section}.models_path"
+    models_path = getattr(params, args.section).models_path
+    _check_timings(args)
+    outputs.check_file(models_path, flag)
+    outputs.refuse_inputs(
+        [(flag, models_path), ("--timings", args.timings)],
+        [_params_path(args), args.data or params.episodes.out_dir],
+    )
     data = dataset.load_dataset(args.data or params.episodes.out_dir, params)
     if args.section == "experience":
         from traversa.experiments import experience
@@ -164,15 +195,11 @@ def _cmd_learn(args) -> int:
     return 0
 
 
-def _can_write(path: Path) -> bool:
-    """Whether ``path`` can be written as a file once its missing folders are made: checked
-    before a long run, not after it."""
-    if path.is_dir():
-        return False
-    folder = path.parent
-    while not folder.exists() and folder != folder.parent:
-        folder = folder.parent
-    return folder.is_dir() and os.access(folder, os.W_OK)
+def _check_timings(args) -> None:
+    """A --timings path is tried before the run: found after it, it would lose the times."""
+    if args.timings:
+        outputs.check_file(args.timings, "--timings")
+        outputs.refuse_inputs([("--timings", args.timings)], [_params_path(args)])
 
 
 def _write_timings(path: str, timings: dict) -> None:
@@ -186,6 +213,7 @@ def _write_timings(path: str, timings: dict) -> None:
 
 def _cmd_sweep(args) -> int:
     params = _params(args.params, args.scheduler)
+    outputs.check_folder(params.scene_sweep.out_dir, "scene_sweep.out_dir")
     from traversa.experiments import sweep
 
     results = sweep.run_sweep(params, workers=args.workers, progress=not args.quiet)
@@ -205,6 +233,8 @@ def _cmd_study(args) -> int:
     import dataclasses
 
     params = _params(args.params, args.scheduler)
+    _check_timings(args)
+    outputs.check_folder(params.perception_study.out_dir, "perception_study.out_dir")
     if args.workers is not None:
         study = dataclasses.replace(params.perception_study, workers=args.workers)
         params = dataclasses.replace(params, perception_study=study)
@@ -462,22 +492,35 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _discard_stdout() -> None:
+    """The reader of our output is gone (``| head``): what is left to write, down to the
+    interpreter's last flush, goes to /dev/null, so the exit is quiet (Python's recipe)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):  # not a real file (captured in tests): nothing to flush
+        pass
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if getattr(args, "workers", None) is not None and args.workers < 1:
         parser.error("--workers must be >= 1")
-    if getattr(args, "timings", None) and not _can_write(Path(args.timings)):
-        parser.error(f"--timings {args.timings}: cannot write a file there")
     if getattr(args, "level", False) and any(
         getattr(args, name) is not None
         for name in ("scanner_height", "scanner_pitch", "scanner_roll")
     ):
         parser.error("--level fits the scanner's height and tilt; give either it or --scanner-*")
     try:
-        return args.func(args)
+        code = args.func(args)
+        sys.stdout.flush()  # here, so that a closed pipe is found while it can be handled
+        return code
+    except BrokenPipeError:
+        _discard_stdout()
+        return EXIT_BROKEN_PIPE
     except TraversaError as exc:
-        print(f"traversa: error: {exc}", file=sys.stderr)
+        print(f"traversa: error: {shorten(str(exc), MAX_MESSAGE)}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print(

@@ -3,7 +3,8 @@
 The content goes to a temporary file beside its destination, which is renamed onto it only
 once written, so an interrupted run never leaves a half-written dataset, model, figure or
 recording. The file gets the mode a plain ``open`` would give it (0666 less the umask), not
-the 0600 of a temporary file.
+the 0600 of a temporary file. Written through a symlink, the link stays and its target
+is replaced.
 """
 
 from __future__ import annotations
@@ -25,8 +26,11 @@ def _default_mode() -> int:
 
 @contextmanager
 def replacing(path: str | Path) -> Iterator[Path]:
-    """A temporary path to write to; it replaces ``path`` when the block completes."""
+    """A temporary path to write to; it replaces ``path`` when the block completes (a
+    symlink's target, not the link: what the link points at gets the new content)."""
     path = Path(path)
+    if path.is_symlink():
+        path = path.resolve()
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(fd)
