@@ -7,6 +7,7 @@ from it; params_tiny.yaml is an overlay on it that makes every stage run in seco
 
 import atexit
 import functools
+import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -14,11 +15,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from hypothesis import HealthCheck, settings
 
 from traversa.config import Params, load_params, merge, read_yaml
 from traversa.learning.models import AffordanceModel, ModelSet, params_fingerprint, save_models
 from traversa.perception import features
 from traversa.world.sim import World
+
+# The fuzz tests' budget: `ci` (the default, the whole fuzz file in well under a minute)
+# or, by hand, HYPOTHESIS_PROFILE=long. No deadline: the machine is shared, so one slow
+# example is no failure; a hang is bounded by the examples' sizes.
+_FUZZ = {"deadline": None, "suppress_health_check": [HealthCheck.function_scoped_fixture]}
+settings.register_profile("ci", max_examples=25, derandomize=True, **_FUZZ)
+settings.register_profile("long", max_examples=2000, **_FUZZ)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 PARAMS_YAML = Path(__file__).parent.parent / "params.yaml"
 TINY_OVERLAY = Path(__file__).parent / "params_tiny.yaml"

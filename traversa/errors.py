@@ -106,7 +106,7 @@ class _StrictLoader(yaml.SafeLoader):
         if self.check_event(yaml.AliasEvent):
             event = self.peek_event()
             raise _Refused(
-                f"a YAML alias (*{clip(event.anchor, 20)}) at line {event.start_mark.line + 1}"
+                f"a YAML alias (*{shorten(event.anchor, 20)}) at line {event.start_mark.line + 1}"
             )
         self._depth += 1
         try:
