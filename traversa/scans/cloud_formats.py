@@ -32,6 +32,9 @@ MAX_CLOUD_COLUMNS = 16
 #: More points than any scan we read (a 3D laser scan holds a few million): a header that
 #: promises more is refused before anything is allocated.
 MAX_CLOUD_POINTS = 20_000_000
+#: Farther than any scanner measures, in metres: beyond, a coordinate is damage (and
+#: squaring it overflows).
+MAX_COORDINATE_M = 1e6
 #: More fields than any PCD or PLY cloud has (x y z, normals, colour, intensity, ...).
 MAX_FIELDS = 256
 #: A uos point line holds a handful of numbers; a longer first line is no uos scan.
@@ -107,12 +110,19 @@ def points_of_array(array: np.ndarray, path: str | Path) -> np.ndarray:
 
 def _finite(path, points: np.ndarray) -> np.ndarray:
     """The points, or an InputError: outside an organized cloud NaN has no agreed
-    meaning, so a predict input should say what it saw rather than guess it away."""
+    meaning, so a predict input should say what it saw rather than guess it away; and
+    no scanner measures MAX_COORDINATE_M away (such a value is a damaged file)."""
     bad = ~np.isfinite(points).all(axis=1)
     if bad.any():
         raise InputError(
             f"{path}: {int(bad.sum())} of {len(points)} points have NaN or infinite"
             " coordinates; remove invalid points first"
+        )
+    far = (np.abs(points) > MAX_COORDINATE_M).any(axis=1)
+    if far.any():
+        raise InputError(
+            f"{path}: {int(far.sum())} of {len(points)} points lie more than"
+            f" {MAX_COORDINATE_M:g} m from the scanner; the file is damaged or not in metres"
         )
     return points
 
@@ -125,7 +135,7 @@ def _returns_of_organized(path, points: np.ndarray) -> np.ndarray:
         raise InputError(
             f"{path}: none of the {len(points)} points of the organized cloud is finite"
         )
-    return points[finite]
+    return _finite(path, points[finite])
 
 
 def _ascii_table(path, body: bytes, n_rows: int | None, n_cols: int | None, what: str):
