@@ -349,3 +349,11 @@ def test_messages_never_print_a_whole_value(tmp_path, capsys):
     args, path = scene_run(tmp_path, json.dumps({"objects": [{"shape": "y" * 10_000}]}), "s.json")
     line = refused(capsys, *args, names=path, says="is not one of")
     assert len(line) < len(str(path)) + 250
+
+
+def test_a_cloud_point_beyond_any_scanner_is_refused(tmp_path, capsys, model_file):
+    """Found by the fuzz tests: a damaged coordinate of 1e200 overflowed when squared, and
+    numpy's warning reached stderr beside the answer."""
+    path = tmp_path / "far.npy"
+    np.save(path, np.array([[1.0, 0.0, 0.0], [1e200, 0.0, 0.0]]))
+    refused(capsys, "predict", path, "--models", model_file, names=path, says="1 of 2 points")

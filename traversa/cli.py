@@ -145,9 +145,6 @@ def _cmd_scene_run(args) -> int:
 
 def _cmd_learn(args) -> int:
     params = _params(args.params)
-    from traversa.learning import models, training
-    from traversa.storage import dataset
-
     flag = f"{args.section}.models_path"
     models_path = getattr(params, args.section).models_path
     _check_timings(args)
@@ -156,6 +153,9 @@ def _cmd_learn(args) -> int:
         [(flag, models_path), ("--timings", args.timings)],
         [_params_path(args), args.data or params.episodes.out_dir],
     )
+    from traversa.learning import models, training  # after the checks: slow to import
+    from traversa.storage import dataset
+
     data = dataset.load_dataset(args.data or params.episodes.out_dir, params)
     if args.section == "experience":
         from traversa.experiments import experience

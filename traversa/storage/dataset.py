@@ -297,6 +297,9 @@ _META_KEYS = {
 }
 
 
+_KINDS = {int: "an integer", str: "a string", list: "a list"}
+
+
 def _read_meta(path: Path) -> dict:
     """meta.json as a mapping holding every key load_dataset reads, or one line."""
     meta = read_document(path, DatasetError)
@@ -305,7 +308,7 @@ def _read_meta(path: Path) -> dict:
     for key, kind in _META_KEYS.items():
         value = meta.get(key)
         if not isinstance(value, kind) or isinstance(value, bool):
-            raise DatasetError(f"{path}: {key!r} missing or not a {kind.__name__}")
+            raise DatasetError(f"{path}: {key!r} missing or not {_KINDS[kind]}")
     if meta["n_episodes"] < 0:
         raise DatasetError(f"{path}: 'n_episodes' is {meta['n_episodes']}, expected >= 0")
     actions, headings = meta["actions"], meta["headings_deg"]
