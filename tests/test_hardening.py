@@ -16,8 +16,7 @@ import pytest
 from tests.conftest import PARAMS_YAML, TINY_PARAMS, write_params
 from traversa.cli import EXIT_BROKEN_PIPE, main
 from traversa.scans.cloud_formats import write_pcd
-from traversa.storage.atomic import atomic_write
-from traversa.storage.outputs import folder_lock
+from traversa.storage.atomic import atomic_write, folder_lock
 
 SCENE = {"objects": [{"shape": "box", "size": 0.3, "x": 1.5, "y": 0.0}]}
 
@@ -296,7 +295,7 @@ def test_a_closed_stdout_pipe_exits_quietly(tmp_path, model_file, image):
     assert err == b""
 
 
-def test_a_read_only_install_without_a_writable_home_imports_plane_fit(tmp_path):
+def test_a_read_only_install_without_a_writable_home_imports_the_compiled_modules(tmp_path):
     """numba's cache=True needs a writable cache folder even when the cache is built."""
     install = tmp_path / "site"
     shutil.copytree(
@@ -305,9 +304,13 @@ def test_a_read_only_install_without_a_writable_home_imports_plane_fit(tmp_path)
         ignore=shutil.ignore_patterns("__pycache__"),
     )
     # As root nothing is read-only; a file where a folder must be is unwritable to all.
-    (install / "traversa" / "perception" / "__pycache__").write_text("")
+    for package in ("perception", "learning"):
+        (install / "traversa" / package / "__pycache__").write_text("")
     (tmp_path / "home").write_text("")
-    code = "import os, traversa.perception.plane_fit; print(os.environ['NUMBA_CACHE_DIR'])"
+    code = (
+        "import os, traversa.perception.plane_fit, traversa.learning.relieff;"
+        " print(os.environ['NUMBA_CACHE_DIR'])"
+    )
     env = {
         **{k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "XDG_"))},
         "HOME": str(tmp_path / "home" / "user"),

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from traversa.config import ConfigError, load_params
 from traversa.errors import TraversaError, shorten
-from traversa.storage import outputs
+from traversa.storage import atomic
 
 EXIT_USAGE = 2
 #: A shell's status for a command ended by SIGPIPE (``traversa predict ... | head -1``).
@@ -52,20 +52,16 @@ def _cmd_generate(args) -> int:
     if out is None:
         flag = f"{args.section}.out_dir"
         out = getattr(params, args.section).out_dir
-    outputs.check_folder(out, flag)
-    outputs.refuse_inputs([(flag, out)], [_params_path(args)])
-    with outputs.folder_lock(out):
+    atomic.check_folder(out, flag)
+    atomic.refuse_inputs([(flag, out)], [_params_path(args)])
+    with atomic.folder_lock(out):
         if args.section == "generalization":
             return _generate_generalization(params, args)
         if args.section == "experience":
             return _generate_experience(params, args)
-        return _generate_episodes(params, args)
+        from traversa.experiments.episodes import generate  # after the checks: Bullet is slow
 
-
-def _generate_episodes(params, args) -> int:
-    from traversa.experiments.episodes import generate  # after the checks: importing Bullet is slow
-
-    meta = generate(params, out_dir=args.out, workers=args.workers, progress=not args.quiet)
+        meta = generate(params, out_dir=args.out, workers=args.workers, progress=not args.quiet)
     print(f"{meta['n_episodes']} episodes, {meta['n_features']} features each")
     print("afforded share per action:")
     for name, share in meta["afforded_share"].items():
@@ -120,8 +116,8 @@ def _cmd_scene_run(args) -> int:
 
     params = _params(args.params)
     if args.record:
-        outputs.check_file(args.record, "--record")
-        outputs.refuse_inputs([("--record", args.record)], [args.scene, _params_path(args)])
+        atomic.check_file(args.record, "--record")
+        atomic.refuse_inputs([("--record", args.record)], [args.scene, _params_path(args)])
     objects = load_scene(args.scene)
     from traversa.experiments.episodes import (
         run_scene,  # after the checks: importing Bullet is slow
@@ -148,8 +144,8 @@ def _cmd_learn(args) -> int:
     flag = f"{args.section}.models_path"
     models_path = getattr(params, args.section).models_path
     _check_timings(args)
-    outputs.check_file(models_path, flag)
-    outputs.refuse_inputs(
+    atomic.check_file(models_path, flag)
+    atomic.refuse_inputs(
         [(flag, models_path), ("--timings", args.timings)],
         [_params_path(args), args.data or params.episodes.out_dir],
     )
@@ -198,8 +194,8 @@ def _cmd_learn(args) -> int:
 def _check_timings(args) -> None:
     """A --timings path is tried before the run: found after it, it would lose the times."""
     if args.timings:
-        outputs.check_file(args.timings, "--timings")
-        outputs.refuse_inputs([("--timings", args.timings)], [_params_path(args)])
+        atomic.check_file(args.timings, "--timings")
+        atomic.refuse_inputs([("--timings", args.timings)], [_params_path(args)])
 
 
 def _write_timings(path: str, timings: dict) -> None:
@@ -213,7 +209,7 @@ def _write_timings(path: str, timings: dict) -> None:
 
 def _cmd_sweep(args) -> int:
     params = _params(args.params, args.scheduler)
-    outputs.check_folder(params.scene_sweep.out_dir, "scene_sweep.out_dir")
+    atomic.check_folder(params.scene_sweep.out_dir, "scene_sweep.out_dir")
     from traversa.experiments import sweep
 
     results = sweep.run_sweep(params, workers=args.workers, progress=not args.quiet)
@@ -234,7 +230,7 @@ def _cmd_study(args) -> int:
 
     params = _params(args.params, args.scheduler)
     _check_timings(args)
-    outputs.check_folder(params.perception_study.out_dir, "perception_study.out_dir")
+    atomic.check_folder(params.perception_study.out_dir, "perception_study.out_dir")
     if args.workers is not None:
         study = dataclasses.replace(params.perception_study, workers=args.workers)
         params = dataclasses.replace(params, perception_study=study)

@@ -10,7 +10,6 @@ import os
 from concurrent.futures import ThreadPoolExecutor
 from numbers import Integral, Real
 
-import numba
 import numpy as np
 from scipy.spatial.distance import pdist, squareform
 from sklearn.base import BaseEstimator
@@ -20,6 +19,7 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_array, check_is_fitted, validate_data
 
 from traversa import blas
+from traversa.blas import numba  # with a cache folder it can write
 
 __all__ = [
     "ReliefF",

@@ -12,8 +12,9 @@ those of the array formulation bit for bit, and any window gives a pixel the sam
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from traversa.blas import numba  # with a cache folder it can write
 
 
 @numba.njit(cache=True, error_model="numpy")
