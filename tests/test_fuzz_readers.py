@@ -313,6 +313,24 @@ HEADER_BOMBS = [
 ]  # fmt: skip
 
 
+def _npy(change) -> bytes:
+    import io
+
+    buffer = io.BytesIO()
+    np.save(buffer, POINTS)
+    return change(buffer.getvalue())
+
+
+# Found by the long profile: header text numpy's tokenizer fails on, numbers too long to
+# print, a huge echoed value.
+HEADER_BOMBS += [
+    (".npy", _npy(lambda b: b.replace(b"{'descr'", b" 'descr'"))),
+    (".pcd", b"FIELDS x y z\nSIZE 8 8 8\nTYPE F F F\nWIDTH " + b"9" * 5000 + b"\nDATA ascii\n"),
+    (".pcd", b"FIELDS x y z\nSIZE 8 8 8\nTYPE F F " + b"9" * 5000 + b"\nDATA ascii\n"),
+    (".pcd", b"FIELDS x y z\nSIZE 8 8 8\nTYPE F F F\nPOINTS 1\nDATA ascii\n1 2 " + b"3." * 5000 + b"\n"),
+]  # fmt: skip
+
+
 @pytest.mark.parametrize(("suffix", "data"), HEADER_BOMBS)
 def test_headers_promising_more_than_the_file(tmp_path, suffix, data):
     with pytest.raises(InputError) as error:

@@ -19,7 +19,7 @@ import pandas as pd
 import plyfile
 
 from traversa.config import ScannerParams
-from traversa.errors import clip
+from traversa.errors import clip, shorten
 from traversa.scans.inputs import InputError, load_npy_array
 
 #: File suffixes ``read_point_cloud`` reads.
@@ -99,10 +99,14 @@ def points_of_array(array: np.ndarray, path: str | Path) -> np.ndarray:
         try:
             points = np.stack([array[name].astype(np.float64) for name in _XYZ], axis=-1)
         except (TypeError, ValueError) as exc:
-            raise InputError(f"{path}: point cloud fields are not numbers ({exc})") from None
+            raise InputError(
+                f"{path}: point cloud fields are not numbers ({shorten(str(exc))})"
+            ) from None
         return _not_empty(path, _finite(path, points.reshape(-1, 3)))
     if not (np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)):
-        raise InputError(f"{path}: point cloud has dtype {array.dtype}, expected real numbers")
+        raise InputError(
+            f"{path}: point cloud has dtype {clip(str(array.dtype))}, expected real numbers"
+        )
     if array.ndim != 2 or not 3 <= array.shape[1] <= MAX_CLOUD_COLUMNS:
         raise InputError(f"{path}: array has shape {array.shape}, expected an (N, 3) point cloud")
     return _not_empty(path, _finite(path, array[:, :3].astype(np.float64)))
@@ -152,7 +156,7 @@ def _ascii_table(path, body: bytes, n_rows: int | None, n_cols: int | None, what
     except pd.errors.ParserError:
         table = None  # a line with more values than the first: found below
     except ValueError as exc:
-        raise InputError(f"{path}: {what} data is not numbers ({exc})") from None
+        raise InputError(f"{path}: {what} data is not numbers ({shorten(str(exc))})") from None
     expected = n_cols if n_cols is not None else (None if table is None else table.shape[1])
     if table is None or table.shape[1] != expected or np.isnan(table).any():
         _check_line_lengths(path, body, n_rows, expected, what)
@@ -245,11 +249,11 @@ def _read_ply(path: Path, data: bytes) -> np.ndarray:
         # From the file, not the bytes: plyfile memory-maps binary data, 100 x faster.
         ply = plyfile.PlyData.read(str(path))
     except plyfile.PlyParseError as exc:
-        raise InputError(f"{path}: bad PLY file: {exc}") from None
+        raise InputError(f"{path}: bad PLY file: {shorten(str(exc), 160)}") from None
     except UnicodeDecodeError:
         raise InputError(f"{path}: not a PLY file (the header is not ASCII text)") from None
     except (ValueError, EOFError, struct.error, OSError) as exc:
-        raise InputError(f"{path}: bad PLY file: {exc}") from None
+        raise InputError(f"{path}: bad PLY file: {shorten(str(exc), 160)}") from None
     try:
         vertex = ply["vertex"]
     except KeyError:
@@ -258,7 +262,7 @@ def _read_ply(path: Path, data: bytes) -> np.ndarray:
     columns = _xyz_columns(path, names, "PLY vertex property")
     for c in columns:
         if isinstance(vertex.properties[c], plyfile.PlyListProperty):
-            raise InputError(f"{path}: PLY vertex property {names[c]!r} is a list")
+            raise InputError(f"{path}: PLY vertex property {clip(names[c])} is a list")
     points = np.stack([vertex[axis].astype(np.float64) for axis in _XYZ], axis=-1)
     return _finite(path, points.reshape(-1, 3))
 
@@ -307,7 +311,7 @@ def _read_pcd(path: Path, data: bytes) -> np.ndarray:
         raise InputError(f"{path}: PCD TYPE has {len(types)} entries for {k} FIELDS")
     for name, t, s in zip(names, types, sizes, strict=True):
         if (t.upper(), s) not in _PCD_TYPES:
-            raise InputError(f"{path}: PCD field {name!r} has unknown TYPE {t} SIZE {s}")
+            raise InputError(f"{path}: PCD field {clip(name)} has unknown TYPE {clip(t)} SIZE {s}")
     columns = _xyz_columns(path, names, "PCD field")
     for axis, c in zip(_XYZ, columns, strict=True):
         if counts[c] != 1:
@@ -358,7 +362,7 @@ def _read_pcd(path: Path, data: bytes) -> np.ndarray:
         ).astype(np.float64)
     else:
         raise InputError(
-            f"{path}: unknown PCD DATA {mode!r}; expected ascii, binary or binary_compressed"
+            f"{path}: unknown PCD DATA {clip(mode)}; expected ascii, binary or binary_compressed"
         )
     points = _undo_viewpoint(path, fields.get("VIEWPOINT"), points)
     return _returns_of_organized(path, points) if height > 1 else _finite(path, points)
@@ -408,8 +412,11 @@ def _lzf_block(path, data: bytes, pos: int, expected: int) -> bytes:
 
 def _pcd_ints(path, fields: dict, key: str, k: int) -> list[int]:
     words = fields.get(key, [])
-    if len(words) != k or not all(w.isdigit() for w in words):
-        raise InputError(f"{path}: PCD {key} must be {k} non-negative integer(s), got {words}")
+    if len(words) != k or not all(w.isdigit() and len(w) <= 12 for w in words):
+        raise InputError(
+            f"{path}: PCD {key} must be {k} non-negative integer(s) of at most 12 digits,"
+            f" got {clip(words)}"
+        )
     return [int(w) for w in words]
 
 

@@ -48,7 +48,7 @@ def _npy_header(path: Path, f) -> tuple[tuple, bool, np.dtype]:
         if version not in ((1, 0), (2, 0), (3, 0)):
             raise ValueError(f"unknown .npy format version {version}")
         shape, fortran, dtype = reader(f)
-    except (ValueError, OSError, EOFError, SyntaxError, TypeError) as exc:
+    except Exception as exc:  # numpy's header parser raises what its tokenizer does
         raise InputError(f"{path}: not a readable .npy array ({shorten(str(exc))})") from None
     if dtype.hasobject:
         raise InputError(f"{path}: holds Python objects (pickled data is never loaded)")

@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 from traversa.config import FeatureParams, Params, ScannerParams
-from traversa.errors import TraversaError, clip, read_document
+from traversa.errors import TraversaError, clip, read_document, shorten
 from traversa.perception import features as feature_module
 from traversa.storage.atomic import atomic_write
 
@@ -162,7 +162,9 @@ def _load_npz(path: Path, keys) -> dict:
     except (zipfile.BadZipFile, EOFError, OSError, ValueError) as exc:
         if isinstance(exc, DatasetError):
             raise
-        raise DatasetError(f"{path}: truncated or corrupt ({type(exc).__name__}: {exc})") from None
+        raise DatasetError(
+            f"{path}: truncated or corrupt ({type(exc).__name__}: {shorten(str(exc))})"
+        ) from None
 
 
 def chunk_path(partial_dir: Path, index: int) -> Path:
