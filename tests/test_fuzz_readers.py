@@ -299,6 +299,24 @@ def test_truncated_clouds_are_refused_or_whole(tmp_path, clouds, name, data):
         np.testing.assert_array_equal(got, read_cloud(write(tmp_path, "v" + name, valid)))
 
 
+@given(cut=st.integers(0, 4000))
+@example(cut=2507)  # inside the last number: "0.0744..." would read as "0.0"
+def test_truncated_uos_scans_are_refused_or_whole_lines(tmp_path, clouds, cut):
+    """A uos scan says nothing of its length: cut at a line end it is the lines before."""
+    valid = clouds["scan.3d"]
+    got = outcome(read_cloud, write(tmp_path, "scan.3d", valid[:cut]), InputError)
+    if got is not None:
+        whole = read_cloud(write(tmp_path, "valid.3d", valid))
+        np.testing.assert_array_equal(got, whole[: len(got)])
+
+
+@pytest.mark.parametrize("name", ["ascii.ply", "ascii.pcd", "scan.3d"])
+def test_an_ascii_cloud_cut_inside_its_last_number_is_refused(tmp_path, clouds, name):
+    """Found by the long profile: a PLY cut in its last number read as another number."""
+    with pytest.raises(InputError, match="truncated: the last .* line has no line end"):
+        read_cloud(write(tmp_path, name, clouds[name][:-3]))
+
+
 @pytest.mark.parametrize("suffix", sorted({Path(n).suffix for n in CLOUDS}))
 @given(data=st.binary(max_size=300))
 def test_clouds_of_random_bytes(tmp_path, suffix, data):

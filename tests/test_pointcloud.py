@@ -415,7 +415,7 @@ def nan_ply(path):
 
 BAD_FILES = [
     ("trunc.ply", truncated_ply, "truncated: the PLY header's elements need at least 72 bytes, the file has 67"),
-    ("short.ply", lambda p: write_ply(p, POINTS, binary=False) or p.write_bytes(p.read_bytes()[:-20]), "row 1: property 'z': early end-of-line"),
+    ("short.ply", lambda p: write_ply(p, POINTS, binary=False) or p.write_bytes(p.read_bytes()[:-20]), "truncated: the last PLY data line has no line end"),
     ("gap.ply", ascii_ply_missing_value, "row 0: property 'z': early end-of-line"),
     ("nan.ply", nan_ply, "1 of 4 points have NaN or infinite coordinates"),
     ("nan.pcd", lambda p: write_pcd(p, [[1.0, np.nan, 0.0]], binary=False), "1 of 1 points have NaN"),

@@ -167,6 +167,14 @@ def _ascii_table(path, body: bytes, n_rows: int | None, n_cols: int | None, what
     return table
 
 
+def _check_line_end(path, body: bytes, what: str) -> None:
+    """Refuse ascii data whose last line has no line end: every writer ends its lines, and
+    a file cut inside its last number ("0.0744" cut to "0.0") would read as another
+    number, silently."""
+    if body.strip() and not body.rstrip(b" \t").endswith(b"\n"):
+        raise InputError(f"{path}: truncated: the last {what} line has no line end")
+
+
 def _check_line_lengths(path, body: bytes, n_rows: int | None, n_cols: int | None, what: str):
     """An InputError naming the first of the (first n_rows) non-blank lines whose number of
     values differs from n_cols (from the first line's if None); nothing if none does."""
@@ -216,6 +224,8 @@ def _check_ply_counts(path, data: bytes) -> None:
     ascii = any(line.split()[:2] == ["format", "ascii"] for line in lines)
     newline = data.find(b"\n", end)
     body = len(data) - newline - 1 if newline >= 0 else 0
+    if ascii and newline >= 0:
+        _check_line_end(path, data[newline + 1 :], "PLY data")
     elements: list[list] = []  # [name, count, minimal bytes a row]
     for line in lines:
         words = line.split()
@@ -311,7 +321,9 @@ def _read_pcd(path: Path, data: bytes) -> np.ndarray:
         raise InputError(f"{path}: PCD TYPE has {len(types)} entries for {k} FIELDS")
     for name, t, s in zip(names, types, sizes, strict=True):
         if (t.upper(), s) not in _PCD_TYPES:
-            raise InputError(f"{path}: PCD field {clip(name)} has unknown TYPE {clip(t)} SIZE {s}")
+            raise InputError(
+                f"{path}: PCD field {clip(name)} has unknown TYPE {shorten(t, 20)} SIZE {s}"
+            )
     columns = _xyz_columns(path, names, "PCD field")
     for axis, c in zip(_XYZ, columns, strict=True):
         if counts[c] != 1:
@@ -333,6 +345,7 @@ def _read_pcd(path: Path, data: bytes) -> np.ndarray:
     dtypes = [np.dtype(f"<{t.lower()}{s}") for t, s in zip(types, sizes, strict=True)]
     if mode == "ascii":
         offsets = np.cumsum([0, *counts])
+        _check_line_end(path, data[pos:], "point")
         table = _ascii_table(path, data[pos:], None, int(offsets[-1]), "point")
         if len(table) != n:
             raise InputError(
@@ -456,6 +469,7 @@ def _read_uos(path: Path, data: bytes) -> np.ndarray:
     header = _UOS_HEADER.match(data)
     body = data[header.end() :] if header else data
     _check_uos_shape(path, body)
+    _check_line_end(path, body, "point")
     table = _ascii_table(path, body, None, None, "point")
     if len(table) == 0:
         return np.zeros((0, 3))
