@@ -1001,6 +1001,7 @@ stages:
       - reports/metrics/sim_to_real.json
       - reports/metrics/wandering.json
       - traversa/__init__.py
+      - traversa/errors.py
       - traversa/experiments/__init__.py
       - traversa/experiments/study_labels.py
       - traversa/reporting/__init__.py

@@ -7,6 +7,7 @@ from it; params_tiny.yaml is an overlay on it that makes every stage run in seco
 
 import atexit
 import functools
+import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -14,11 +15,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from hypothesis import HealthCheck, settings
 
 from traversa.config import Params, load_params, merge, read_yaml
 from traversa.learning.models import AffordanceModel, ModelSet, params_fingerprint, save_models
 from traversa.perception import features
 from traversa.world.sim import World
+
+# The fuzz tests' budget: `ci` (the default, the whole fuzz file in well under a minute)
+# or, by hand, HYPOTHESIS_PROFILE=long. No deadline: the machine is shared, so one slow
+# example is no failure; a hang is bounded by the examples' sizes.
+_FUZZ = {"deadline": None, "suppress_health_check": [HealthCheck.function_scoped_fixture]}
+settings.register_profile("ci", max_examples=25, derandomize=True, **_FUZZ)
+settings.register_profile("long", max_examples=2000, **_FUZZ)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 PARAMS_YAML = Path(__file__).parent.parent / "params.yaml"
 TINY_OVERLAY = Path(__file__).parent / "params_tiny.yaml"
@@ -64,8 +74,8 @@ def world(params):
 
 @pytest.fixture(scope="session")
 def model_file(tmp_path_factory, params):
-    """Two hand-made models on the mean range of the central grid ahead: 'forward' is
-    afforded when that grid is far (>1.5 m), 'never' never is."""
+    """Hand-made models, one per action, on the mean range of the central grid ahead:
+    'forward' is afforded when that grid is far (>1.5 m), the other actions never are."""
     p = params
     table = features.feature_index_table(p.scanner, p.features)
     # The grid straight ahead and a little below the horizon: where a box 0.8 m ahead is.
@@ -74,9 +84,13 @@ def model_file(tmp_path_factory, params):
         table.index[(table.grid_row == row) & (table.grid_col == col) & (table.kind == "mean")][0]
     )
     one = np.array([mean_index])
+    forward, *others = zip(p.actions.names, p.actions.headings_deg, strict=True)
     models = (
-        AffordanceModel("forward", 0.0, one, np.zeros(1), np.ones(1), np.array([1.0]), -1.5),
-        AffordanceModel("never", 20.0, one, np.zeros(1), np.ones(1), np.array([0.0]), -1.0),
+        AffordanceModel(*forward, one, np.zeros(1), np.ones(1), np.array([1.0]), -1.5),
+        *(
+            AffordanceModel(name, heading, one, np.zeros(1), np.ones(1), np.array([0.0]), -1.0)
+            for name, heading in others
+        ),
     )
     path = tmp_path_factory.mktemp("models") / "affordances.json"
     save_models(path, ModelSet(models, len(table), params_fingerprint(p)))

@@ -40,7 +40,7 @@ def test_predict_a_range_image(model_file, params, tmp_path, capsys):
     expected = image[17 * 12 : 18 * 12, 14 * 12 : 15 * 12].astype(np.float64).mean() - 1.5
     assert forward["decision"] == pytest.approx(expected, abs=1e-5) and expected > 0
     assert forward["decision_bounds"] == [forward["decision"]] * 2
-    assert rows["never"]["afforded"] is False
+    assert not any(rows[name]["afforded"] for name in list(rows)[1:])
     assert result["unknown_pixel_share"] == 0.0
 
 
@@ -52,7 +52,7 @@ def test_a_range_image_of_misses_where_the_floor_must_be_cannot_tell(model_file,
     code, out = predict(capsys, path, "--models", model_file)
     assert code == 0
     result = json.loads(out.out)
-    assert [r["afforded"] for r in result["actions"]] == [None, None]
+    assert [r["afforded"] for r in result["actions"]] == [None] * 7
     assert all(r["known_share"] == 0.0 and r["decision"] is None for r in result["actions"])
     p = committed_params()
     reach = floor_reach(p.scanner, p.robot.scanner_height_m)
@@ -68,7 +68,7 @@ def test_unknown_pixels_in_a_range_image_are_nan_and_a_hole_makes_the_answer_unk
     np.save(tmp_path / "holed.npy", image)
     code, out = predict(capsys, tmp_path / "holed.npy", "--models", model_file)
     assert code == 0
-    assert [r["afforded"] for r in json.loads(out.out)["actions"]] == [None, None]
+    assert [r["afforded"] for r in json.loads(out.out)["actions"]] == [None] * 7
     code, out = main(["predict", str(tmp_path / "holed.npy"), "--models", str(model_file)]), None
     assert code == 0
     assert "cannot tell" in capsys.readouterr().out
@@ -146,7 +146,7 @@ def test_a_cloud_of_nothing_is_refused_or_cannot_tell(model_file, tmp_path, caps
     code, out = predict(capsys, path, "--models", model_file)
     if name == "behind":
         assert code == 0
-        assert [r["afforded"] for r in json.loads(out.out)["actions"]] == [None, None]
+        assert [r["afforded"] for r in json.loads(out.out)["actions"]] == [None] * 7
     else:
         assert code == 2
         _one_line_refusal(out, path, "echoes within")
@@ -174,7 +174,7 @@ def test_a_sparse_cloud_of_the_floor_far_ahead_only_cannot_tell(model_file, tmp_
     np.save(path, floor[np.linalg.norm(floor, axis=1) < params.scanner.max_range_m])
     code, out = predict(capsys, path, "--models", model_file)
     assert code == 0, out.err
-    assert [r["afforded"] for r in json.loads(out.out)["actions"]] == [None, None]
+    assert [r["afforded"] for r in json.loads(out.out)["actions"]] == [None] * 7
     assert "unknown where the floor lies within range" in out.err
 
 

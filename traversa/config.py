@@ -46,7 +46,7 @@ from traversa.config_rules import (
     _within,
 )
 from traversa.config_rules import SHAPES as SHAPES  # the scenes' shapes, named with the rules
-from traversa.errors import read_document
+from traversa.errors import clip, read_document, shorten
 from traversa.study_params import (
     CuriosityParams,
     ExperienceParams,
@@ -177,7 +177,7 @@ class FeatureParams:
         Str,
         _rule(
             lambda v: v in ("plane", "central"),
-            lambda v: f"must be 'plane' or 'central', got {v!r}",
+            lambda v: f"must be 'plane' or 'central', got {clip(v)}",
         ),
     ]
     """Normal estimator (see ``traversa.perception.features``): "plane", a least-squares plane over a
@@ -346,7 +346,7 @@ class Params:
         _require(
             self.generalization.action in self.actions.names,
             "generalization.action",
-            f"{self.generalization.action!r} is not one of actions.names {list(self.actions.names)}",
+            f"{clip(self.generalization.action)} is not one of actions.names {list(self.actions.names)}",
         )
 
 
@@ -383,9 +383,9 @@ def _one_line(error: dict) -> str:
     elif kind == "missing":
         message = "missing key" if len(loc) > 1 else "missing section"
     elif kind in _MESSAGES:
-        message = f"{_MESSAGES[kind]}, got {error['input']!r}"
+        message = f"{_MESSAGES[kind]}, got {clip(error['input'])}"
     else:
-        message = " ".join(error["msg"].split())
+        message = shorten(" ".join(error["msg"].split()), 200)
     return f"{where}: {message}" if where else message
 
 
@@ -411,7 +411,7 @@ def read_yaml(path: str | Path) -> dict:
     """The mapping a YAML file holds, or a one-line ConfigError naming the file."""
     data = read_document(path, ConfigError, syntax="yaml")
     if not isinstance(data, dict):
-        raise ConfigError(f"{path}: expected a mapping of sections, got {data!r}")
+        raise ConfigError(f"{path}: expected a mapping of sections, got {clip(data)}")
     return data
 
 

@@ -10,7 +10,7 @@ from pydantic import AfterValidator, ConfigDict, Strict
 from pydantic.dataclasses import dataclass
 from pydantic_core import PydanticCustomError
 
-from traversa.errors import TraversaError
+from traversa.errors import TraversaError, clip
 
 SHAPES = ("box", "sphere", "cylinder_upright", "cylinder_lying")
 
@@ -85,7 +85,7 @@ Shapes = Annotated[
     _rule(len, "needs at least one shape"),
     _rule(
         lambda v: set(v) <= set(SHAPES),
-        lambda v: f"unknown shape {next(s for s in v if s not in SHAPES)!r}; known: {SHAPES}",
+        lambda v: f"unknown shape {clip(next(s for s in v if s not in SHAPES))}; known: {SHAPES}",
     ),
 ]
 Seeds = Annotated[

@@ -28,6 +28,7 @@ from traversa.config_rules import (
     _section,
     _within,
 )
+from traversa.errors import clip
 
 
 @_section
@@ -218,7 +219,7 @@ class ExperienceParams:
         Str,
         _rule(
             lambda v: v in ("random", "mixed"),
-            lambda v: f"unknown {v!r}; known: ['random', 'mixed']",
+            lambda v: f"unknown {clip(v)}; known: ['random', 'mixed']",
         ),
     ]
     """How the walking robot moves on: ``random`` (any action) or ``mixed`` (half the time

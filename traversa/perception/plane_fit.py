@@ -21,8 +21,9 @@ without unknown pixels give the same bits as before.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from traversa.blas import numba  # with a cache folder it can write
 
 #: The fewest hits a window with unknown pixels fits a plane to.
 MIN_FIT_POINTS = 6
