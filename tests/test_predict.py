@@ -197,3 +197,15 @@ def test_a_pose_no_scanner_has_is_refused_in_one_line(
     code, out = predict(capsys, path, "--models", model_file, f"{option}={value}")
     assert code == 2
     _one_line_refusal(out, path, message)
+
+
+def test_a_range_image_of_zeros_is_no_echo_everywhere_and_cannot_tell(model_file, tmp_path, capsys):
+    """Many scanners report 0 for a beam without an echo: an all-zero image is unknown
+    everywhere, not an obstacle touching the scanner on every beam."""
+    path = tmp_path / "zeros.npy"
+    np.save(path, np.zeros((360, 360), dtype=np.float32))
+    code, out = predict(capsys, path, "--models", model_file)
+    assert code == 0
+    result = json.loads(out.out)
+    assert [r["afforded"] for r in result["actions"]] == [None] * 7
+    assert result["unknown_pixel_share"] == 1.0

@@ -1,7 +1,8 @@
 """What a user hands to ``traversa predict``, turned into the scanner's range image.
 
-A ``.npy`` range image is checked against the scanner's geometry (NaN: unknown; max
-range: a miss, or a lost echo, unknown, where the floor lies within range); a point cloud
+A ``.npy`` range image is checked against the scanner's geometry (NaN or a reading at
+zero range: unknown; max range: a miss, or a lost echo, unknown, where the floor lies
+within range); a point cloud
 (``.ply``, ``.pcd``, uos ``.3d``, or an (N, 3) ``.npy``) is moved into the model's scanner
 frame and projected into it, its gaps filled. Every problem is an :class:`InputError`
 naming the file. (A scene file is simulated and scanned in the experiments layer,
@@ -53,6 +54,8 @@ def _checked_range_image(path: Path, image: np.ndarray, params: Params) -> np.nd
         raise InputError(f"{path}: range image has dtype {image.dtype}, expected numbers")
     try:
         checked = scanner.check_range_image(image, params.scanner).astype(np.float32)
+        # A reading at (near) zero range is a scanner's "no echo", as in a cloud: unknown.
+        checked[checked < pointcloud.NO_ECHO_RANGE_M] = np.nan
         return scanner.mark_unknown(checked, params.scanner, params.robot.scanner_height_m)
     except ValueError as exc:
         shape = (params.scanner.rows, params.scanner.cols)
