@@ -234,7 +234,7 @@ def test_06_sim_to_real(workspace):
     # The missing-data study's tables and verdicts, written from its metrics.
     text = executed.read_text()
     assert "depth camera" in text and "dense answer or unknown" in text
-    assert "| paper | sparse clouds |" in text
+    assert "| sparse clouds |" in text and "paper models" in text
 
 
 def test_04_wandering(workspace):

@@ -71,8 +71,9 @@ def values(result, placement: int, source: str) -> np.ndarray:
 
 
 def mean_range_difference(a: np.ndarray, b: np.ndarray, params) -> float:
-    """Mean |a - b| over the pixels both images hit."""
+    """Mean |a - b| over the pixels both images hit (neither a miss nor unknown)."""
     both = ~scanner.miss_mask(a, params.scanner) & ~scanner.miss_mask(b, params.scanner)
+    both &= ~np.isnan(a) & ~np.isnan(b)
     return float(np.abs(a.astype(np.float64) - b)[both].mean())
 
 

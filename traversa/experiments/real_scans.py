@@ -217,7 +217,7 @@ def real_scan_study(
                     "kind": p.kind,
                 }
                 decisions += _decision_rows(key, names, seen.truth, values)
-                level_hit = ~scanner.miss_mask(seen.image, params.scanner)
+                level_hit = ~scanner.miss_mask(seen.image, params.scanner) & ~np.isnan(seen.image)
                 for fmt in FORMATS:
                     rows.append(
                         _table_row(
@@ -288,6 +288,7 @@ def _table_row(key, fmt, n_points, given, truth_pose, level_hit, params, agree_t
         "roll_error_deg": given.pose.roll_deg - truth_pose.roll_deg,
         "empty_px_before_fill": round((1.0 - c.sampled_share) * n_pixels),
         "empty_px_after_fill": c.empty_pixels,
+        "level_hits_unknown": int((np.isnan(given.image) & level_hit).sum()),
         "level_hits_read_as_miss": int(
             (scanner.miss_mask(given.image, params.scanner) & level_hit).sum()
         ),
@@ -345,6 +346,7 @@ def real_scan_metrics(result: RealScans) -> dict:
         "empty_px_before_fill_mean": round(float(t["empty_px_before_fill"].mean()), 1),
         "empty_px_after_fill_mean": round(float(t["empty_px_after_fill"].mean()), 1),
         "level_hits_read_as_miss_mean": round(float(t["level_hits_read_as_miss"].mean()), 1),
+        "level_hits_unknown_mean": round(float(t["level_hits_unknown"].mean()), 1),
         "agreement_with_truth": round(float(t["agree_truth"].sum() / n), 4),
         "agreement_with_level_scan": round(float(t["agree_level_scan"].sum() / n), 4),
         "level_scan_agreement_with_truth": round(float((level == truth).mean()), 4),

@@ -34,11 +34,35 @@ def markdown_table(study: dict, models: str = "paper", times: dict | None = None
     return "\n".join(lines)
 
 
-def verdict_table(study: dict) -> str:
-    """Per model set and target: the rule, fixed before the study ran, and its verdict."""
-    lines = ["| models | target | rule | verdict |", "|---|---|---|---|"]
-    for models, entry in study["models"].items():
-        for target, verdict in entry["verdicts"].items():
+def verdict_table(study: dict, rules: bool = True) -> str:
+    """Per target: the rule, fixed before the study ran (unless not ``rules``), and its
+    verdict for each model set, with the worst number it was judged on."""
+    sets = list(study["models"])
+    lines = [
+        "| target |" + (" rule |" if rules else "") + " ".join(f" {s} models |" for s in sets),
+        "|---|" + ("---|" if rules else "") + "---|" * len(sets),
+    ]
+    for target, rule in study["targets"].items():
+        cells = []
+        for s in sets:
+            verdict = study["models"][s]["verdicts"][target]
             word = "holds" if verdict["holds"] else "**fails**"
-            lines.append(f"| {models} | {target} | {study['targets'][target]} | {word} |")
+            cells.append(f"{word} ({_judged_on(verdict)})")
+        rule_cell = f" {rule} |" if rules else ""
+        lines.append(f"| {target} |{rule_cell} " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def _judged_on(verdict: dict) -> str:
+    """The number a verdict turned on, in words."""
+    if "dense_accuracy" in verdict:
+        return f"{_pct(verdict['accuracy'])}, dense {_pct(verdict['dense_accuracy'])}"
+    if "accuracy" in verdict:
+        return _pct(verdict["accuracy"])
+    if "afforded_where_dense_not" in verdict:
+        return (
+            f"{_pct(verdict['dense_or_unknown'])} dense or unknown,"
+            f" {_pct(verdict['unknown_share'])} unknown,"
+            f" {_pct(verdict['afforded_where_dense_not'])} wrongly afforded"
+        )
+    return f"{_pct(verdict['dense_or_unknown'])} dense or unknown"

@@ -148,11 +148,8 @@ def blocks(m: dict) -> dict[str, str]:
         "perception-study": markdown_table(
             m["sim_to_real"]["perception_study"], m["perception_study_times"]
         ),
-        "missing-data": missing_data_views.markdown_table(
-            m["missing_data"], "paper", m["missing_data_times"]
-        )
+        "missing-data-verdicts": missing_data_views.verdict_table(m["missing_data"], rules=False)
         + "\n",
-        "missing-data-verdicts": missing_data_views.verdict_table(m["missing_data"]) + "\n",
     }
 
 
