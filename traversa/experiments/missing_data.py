@@ -369,7 +369,7 @@ def metrics(table: pd.DataFrame) -> dict:
     """The study's metrics JSON: per model set, its conditions' summary and verdicts."""
     s = summary(table)
     out = {"targets": TARGETS, "known_share_min": known.KNOWN_SHARE_MIN, "models": {}}
-    for models in dict.fromkeys(s.models):
+    for models in dict.fromkeys(table.models):  # in the study's order: the paper's first
         rows = s[s.models == models]
         out["models"][models] = {
             "conditions": {

@@ -39,7 +39,7 @@ def verdict_table(study: dict, rules: bool = True) -> str:
     verdict for each model set, with the worst number it was judged on."""
     sets = list(study["models"])
     lines = [
-        "| target |" + (" rule |" if rules else "") + " ".join(f" {s} models |" for s in sets),
+        "| target |" + (" rule |" if rules else "") + "".join(f" {s} models |" for s in sets),
         "|---|" + ("---|" if rules else "") + "---|" * len(sets),
     ]
     for target, rule in study["targets"].items():
