@@ -32,6 +32,18 @@ def plane_image(phi_deg: float, theta_deg: float, distance_m: float) -> np.ndarr
     return np.minimum(ranges, SP.max_range_m).astype(np.float32)
 
 
+def noisy_plane(phi_deg: float, theta_deg: float, distance_m: float, seed: int):
+    """(the plane's unit normal toward the scanner, its range image with 1 cm of range
+    noise on the hit pixels)."""
+    phi, theta = np.radians(phi_deg), np.radians(theta_deg)
+    truth = np.array([-np.cos(phi) * np.cos(theta), -np.cos(phi) * np.sin(theta), np.sin(phi)])
+    image = plane_image(phi_deg, theta_deg, distance_m)
+    hit = image < SP.max_range_m
+    rng = np.random.default_rng(seed)
+    noisy = np.where(hit, image + 0.01 * rng.standard_normal(image.shape), image)
+    return truth, np.clip(noisy, 0, SP.max_range_m).astype(np.float32)
+
+
 def slots(kind: str) -> np.ndarray:
     """Positions of a kind within a grid's features, looked up in the index table."""
     grid0 = TABLE[TABLE["grid"] == 0]
@@ -211,13 +223,7 @@ def _angular_error_deg(image, truth, fp) -> np.ndarray:
 def test_noisy_plane_normals_of_the_plane_fit_stay_near_the_truth(phi_deg, theta_deg, distance_m):
     """1 cm of range noise on a plane: the plane fit's normals stay within a few degrees,
     the central differences' scatter over tens of degrees (the sim-to-real failure)."""
-    phi, theta = np.radians(phi_deg), np.radians(theta_deg)
-    truth = np.array([-np.cos(phi) * np.cos(theta), -np.cos(phi) * np.sin(theta), np.sin(phi)])
-    image = plane_image(phi_deg, theta_deg, distance_m)
-    hit = image < SP.max_range_m
-    rng = np.random.default_rng(0)
-    noisy = np.where(hit, image + 0.01 * rng.standard_normal(image.shape), image)
-    noisy = np.clip(noisy, 0, SP.max_range_m).astype(np.float32)
+    truth, noisy = noisy_plane(phi_deg, theta_deg, distance_m, seed=0)
     plane = _angular_error_deg(noisy, truth, FP)
     central = _angular_error_deg(noisy, truth, CENTRAL)
     assert len(plane) > 0.9 * len(central)
@@ -299,13 +305,7 @@ def test_unknown_pixels_cost_the_plane_normals_little(share, phi_deg, theta_deg,
     """A noisy plane with 2% or 5% of its pixels unknown: the plane fit over the known
     pixels keeps the normals' angular error within 1.5x the clean plane's, and nearly
     every known pixel keeps a normal (a lost echo is no depth jump)."""
-    phi, theta = np.radians(phi_deg), np.radians(theta_deg)
-    truth = np.array([-np.cos(phi) * np.cos(theta), -np.cos(phi) * np.sin(theta), np.sin(phi)])
-    image = plane_image(phi_deg, theta_deg, distance_m)
-    hit = image < SP.max_range_m
-    rng = np.random.default_rng(3)
-    noisy = np.where(hit, image + 0.01 * rng.standard_normal(image.shape), image)
-    noisy = np.clip(noisy, 0, SP.max_range_m).astype(np.float32)
+    truth, noisy = noisy_plane(phi_deg, theta_deg, distance_m, seed=3)
     clean = _angular_error_deg(noisy, truth, FP)
     holed = _with_unknown(noisy, share, 4)
     error = _angular_error_deg(holed, truth, FP)
