@@ -31,6 +31,7 @@ def test_a_stale_table_is_rewritten(tmp_path):
     stale.write_text(
         "# x\n<!-- results:begin -->\nold\n<!-- results:end -->\n"
         "<!-- perception-study:begin -->\n<!-- perception-study:end -->\n"
+        "<!-- missing-data-verdicts:begin -->\n<!-- missing-data-verdicts:end -->\n"
     )
     assert readme.rewrite(stale, tmp_path)
     assert readme.current_blocks(stale.read_text(), ["results"])["results"] == (
