@@ -377,6 +377,22 @@ def _report_cloud(path, given, fitted: bool) -> None:
         )
 
 
+def _engine_options(parser: argparse.ArgumentParser, workers_default: str) -> None:
+    """The options every stage on the engine takes: params, workers, scheduler, quiet."""
+    parser.add_argument("--params", default=None, help=PARAMS_HELP)
+    parser.add_argument(
+        "--workers", type=int, default=None, help=f"processes (default: {workers_default})"
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="tcp://HOST:PORT",
+        help="run the tasks on this dask scheduler's workers (default: engine.scheduler;"
+        " null there: a LocalCluster of --workers processes)",
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="traversa", description="Learning traversability affordances (Ugur et al. 2007)."
@@ -446,18 +462,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep = sub.add_parser(
         "sweep", help="the scenes' reach swept: a dataset and the protocol per distance_max_m"
     )
-    sweep.add_argument("--params", default=None, help=PARAMS_HELP)
-    sweep.add_argument(
-        "--workers", type=int, default=None, help="processes (default: episodes.workers)"
-    )
-    sweep.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="tcp://HOST:PORT",
-        help="run the tasks on this dask scheduler's workers (default: engine.scheduler;"
-        " null there: a LocalCluster of --workers processes)",
-    )
-    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    _engine_options(sweep, "episodes.workers")
     sweep.set_defaults(func=_cmd_sweep)
 
     study = sub.add_parser(
@@ -465,18 +470,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="the perception study: each normal estimator x training noise, learned on the"
         " same rescanned episodes and met in the reality profile",
     )
-    study.add_argument("--params", default=None, help=PARAMS_HELP)
-    study.add_argument(
-        "--workers", type=int, default=None, help="processes (default: perception_study.workers)"
-    )
-    study.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="tcp://HOST:PORT",
-        help="run the tasks on this dask scheduler's workers (default: engine.scheduler;"
-        " null there: a LocalCluster of --workers processes)",
-    )
-    study.add_argument("--quiet", action="store_true", help="no progress bar")
+    _engine_options(study, "perception_study.workers")
     study.add_argument(
         "--timings",
         default=None,
@@ -491,14 +485,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="the missing-data study: test scenes rescanned with lost echoes, as sparse"
         " clouds and through a camera's view, answered by the models or 'cannot tell'",
     )
-    missing.add_argument("--params", default=None, help=PARAMS_HELP)
-    missing.add_argument(
-        "--workers", type=int, default=None, help="processes (default: missing_data.workers)"
-    )
-    missing.add_argument(
-        "--scheduler", default=None, metavar="tcp://HOST:PORT", help="a dask scheduler"
-    )
-    missing.add_argument("--quiet", action="store_true", help="no progress bar")
+    _engine_options(missing, "missing_data.workers")
     missing.add_argument(
         "--table",
         default="reports/tables/missing_data.csv",
