@@ -80,12 +80,17 @@ def fingerprint(params: Params, sampler=None) -> str:
     return fingerprint_of(relevant)
 
 
+@functools.lru_cache(maxsize=8)
 def storage_layout(scanner: ScannerParams, feats: FeatureParams) -> tuple[np.ndarray, np.ndarray]:
     """Canonical indices of the distance features (stored as float32) and of the
-    histogram features (small counts, stored as uint8)."""
+    histogram features (small counts, stored as uint8). Cached (a chunk of episodes is
+    packed in about the time the feature table takes to build); read-only arrays."""
     kinds = feature_module.feature_index_table(scanner, feats)["kind"].to_numpy()
     is_histogram = np.isin(kinds, ["phi", "theta"])
-    return np.flatnonzero(~is_histogram), np.flatnonzero(is_histogram)
+    layout = np.flatnonzero(~is_histogram), np.flatnonzero(is_histogram)
+    for index in layout:
+        index.flags.writeable = False
+    return layout
 
 
 def shares_to_counts(shares: np.ndarray, feats: FeatureParams) -> np.ndarray:
