@@ -674,6 +674,7 @@ stages:
       - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/__init__.py
+      - traversa/experiments/office.py
       - traversa/experiments/perception_study.py
       - traversa/experiments/reality.py
       - traversa/experiments/sim_to_real.py
@@ -814,6 +815,7 @@ stages:
       - traversa/experiments/__init__.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
+      - traversa/experiments/office.py
       - traversa/experiments/perception_study.py
       - traversa/experiments/real_scans.py
       - traversa/experiments/reality.py

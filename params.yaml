@@ -120,8 +120,8 @@ sim_to_real:                  # Fig. 6: one object over a grid of placements
   size_m: 0.3
   distances_m: [0.5, 0.7, 0.9, 1.1, 1.3]
   bearings_deg: [-60, -40, -20, 0, 20, 40, 60]
-  office_distances_m: [0.6, 0.9]
-  office_bearings_deg: [-20, 0, 20]
+  office_distances_m: [0.6]    # the office objects: each on every action's heading (one action in play)
+  office_bearings_deg: [-60, -40, -20, 0, 20, 40, 60]
   repeats: 2
   seed: 2007
   record_placements: 4

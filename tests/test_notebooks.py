@@ -13,6 +13,7 @@ from PIL import Image
 from tests.conftest import TINY_PARAMS
 from tests.helpers_recordings import read_entity_paths
 from traversa.cli import main
+from traversa.experiments import office
 from traversa.experiments.episodes import generate
 
 NOTEBOOKS = Path(__file__).parent.parent / "notebooks"
@@ -194,7 +195,7 @@ def test_05_generalization(workspace, tiny_params):
         assert (reports / "figures" / figure).stat().st_size > 5_000
 
 
-def test_06_sim_to_real(workspace):
+def test_06_sim_to_real(workspace, tiny_params):
     executed = execute("06_sim_to_real.ipynb", workspace)
     verdict = result_beside_the_paper(executed)
     assert verdict.count("\n") >= 3
@@ -215,6 +216,14 @@ def test_06_sim_to_real(workspace):
     for figure in (*figures, "sim_to_real_accuracy.png"):
         assert (reports / "figures" / figure).stat().st_size > 5_000
     assert set(metrics["office_afforded_share_in_physics"]) >= {"training/trash_bin"}
+    # One action in play per office placement (tiny: bearing 0, so forward), scored apart.
+    in_play = metrics["office"]["reality"]["in_play"]
+    objects = len(office.OFFICE_OBJECTS) * len(tiny_params.sim_to_real.office_distances_m)
+    assert in_play["n"] == objects * tiny_params.sim_to_real.repeats
+    assert set(in_play) == {"n", "scenes_only", "deployed"}
+    assert in_play["scenes_only"]["majority"] == max(
+        in_play["scenes_only"]["afforded_share"], 1 - in_play["scenes_only"]["afforded_share"]
+    )
     recording = reports / "recordings" / "06_sim_to_real.rrd"
     assert {"/world/predictions", "/world/cloud"} <= set(read_entity_paths(recording))
     # The perception study's table, with the pipeline's own perception marked once.

@@ -11,7 +11,7 @@ from tests.conftest import PARAMS_YAML, committed_params
 from tests.helpers_world import object_dynamics
 from traversa.config import ConfigError, RealityParams, load_params
 from traversa.experiments import reality
-from traversa.experiments.sim_to_real import OFFICE_OBJECTS, office_object
+from traversa.experiments.office import OFFICE_OBJECTS, office_object
 from traversa.perception import scanner
 from traversa.world.robot import make_actions
 from traversa.world.scene import ObjectSpec, SceneError, scene_from_dict, scene_to_dict

@@ -1,13 +1,13 @@
 """Sec. V-D / Fig. 6 without a real Kurt3D: one object placed over a grid of distances and
 bearings in front of the robot; per placement, the actions the learned models eliminate
 against what the physics says when each action is run, in the training world and in the
-reality profile (``traversa.experiments.reality``). Also office objects never seen in training.
+reality profile (``traversa.experiments.reality``). Also office objects never seen in training
+(``traversa.experiments.office``).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -15,7 +15,7 @@ import pandas as pd
 
 from traversa import engine
 from traversa.config import Params, RealityParams
-from traversa.experiments import reality
+from traversa.experiments import office, reality
 from traversa.learning import known
 from traversa.learning.models import ModelSet
 from traversa.perception import scanner
@@ -26,13 +26,11 @@ from traversa.world.scene import ObjectSpec
 from traversa.world.sim import ActionOutcome, World
 
 __all__ = [
-    "OFFICE_OBJECTS",
     "WORLDS",
     "Placement",
     "PlacementResult",
     "accuracy_table",
     "fig6_placements",
-    "office_object",
     "office_placements",
     "run_experiment",
     "run_placement",
@@ -40,31 +38,6 @@ __all__ = [
 
 #: The two worlds compared: the one the models were trained in, and the perturbed one.
 WORLDS = ("training", "reality")
-
-#: Office objects never seen in training, as (description, object at the origin); each is
-#: placed facing the robot. Masses are an empty office bin's, a desktop PC's and so on.
-OFFICE_OBJECTS: dict[str, tuple[str, ObjectSpec]] = {
-    "trash_bin": (
-        "open-top hollow cylinder, 30 cm wide, 40 cm tall, 1 cm wall, 1.5 kg",
-        ObjectSpec("bin_upright", 0.3, 0.0, 0.0, length=0.4, mass_kg=1.5),
-    ),
-    "trash_bin_lying": (
-        "the same bin on its side, axis across the line of sight (it can roll)",
-        ObjectSpec("bin_lying", 0.3, 0.0, 0.0, yaw_deg=90.0, length=0.4, mass_kg=1.5),
-    ),
-    "pc_case": (
-        "tall thin box, 45 cm deep, 20 cm wide, 45 cm tall, narrow front to the robot, 10 kg",
-        ObjectSpec("box", 0.45, 0.0, 0.0, extents=(0.45, 0.2, 0.45), mass_kg=10.0),
-    ),
-    "pole": (
-        "thin upright pole, 4 cm wide, 60 cm tall (a coat stand's or chair's leg), 5 kg",
-        ObjectSpec("cylinder_upright", 0.04, 0.0, 0.0, length=0.6, mass_kg=5.0),
-    ),
-    "small_ball": (
-        "ball of 12 cm (training spheres: 20-40 cm), 0.3 kg",
-        ObjectSpec("sphere", 0.12, 0.0, 0.0, mass_kg=0.3),
-    ),
-}
 
 
 @dataclass(frozen=True)
@@ -79,17 +52,6 @@ class Placement:
     objects: tuple[ObjectSpec, ...]
 
 
-def _place(o: ObjectSpec, distance_m: float, bearing_deg: float) -> ObjectSpec:
-    """``o`` moved to the placement, turned by the bearing so that it faces the robot."""
-    b = math.radians(bearing_deg)
-    return dataclasses.replace(
-        o,
-        x=round(distance_m * math.cos(b), 6),
-        y=round(distance_m * math.sin(b), 6),
-        yaw_deg=o.yaw_deg + bearing_deg,
-    )
-
-
 def fig6_placements(params: Params) -> list[Placement]:
     """Each shape of ``sim_to_real.shapes`` over the distance x bearing grid."""
     p = params.sim_to_real
@@ -98,20 +60,17 @@ def fig6_placements(params: Params) -> list[Placement]:
         template = ObjectSpec(shape, p.size_m, 0.0, 0.0)
         for d in p.distances_m:
             for b in p.bearings_deg:
-                out.append(Placement("fig6", shape, d, b, (_place(template, d, b),)))
+                out.append(Placement("fig6", shape, d, b, (office.place(template, d, b),)))
     return out
 
 
-def office_object(name: str, distance_m: float, bearing_deg: float) -> ObjectSpec:
-    return _place(OFFICE_OBJECTS[name][1], distance_m, bearing_deg)
-
-
 def office_placements(params: Params) -> list[Placement]:
-    """Each office object over the smaller office grid."""
+    """Each office object (``office.OFFICE_OBJECTS``) over the office grid: on each
+    action's heading, so that one action is in play (``office.in_play``)."""
     p = params.sim_to_real
     return [
-        Placement("office", name, d, b, (office_object(name, d, b),))
-        for name in OFFICE_OBJECTS
+        Placement("office", name, d, b, (office.office_object(name, d, b),))
+        for name in office.OFFICE_OBJECTS
         for d in p.office_distances_m
         for b in p.office_bearings_deg
     ]
@@ -547,6 +506,8 @@ def summary(
         f"{r.group}/{r.kind}": round(float(r.flipped), 4) for r in flips.itertuples()
     }
     if (rows["group"] == "office").any():
+        for world, entry in office.in_play_accuracy(rows).items():
+            out["office"][world]["in_play"] = entry
         out["office_afforded_share_in_physics"] = {
             f"{r.world}/{r.kind}": round(float(r.afforded_share), 4)
             for r in traversability(rows).itertuples()

@@ -268,11 +268,23 @@ def plot_real_scans(images: dict, labels, max_range_m: float):
 
 
 def office_objects_table(office_objects: dict) -> pd.DataFrame:
-    """The office objects (``sim_to_real.OFFICE_OBJECTS``): name, shape and description."""
+    """The office objects (``office.OFFICE_OBJECTS``): name, shape and description."""
     return pd.DataFrame(
         [
             {"object": name, "shape": spec.shape, "description": text}
             for name, (text, spec) in office_objects.items()
+        ]
+    )
+
+
+def in_play_table(in_play: dict) -> pd.DataFrame:
+    """``office.in_play_accuracy``'s scores, one row per world and model set."""
+    return pd.DataFrame(
+        [
+            {"world": world, "models": models, "n": entry["n"], **scores}
+            for world, entry in in_play.items()
+            for models, scores in entry.items()
+            if models != "n"
         ]
     )
 
