@@ -296,6 +296,7 @@ stages:
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
       - traversa/reporting/__init__.py
+      - traversa/reporting/grid_claims.py
       - traversa/reporting/grid_figures.py
       - traversa/reporting/learning_figures.py
       - traversa/reporting/outputs.py
@@ -453,6 +454,8 @@ stages:
       - traversa/engine.py
       - traversa/errors.py
       - traversa/experiments/__init__.py
+      - traversa/experiments/deviations.py
+      - traversa/experiments/economy_counts.py
       - traversa/experiments/episodes.py
       - traversa/experiments/experience.py
       - traversa/experiments/wander_recording.py

@@ -173,6 +173,12 @@ def test_03_relevant_grids(workspace):
     reports = workspace / "reports"
     metrics = json.loads((reports / "metrics" / "relevant_grids.json").read_text())
     assert len(metrics["actions"]) == 7
+    compactness = metrics["compactness"]
+    assert set(compactness["per_action"]) == {a["action"] for a in metrics["actions"]}
+    assert set(compactness["mean_components"]) == {"four_connected", "eight_connected"}
+    phi_theta = metrics["phi_theta"]
+    assert phi_theta["grids"] == 25 and 0 <= phi_theta["grids_with_theta"] <= 25
+    assert "phi_share_where_theta_exists" in phi_theta and "phi_share_raw" in phi_theta
     assert (reports / "figures" / "fig4_relevant_grids.png").stat().st_size > 5_000
 
 
@@ -255,14 +261,30 @@ def test_04_wandering(workspace):
     # Timings of a tiny scan with one repeat on a shared machine are noise (a saving can come
     # out negative): the rays, counted, carry the check; the timings must only be there.
     assert economy["scan_time_saving"] < 1.0 and economy["feature_time_saving"] < 1.0
-    assert 0.0 < economy["rays"]["saving"] < 1.0 and economy["rays"]["full"] == 3600
+    assert economy["rays"]["full"] == 3600
+    counted = economy["deterministic"]
+    assert 0.0 < counted["per_request"]["ray_saving"] < 1.0
+    assert counted["per_request"]["pixel_saving"] == counted["per_request"]["ray_saving"]
+    assert counted["scan_rows"]["full"] == 60 and counted["decisions"] == 6
+    assert 0.0 <= counted["scan_rows"]["per_decision_saving"] <= 1.0
+    assert set(economy["decision_time"]) >= {"median_ms", "p99_ms", "share_over_30"}
+    assert "decision_ms" not in economy["per_decision"]  # one decision time: the runs'
     assert economy["decision_time"]["decisions"] == 6
     assert economy["as_paper"]["decision_time"]["decisions"] == 6
     for per_decision in (economy["per_decision"], economy["as_paper"]["per_decision"]):
         assert per_decision["decisions"] == 6 and per_decision["requests_per_decision"] >= 1.0
     # The tiny episodes' models are constant (no features, no rays); the experienced are not.
-    assert 0.0 < economy["per_decision"]["ray_saving"] < 1.0
-    assert economy["as_paper"]["per_decision"]["ray_saving"] == 1.0
+    assert 0.0 < counted["per_decision"]["ray_saving"] < 1.0
+    assert economy["as_paper"]["deterministic"]["per_decision"]["ray_saving"] == 1.0
+    assert economy["as_paper"]["deterministic"]["scan_rows"]["per_decision_saving"] == 1.0
+    added = [f"affordance_as_paper_plus_{n}" for n in ("experience", "margin", "veto", "turns")]
+    assert set(added) <= set(metrics["variants"])
+    for name in ("experience", "margin", "veto", "turns"):
+        entry = metrics["deviations"][name]
+        assert set(entry) == {"added_to_paper", "removed_from_deployed"}
+        assert set(entry["added_to_paper"]) == {
+            "stops", "distance_m", "stops_delta", "distance_delta_m"
+        }  # fmt: skip
     decisions = (reports / "tables" / "decision_economy.csv").read_text().splitlines()
     assert len(decisions) == 1 + 12 and "full_scan_ms" in decisions[0]
     experience = json.loads((reports / "metrics" / "experience.json").read_text())

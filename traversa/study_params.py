@@ -199,7 +199,7 @@ class WanderingParams:
     record_every: Count
     """Physics steps between recorded trajectory samples."""
     economy_repeats: Count
-    """Repeats of each timing in the economy table (the median is kept)."""
+    """Repeats of each timing in the economy table (the fastest is kept)."""
     workers: Count
     """Processes that run the untimed room runs (``wandering.run_rooms``); the timed
     ``affordance`` runs stay in the calling process, alone. No result depends on it."""

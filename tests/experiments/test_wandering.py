@@ -17,7 +17,7 @@ from traversa.control.baselines import (
     RandomController,
     corridor_mask,
 )
-from traversa.control.controller import Controller, wander
+from traversa.control.controller import Controller, InPlaceTurns, wander
 from traversa.experiments import wandering
 from traversa.world.robot import make_actions
 from traversa.world.room import room_walls
@@ -178,15 +178,17 @@ def test_each_learned_controller_runs_its_own_models_and_veto(small):
     yes = stubs(dict.fromkeys(ORDER, sure(small)), [5])
     no = stubs(dict.fromkeys(ORDER, -1.0), [5])
     mapping = {"experienced": yes, "scenes_only": no}
-    for name, (model_set, veto, margin, in_place) in wandering.LEARNED.items():
-        assert wandering.models_for(name, mapping) is mapping[model_set]
+    for name, kept in wandering.LEARNED.items():
+        assert kept.name == name
+        assert wandering.models_for(name, mapping) is mapping[kept.model_set]
         assert wandering.models_for(name, yes) is yes
         controller = wandering.make_controller(name, small, mapping, 0)
-        assert controller.veto_stopped is veto
-        assert controller.decision_margin == (small.wandering.decision_margin if margin else 0.0)
-        assert (controller.in_place is not None) is in_place
-    assert wandering.LEARNED["affordance"] == ("experienced", True, True, True)
-    assert wandering.LEARNED["affordance_as_paper"] == ("scenes_only", False, False, False)
+        assert controller.veto_stopped is kept.veto
+        margin = small.wandering.decision_margin if kept.margin else 0.0
+        assert controller.decision_margin == margin
+        assert (controller.in_place is not None) is kept.turns
+    assert wandering.LEARNED["affordance"].model_set == "experienced"
+    assert wandering.LEARNED["affordance_as_paper"].model_set == "scenes_only"
     runs = wandering.run_rooms(small, mapping, ["affordance", "affordance_as_paper"])
     turns = {r.controller: set(r.log.steps["random_turn"]) for r in runs}
     assert turns == {"affordance": {False}, "affordance_as_paper": {True}}
@@ -196,6 +198,7 @@ def test_each_learned_controller_runs_its_own_models_and_veto(small):
         "affordance_sign",
         "affordance_memoryless",
         "affordance_action_turns",
+        "affordance_as_paper_plus_experience",
     ]
     with pytest.raises(ValueError, match="unknown 'greedy'"):
         wandering.make_controller("greedy", small, yes, 0)
@@ -216,9 +219,9 @@ def test_decision_economy_times_the_same_run_beside_the_full_perception(small):
     np.testing.assert_array_equal(table["requests"], steps["requested"].map(len))
     assert (table["full_scan_ms"] > 0).all() and (table["full_features_ms"] > 0).all()
     assert (table["scan_ms"] + table["features_ms"] <= table["decision_ms"] + 1e-9).all()
-    summary = wandering.decision_economy_summary(table, 60 * 60, 25)
+    summary = wandering.decision_economy_summary(table)
     assert summary["decisions"] == len(table)
-    assert summary["ray_saving"] == round(1.0 - table["rays"].mean() / 3600, 4)
+    assert summary["mean_rays"] == round(table["rays"].mean(), 1)
     # A measured figure: on tiny images a loaded machine may make it negative; only its
     # definition is checked here (benchmarks/bench_decision.py measures it).
     assert math.isfinite(summary["scan_time_saving"]) and summary["scan_time_saving"] < 1.0
@@ -233,7 +236,9 @@ def test_metrics_have_mean_and_std_per_controller(small):
         "affordance_sign",
         "affordance_memoryless",
         "affordance_action_turns",
+        "affordance_as_paper_plus_experience",
     ]
+    assert "deviations" not in metrics  # the scenes-only variants were not run
     assert set(metrics["stuck"]) == {"affordance", *metrics["variants"]}
     for entry in metrics["controllers"].values():
         for key in ("distance_m", "actions", "stops", "pushes", "random_turns", "confirmed"):
@@ -294,3 +299,68 @@ def test_two_workers_make_the_runs_of_one_and_the_timed_runs_stay_here(small):
     here = [r for r in two if r.controller in wandering.TIMED]
     assert asked == sum(r.log.steps["requested"].map(len).sum() for r in here) > 0
     assert wandering.decision_times(two)["decisions"] == 2 * small.wandering.n_actions
+
+
+#: The learned controllers as they were written before ``deviations``: name -> (model
+#: set, veto, margin, turns in place). The flags must build these very controllers.
+LEGACY = {
+    "affordance": ("experienced", True, True, True),
+    "affordance_sign": ("experienced", True, False, True),
+    "affordance_memoryless": ("experienced", False, True, True),
+    "affordance_scenes_only": ("scenes_only", True, True, True),
+    "affordance_action_turns": ("experienced", True, True, False),
+    "affordance_as_paper": ("scenes_only", False, False, False),
+}
+
+
+@pytest.mark.parametrize("name", list(LEGACY))
+def test_deviation_flags_build_the_controllers_the_names_stood_for(small, world, name):
+    """Each named controller, built from its ``Deviations``, decides bit for bit as the
+    controller its legacy tuple built by hand, in a tiny room; forward's value sits
+    between 0 and the margin, so the margin changes the run, and the two model sets
+    differ, so the model set does."""
+    between = small.wandering.decision_margin / 2
+    mapping = {
+        "experienced": stubs({"forward": between, "left_20": sure(small)}, [5, 300]),
+        "scenes_only": stubs({"forward": sure(small), "right_20": between}, [5, 300]),
+    }
+    model_set, veto, margin, in_place = LEGACY[name]
+    room, run_seed = wandering.rooms(small)[0]
+    w = small.wandering
+    by_hand = Controller(
+        mapping[model_set],
+        make_actions(small.actions),
+        small.scanner,
+        small.features,
+        rng=np.random.default_rng(run_seed),
+        veto_stopped=veto,
+        decision_margin=w.decision_margin if margin else 0.0,
+        in_place=InPlaceTurns(*w.turn_in_place_deg, small.actions.duration_s) if in_place else None,
+    )
+    world.reset(room.objects, room.walls)
+    args = (make_actions(small.actions), w.n_actions, small.actions.success_fraction)
+    expected = wander(world, by_hand, *args, w.record_every)
+    log, _ = wandering.run_room(small, mapping, room, run_seed, name, world)
+    assert log_columns(log).map(repr).equals(log_columns(expected).map(repr))
+    np.testing.assert_array_equal(log.trajectory, expected.trajectory)
+
+
+def test_the_added_deviations_run_beside_the_others_and_fill_the_table(small):
+    """With both model sets, the default runs hold each deviation added alone, and the
+    metrics' ``deviations`` holds each one's deltas against the robot it changes."""
+    mapping = {
+        "experienced": stubs({"left_20": sure(small)}, [5]),
+        "scenes_only": stubs({"forward": sure(small)}, [5]),
+    }
+    quick = dataclasses.replace(small, wandering=dataclasses.replace(small.wandering, n_actions=2))
+    runs = wandering.run_rooms(quick, mapping)
+    metrics = wandering.wandering_metrics(quick, runs)
+    added = [f"affordance_as_paper_plus_{n}" for n in ("experience", "margin", "veto", "turns")]
+    assert list(metrics["variants"])[-4:] == added
+    d = metrics["deviations"]
+    means = {**metrics["controllers"], **metrics["variants"]}
+    veto = d["veto"]["added_to_paper"]
+    assert veto["stops"] == means["affordance_as_paper_plus_veto"]["stops"]["mean"]
+    assert veto["stops_delta"] == round(
+        veto["stops"] - means["affordance_as_paper"]["stops"]["mean"], 4
+    )

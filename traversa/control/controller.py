@@ -549,12 +549,14 @@ def wander(
 
 
 def economy_table(world, controller: Controller, repeats: int = 10) -> pd.DataFrame:
-    """Per action, median times of its relevant-only perception and prediction against a
-    full scan and all features, in ``world`` as it stands (nothing is moved).
+    """Per action, the fastest of ``repeats`` times of its relevant-only perception and
+    prediction against a full scan and all features, in ``world`` as it stands (nothing
+    is moved).
 
     Every repeat times each of them once, in turn, so that the machine's changing speed
     hits the full and the relevant-only perception alike: the savings are ratios measured
-    side by side."""
+    side by side. The fastest repeat is the one least slowed by other jobs on the machine
+    (a timing only ever grows with load), so its ratios move least with the load."""
     sp = next(iter(controller.perceptions.values())).scanner_params
     fp = next(iter(controller.perceptions.values())).feature_params
     image_holder = {}
@@ -579,19 +581,19 @@ def economy_table(world, controller: Controller, repeats: int = 10) -> pd.DataFr
             start = time.perf_counter()
             fn()
             times[key].append(time.perf_counter() - start)
-    median_s = {key: float(np.median(t)) for key, t in times.items()}
-    full_scan_s, full_features_s = median_s["full_scan"], median_s["full_features"]
+    fastest_s = {key: float(np.min(t)) for key, t in times.items()}
+    full_scan_s, full_features_s = fastest_s["full_scan"], fastest_s["full_features"]
     rows = []
     for name, p in controller.perceptions.items():
-        scan_s, features_s = median_s[(name, "scan")], median_s[(name, "features")]
-        total_s = median_s[(name, "total")]
+        scan_s, features_s = fastest_s[(name, "scan")], fastest_s[(name, "features")]
+        total_s = fastest_s[(name, "total")]
         rows.append(
             {
                 **{"action": name},
                 **p.economy(),
                 "scan_ms": scan_s * 1e3,
                 "features_ms": features_s * 1e3,
-                "predict_ms": median_s[(name, "predict")] * 1e3,
+                "predict_ms": fastest_s[(name, "predict")] * 1e3,
                 "relevant_total_ms": total_s * 1e3,
                 "full_scan_ms": full_scan_s * 1e3,
                 "full_features_ms": full_features_s * 1e3,

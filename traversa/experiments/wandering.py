@@ -32,6 +32,7 @@ from traversa.control.controller import (
     economy_table,
     wander,
 )
+from traversa.experiments import deviations, economy_counts
 from traversa.perception import scanner
 from traversa.perception.features import compute_features
 from traversa.world.robot import make_actions
@@ -39,26 +40,20 @@ from traversa.world.room import Room, objects_at, room_seeds, sample_room
 from traversa.world.sim import World
 
 CONTROLLERS = ("affordance", "oracle", "obstacle_avoidance", "random")
-#: The learned controllers: Fig. 3's loop with a model set, with or without the veto
+#: The learned controllers: Fig. 3's loop with a model set, by name, each the set of the
+#: deployed robot's deviations it keeps (``traversa.experiments.deviations``): the veto
 #: (``Controller.veto_stopped``: no action stopped since the robot last completed one is
 #: asked again until one succeeds), acting on decision values above
-#: ``wandering.decision_margin`` or on their sign, its random turns on the spot
-#: (``wandering.turn_in_place_deg``) or turning actions of the seven. ``experienced``:
-#: models learned from the episodes and the robot's walks through training rooms
-#: (``traversa.experiments.experience``); ``scenes_only``: notebook 02's, from the
-#: episodes alone. ``affordance`` is the robot as deployed; ``affordance_sign``,
+#: ``wandering.decision_margin`` rather than on their sign, random turns on the spot
+#: (``wandering.turn_in_place_deg``) rather than turning actions of the seven, and models
+#: learned from the episodes and the robot's walks through training rooms
+#: (``traversa.experiments.experience``) rather than notebook 02's, from the episodes
+#: alone. ``affordance`` is the robot as deployed; ``affordance_sign``,
 #: ``affordance_memoryless``, ``affordance_scenes_only`` and ``affordance_action_turns``
 #: take one deviation away each (docs/deviations.md), ``affordance_as_paper`` all four:
-#: the paper's training and controller, as read here.
-#: name -> (model set, veto, margin, turns in place)
-LEARNED = {
-    "affordance": ("experienced", True, True, True),
-    "affordance_sign": ("experienced", True, False, True),
-    "affordance_memoryless": ("experienced", False, True, True),
-    "affordance_scenes_only": ("scenes_only", True, True, True),
-    "affordance_action_turns": ("experienced", True, True, False),
-    "affordance_as_paper": ("scenes_only", False, False, False),
-}
+#: the paper's training and controller, as read here; ``affordance_as_paper_plus_*`` add
+#: one to it.
+LEARNED = deviations.LEARNED
 #: Per-run quantities reported as mean and std over rooms.
 METRICS = (
     "distance_m",
@@ -91,7 +86,7 @@ def models_for(name: str, models):
     mapping ``{"experienced": ..., "scenes_only": ...}`` (see ``LEARNED``)."""
     if not isinstance(models, Mapping):
         return models
-    return models[LEARNED[name][0]]
+    return models[LEARNED[name].model_set]
 
 
 def make_controller(name: str, params: Params, models, seed):
@@ -102,16 +97,16 @@ def make_controller(name: str, params: Params, models, seed):
     w = params.wandering
     in_place = InPlaceTurns(*w.turn_in_place_deg, params.actions.duration_s)
     if name in LEARNED:
-        _, veto, margin, turns_in_place = LEARNED[name]
+        kept = LEARNED[name]
         return Controller(
             models_for(name, models),
             actions,
             params.scanner,
             params.features,
             rng=rng,
-            veto_stopped=veto,
-            decision_margin=w.decision_margin if margin else 0.0,
-            in_place=in_place if turns_in_place else None,
+            veto_stopped=kept.veto,
+            decision_margin=w.decision_margin if kept.margin else 0.0,
+            in_place=in_place if kept.turns else None,
         )
     if name == "oracle":
         return OracleController(
@@ -233,9 +228,13 @@ def run_rooms(
     if controllers is None:
         variants = [
             name
-            for name, (model_set, *_) in LEARNED.items()
+            for name, kept in LEARNED.items()
             if name != "affordance"
-            and (model_set in models if isinstance(models, Mapping) else model_set == "experienced")
+            and (
+                kept.model_set in models
+                if isinstance(models, Mapping)
+                else kept.model_set == "experienced"
+            )
         ]
         controllers = [*CONTROLLERS, *(variants if params.wandering.variants_run else [])]
     room_list = rooms(params)
@@ -295,8 +294,9 @@ def controller_metrics(table: pd.DataFrame) -> dict:
 
 
 def decision_times(runs: Iterable[Run], controller: str = "affordance") -> dict:
-    """Wall time of the controller's decisions (perception and prediction of every
-    request of a decision), in ms over all its decisions in all rooms."""
+    """Wall time of the controller's decisions in its room runs (perception and prediction
+    of every request of a decision), in ms over all its decisions in all rooms, against
+    the 30 ms target (``share_over_30``); the one decision time ``economy.json`` reports."""
     times = np.concatenate(
         [r.log.steps["decide_s"].to_numpy() for r in runs if r.controller == controller]
     )
@@ -313,7 +313,9 @@ def decision_times(runs: Iterable[Run], controller: str = "affordance") -> dict:
         "median_ms": round(float(np.median(ms)), 3),
         "mean_ms": round(float(ms.mean()), 3),
         "p95_ms": round(float(np.percentile(ms, 95)), 3),
+        "p99_ms": round(float(np.percentile(ms, 99)), 3),
         "max_ms": round(float(ms.max()), 3),
+        "share_over_30": round(float((ms > 30.0).mean()), 4),
         "mean_requests": round(float(requests.mean()), 3),
     }
 
@@ -321,7 +323,7 @@ def decision_times(runs: Iterable[Run], controller: str = "affordance") -> dict:
 def economy(
     params: Params, models, room_list: Sequence[Room], repeats: int, name: str = "affordance"
 ) -> pd.DataFrame:
-    """``economy_table`` in each room's start state: per room and action, the median
+    """``economy_table`` in each room's start state: per room and action, the fastest
     times of the relevant-only scan, features and prediction against the full ones, for
     the models of the learned controller ``name``."""
     tables = []
@@ -336,8 +338,9 @@ def economy(
 
 
 def economy_summary(table: pd.DataFrame) -> dict:
-    """The savings per request (mean over actions of each action's median times), with the
-    ray and grid counts behind them (per decision: ``decision_economy``)."""
+    """The timed savings per request (mean over actions of each action's fastest times,
+    ``economy_table``), with the ray and grid counts behind them (their savings:
+    ``economy_counts``; per decision: ``decision_economy``)."""
     per_action = table.groupby("action", sort=False).median(numeric_only=True)
     full_scan, full_features = (
         per_action["full_scan_ms"].mean(),
@@ -354,13 +357,11 @@ def economy_summary(table: pd.DataFrame) -> dict:
             "full": int(first["full_rays"]),
             "per_action": {a: int(v) for a, v in per_action["rays"].items()},
             "mean": round(float(per_action["rays"].mean()), 1),
-            "saving": round(float(1.0 - per_action["rays"].mean() / first["full_rays"]), 4),
         },
         "grids": {
             "full": int(first["full_grids"]),
             "per_action": {a: int(v) for a, v in per_action["grids"].items()},
             "mean": round(float(per_action["grids"].mean()), 2),
-            "saving": round(float(1.0 - per_action["grids"].mean() / first["full_grids"]), 4),
         },
         "times_ms": {
             "full_scan": round(float(full_scan), 3),
@@ -373,7 +374,7 @@ def economy_summary(table: pd.DataFrame) -> dict:
                 for a, row in per_action.iterrows()
             },
         },
-        "timing": "median of repeats per room and action, then the median over rooms",
+        "timing": "fastest of the repeats per room and action, then the median over rooms",
     }
 
 
@@ -427,10 +428,11 @@ def decision_economy(
     return pd.concat(tables, ignore_index=True), logs
 
 
-def decision_economy_summary(table: pd.DataFrame, full_rays: int, full_grids: int) -> dict:
-    """Per decision, measured: the rays and grids a decision used (each once, whatever its
-    requests) and its scan and feature time, against the full perception's, in the same
-    states; and the decisions' times against the 30 ms target."""
+def decision_economy_summary(table: pd.DataFrame) -> dict:
+    """Per decision, timed: a decision's scan and feature time (a pixel cast and a grid
+    computed once, whatever its requests) against the full perception's, in the same
+    states, and the rays and grids it used (their savings: ``economy_counts``; the
+    decisions' own times: ``decision_times``, from the runs)."""
     full_scan, full_features = table["full_scan_ms"].sum(), table["full_features_ms"].sum()
     ms = table["decision_ms"].to_numpy()
     return {
@@ -439,22 +441,13 @@ def decision_economy_summary(table: pd.DataFrame, full_rays: int, full_grids: in
         "scan_time_saving": round(float(1.0 - table["scan_ms"].sum() / full_scan), 4),
         "feature_time_saving": round(float(1.0 - table["features_ms"].sum() / full_features), 4),
         "total_time_saving": round(float(1.0 - ms.sum() / (full_scan + full_features)), 4),
-        "ray_saving": round(float(1.0 - table["rays"].mean() / full_rays), 4),
-        "grid_saving": round(float(1.0 - table["grids"].mean() / full_grids), 4),
         "mean_rays": round(float(table["rays"].mean()), 1),
         "mean_grids": round(float(table["grids"].mean()), 2),
-        "decision_ms": {
-            "median": round(float(np.median(ms)), 3),
-            "p95": round(float(np.percentile(ms, 95)), 3),
-            "p99": round(float(np.percentile(ms, 99)), 3),
-            "max": round(float(ms.max()), 3),
-            "share_over_30": round(float((ms > 30.0).mean()), 4),
-        },
         "full_perception_ms": {
             "median": round(float(np.median(table["full_scan_ms"] + table["full_features_ms"])), 3)
         },
-        "timing": "each decision's own wall time, and the full perception's of its state just "
-        "after it; savings from the sums over all decisions",
+        "timing": "each decision's own wall time in the replay, and the full perception's of "
+        "its state just after it; savings from the sums over all decisions",
     }
 
 
@@ -555,35 +548,59 @@ def wandering_metrics(params: Params, runs: Sequence[Run]) -> dict:
             "affordance_as_paper": "Fig. 3's controller without the veto, on the sign, random "
             "turns among the seven actions, models learned from the episodes alone: the "
             "paper's training and controller",
+            **{
+                deviations.added(n).name: f"affordance_as_paper with one deviation: {text}"
+                for n, text in ADDED_DEFINITIONS.items()
+            },
+            "deviations": "per deviation, the mean stops and distance of the paper's robot "
+            "with it alone (added_to_paper, deltas against affordance_as_paper) and of the "
+            "deployed robot without it (removed_from_deployed, deltas against affordance)",
         },
+        **({"deviations": dev} if (dev := deviations.deviations_summary(metrics)) else {}),
     }
 
 
-def checked_decision_economy(params: Params, models, room_list, name: str, runs, summary: dict):
+#: What each deviation added alone to the paper's robot changes (``wandering_metrics``).
+ADDED_DEFINITIONS = {
+    "experience": "the models learned from the episodes and the robot's walks",
+    "margin": "acting on decision values above wandering.decision_margin",
+    "veto": "the veto (no action stopped since the last success is asked again)",
+    "turns": "its random turns a turn on the spot",
+}
+
+
+def checked_decision_economy(params: Params, models, room_list, name: str, runs):
     """Controller ``name``'s runs again, each decision timed beside the full perception of
     its state (``decision_economy``), checked to be the runs of ``runs``; returns the table
-    and its summary against ``summary``'s full rays and grids."""
+    and its summary."""
     table, logs = decision_economy(params, models, room_list, name)
     ran = [r.log for r in runs if r.controller == name]
     assert all(
         a.steps["executed"].equals(b.steps["executed"]) for a, b in zip(logs, ran, strict=True)
     ), f"the replayed {name} runs are not the runs"
-    full = summary["rays"]["full"], summary["grids"]["full"]
-    return table, decision_economy_summary(table, *full)
+    return table, decision_economy_summary(table)
+
+
+def counted(params: Params, models, runs: Iterable[Run], name: str) -> dict:
+    """``economy_counts.deterministic_economy`` of controller ``name`` over its ``runs``."""
+    steps = [r.log.steps for r in runs if r.controller == name]
+    return economy_counts.deterministic_economy(make_controller(name, params, models, 0), steps)
 
 
 def economy_report(params: Params, models, room_list, runs, load_average: float) -> tuple:
     """The content of ``economy.json`` (notebook 04) and the tables behind it: per request
-    and per decision, for the affordance controller and, under ``as_paper``, for the
-    paper's models and controller. Returns (economy, request table, as-paper request
+    and per decision, timed and (``deterministic``) counted, and the decisions' times in
+    the runs (``decision_time``), for the affordance controller and, under ``as_paper``,
+    for the paper's models and controller. Returns (economy, request table, as-paper request
     table, decision table, as-paper decision table)."""
     starts = [room for room, _ in room_list]
     repeats = params.wandering.economy_repeats
     table = economy(params, models, starts, repeats)
     summary = economy_summary(table)
     decisions, summary["per_decision"] = checked_decision_economy(
-        params, models, room_list, "affordance", runs, summary
+        params, models, room_list, "affordance", runs
     )
+    summary["deterministic"] = counted(params, models, runs, "affordance")
     summary["decision_time"] = {
         **decision_times(runs),
         "target_ms": 30.0,
@@ -592,7 +609,8 @@ def economy_report(params: Params, models, room_list, runs, load_average: float)
     paper_table = economy(params, models, starts, repeats, "affordance_as_paper")
     summary["as_paper"] = economy_summary(paper_table)
     paper_decisions, summary["as_paper"]["per_decision"] = checked_decision_economy(
-        params, models, room_list, "affordance_as_paper", runs, summary["as_paper"]
+        params, models, room_list, "affordance_as_paper", runs
     )
+    summary["as_paper"]["deterministic"] = counted(params, models, runs, "affordance_as_paper")
     summary["as_paper"]["decision_time"] = decision_times(runs, "affordance_as_paper")
     return summary, table, paper_table, decisions, paper_decisions

@@ -156,8 +156,9 @@ def heading_rank_correlation(centroids: pd.DataFrame) -> float:
     )
 
 
-def relevant_grids_metrics(centroids: pd.DataFrame, shares: pd.DataFrame) -> dict:
-    """The content of ``reports/metrics/relevant_grids.json`` (notebook 03)."""
+def relevant_grids_metrics(centroids: pd.DataFrame, shares: pd.DataFrame, **claims: dict) -> dict:
+    """The content of ``reports/metrics/relevant_grids.json`` (notebook 03); ``claims``
+    (``compactness``, ``phi_theta``: ``grid_claims``) are added under their names."""
     by_action = shares.set_index("action")
     return {
         "heading_vs_grid_angle_rank_correlation": round(heading_rank_correlation(centroids), 3),
@@ -178,6 +179,7 @@ def relevant_grids_metrics(centroids: pd.DataFrame, shares: pd.DataFrame) -> dic
             }
             for row in centroids.itertuples()
         ],
+        **claims,
     }
 
 

@@ -35,7 +35,7 @@ def results_table(m: dict) -> str:
     channels = m["relevant_grids"]["selected_by_channel"]
     ctrl = m["wandering"]["controllers"]
     economy = m["economy"]
-    decision = economy["per_decision"]["decision_ms"]
+    decision = economy["decision_time"]
     s2r = m["sim_to_real"]
     study = s2r["perception_study"]["default"]
     missing = m["missing_data"]["models"]["paper"]["conditions"]
@@ -104,7 +104,7 @@ def results_table(m: dict) -> str:
         (
             "one decision (all its requests)",
             "-",
-            f"median {decision['median']:.1f} ms, p95 {decision['p95']:.1f} ms,"
+            f"median {decision['median_ms']:.1f} ms, p95 {decision['p95_ms']:.1f} ms,"
             f" {_pct(decision['share_over_30'])} over 30 ms",
         ),
         (

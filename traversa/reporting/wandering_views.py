@@ -6,6 +6,7 @@ from __future__ import annotations
 import pandas as pd
 
 from traversa.config import Params
+from traversa.experiments import deviations
 from traversa.experiments.wandering import METRICS
 
 
@@ -54,62 +55,126 @@ def decisions_by_requests(decisions: pd.DataFrame) -> pd.DataFrame:
     ).round(2)
 
 
+def _pct(x):
+    return None if x is None else round(100 * float(x), 1)
+
+
 def economy_view(summary: dict) -> pd.DataFrame:
     """Notebook 04's table of the perceptual economy: the paper's savings beside ours, per
-    request and per decision, for the robot as deployed and as in the paper (%)."""
-
-    def pct(x):
-        return None if x is None else round(100 * float(x), 1)
-
+    request and per decision, for the robot as deployed and as in the paper (%): the timed
+    shares, then the counted ones (``deterministic``), which carry the claim."""
     rows = []
     for key, label in (("scan_time_saving", "scan time"), ("feature_time_saving", "feature time")):
         rows.append(
             {
                 "saving": label,
-                "paper_%": pct(summary["paper"][key]),
-                "per_request_%": pct(summary[key]),
-                "per_decision_%": pct(summary["per_decision"][key]),
-                "as_paper_per_request_%": pct(summary["as_paper"][key]),
-                "as_paper_per_decision_%": pct(summary["as_paper"]["per_decision"][key]),
+                "paper_%": _pct(summary["paper"][key]),
+                "per_request_%": _pct(summary[key]),
+                "per_decision_%": _pct(summary["per_decision"][key]),
+                "as_paper_per_request_%": _pct(summary["as_paper"][key]),
+                "as_paper_per_decision_%": _pct(summary["as_paper"]["per_decision"][key]),
             }
         )
-    for key, label in (("ray_saving", "rays cast"), ("grid_saving", "grids computed")):
+    counted = (
+        ("ray_saving", "rays cast"),
+        ("pixel_saving", "pixels cast"),
+        ("grid_saving", "grids computed"),
+    )
+    for key, label in counted:
+        mine, paper = summary["deterministic"], summary["as_paper"]["deterministic"]
         rows.append(
             {
                 "saving": label,
                 "paper_%": None,
-                "per_request_%": pct(summary[key.split("_")[0] + "s"]["saving"]),
-                "per_decision_%": pct(summary["per_decision"][key]),
-                "as_paper_per_request_%": pct(
-                    summary["as_paper"][key.split("_")[0] + "s"]["saving"]
-                ),
-                "as_paper_per_decision_%": pct(summary["as_paper"]["per_decision"][key]),
+                "per_request_%": _pct(mine["per_request"][key]),
+                "per_decision_%": _pct(mine["per_decision"][key]),
+                "as_paper_per_request_%": _pct(paper["per_request"][key]),
+                "as_paper_per_decision_%": _pct(paper["per_decision"][key]),
             }
         )
+    rows.append(
+        {
+            "saving": "scan rows (pitching scanner)",
+            "paper_%": None,
+            **{
+                f"{prefix}per_{kind}_%": _pct(s["deterministic"]["scan_rows"][f"per_{kind}_saving"])
+                for prefix, s in (("", summary), ("as_paper_", summary["as_paper"]))
+                for kind in ("request", "decision")
+            },
+        }
+    )
     return pd.DataFrame(rows)
 
 
 def decision_time_view(summary: dict) -> pd.DataFrame:
-    """Per controller (as deployed, as in the paper; a column each), the decisions' wall
-    times in ms."""
+    """Per controller (as deployed, as in the paper; a column each), the wall times of its
+    decisions in the room runs (ms), and the full perception's in the replay's states."""
     rows = []
     for name, s in (("affordance", summary), ("affordance_as_paper", summary["as_paper"])):
-        d = s["per_decision"]
+        d = s["decision_time"]
         rows.append(
             {
                 "controller": name,
                 "decisions": d["decisions"],
-                "requests_per_decision": round(d["requests_per_decision"], 2),
+                "requests_per_decision": round(d["mean_requests"], 2),
                 **{
-                    f"decision_{k}_ms": round(v, 2)
-                    for k, v in d["decision_ms"].items()
-                    if k != "share_over_30"
+                    f"decision_{k}": round(d[k], 2)
+                    for k in ("median_ms", "mean_ms", "p95_ms", "p99_ms", "max_ms")
                 },
-                "share_over_30_ms_%": round(100 * d["decision_ms"]["share_over_30"], 1),
-                "full_perception_median_ms": round(d["full_perception_ms"]["median"], 2),
+                "share_over_30_ms_%": _pct(d["share_over_30"]),
+                "full_perception_median_ms": round(
+                    s["per_decision"]["full_perception_ms"]["median"], 2
+                ),
             }
         )
     return pd.DataFrame(rows).set_index("controller").T.rename_axis("decision time")
+
+
+def deviations_view(metrics: dict) -> pd.DataFrame:
+    """Per deviation (``wandering.json``'s ``deviations``): the mean stops and distance of
+    the paper's robot with it alone and of the deployed robot without it, with the change
+    each makes to the robot it modifies (Δ)."""
+    d = metrics["deviations"]
+    sides = (
+        ("added_to_paper", "added to the paper's robot"),
+        ("removed_from_deployed", "removed from the deployed robot"),
+    )
+    columns = (
+        ("stops", "stops"),
+        ("stops_delta", "Δ stops"),
+        ("distance_m", "distance_m"),
+        ("distance_delta_m", "Δ distance_m"),
+    )
+    table = pd.DataFrame(
+        {
+            (label, shown): [d[n][side][key] for n in deviations.NAMES]
+            for side, label in sides
+            for key, shown in columns
+        },
+        index=pd.Index(deviations.NAMES, name="deviation"),
+    )
+    return table.round(2)
+
+
+def deviations_sentence(metrics: dict) -> str:
+    """Which deviation moves the stops most each way, in words written from
+    ``deviations``."""
+    d = metrics["deviations"]
+    paper, deployed = d["paper"], d["deployed"]
+    add = min(deviations.NAMES, key=lambda n: d[n]["added_to_paper"]["stops_delta"])
+    drop = max(deviations.NAMES, key=lambda n: d[n]["removed_from_deployed"]["stops_delta"])
+    a, r = d[add]["added_to_paper"], d[drop]["removed_from_deployed"]
+    return (
+        f"The paper's robot stops {paper['stops']:.1f} times in {paper['distance_m']:.1f} m,"
+        f" the deployed one {deployed['stops']:.1f} times in {deployed['distance_m']:.1f} m"
+        f" (means over rooms). Added alone to the paper's robot, `{add}` "
+        + ("lowers the stops most" if a["stops_delta"] < 0 else "raises the stops least")
+        + f": {a['stops']:.1f} stops ({a['stops_delta']:+.1f}), {a['distance_m']:.1f} m"
+        f" ({a['distance_delta_m']:+.1f}). Removed alone from the deployed robot, `{drop}` "
+        + ("raises the stops most" if r["stops_delta"] > 0 else "lowers the stops least")
+        + f": {r['stops']:.1f} stops ({r['stops_delta']:+.1f}), {r['distance_m']:.1f} m"
+        f" ({r['distance_delta_m']:+.1f})."
+    )
 
 
 def controller_view(metrics: dict, quantities=METRICS) -> pd.DataFrame:
