@@ -104,8 +104,13 @@ def results_table(m: dict) -> str:
         (
             "one decision (all its requests)",
             "-",
-            f"median {decision['median_ms']:.1f} ms, p95 {decision['p95_ms']:.1f} ms,"
-            f" {_pct(decision['share_over_30'])} over 30 ms",
+            f"median {decision['median_ms']:.1f} ms, p95 {decision['p95_ms']:.1f} ms"
+            # economy.json written before the runs' decision times held their 30 ms share
+            + (
+                f", {_pct(decision['share_over_30'])} over 30 ms"
+                if "share_over_30" in decision
+                else f", slowest {decision['max_ms']:.1f} ms"
+            ),
         ),
         (
             "Fig. 6 placements, training world / reality profile",
