@@ -147,7 +147,7 @@ wandering:                    # the room runs: every controller in the same room
   obstacle_floor_m: 0.03      # obstacle avoidance: points above this are obstacles
   decision_margin: 1.0        # act on a model's decision value above this (the SVM's margin), not above 0 (a deviation, docs/wandering.md)
   turn_in_place_deg: [90, 180]   # a random turn is a turn on the spot by an angle in this range, either side (docs/wandering.md)
-  variants_run: true          # also run the learned controllers without the veto and/or the walks (reported apart)
+  variants_run: true          # also run each deviation removed from the deployed robot and added to the paper's (reported apart)
   record_every: 8
   economy_repeats: 15
   workers: 2                  # processes for the untimed runs; the timed ones (wandering.TIMED) stay in the notebook's process, alone

@@ -194,8 +194,9 @@ class WanderingParams:
     this range, to either side (the paper: "a random turn"): from a state pressed against a
     box none of the seven forward-driving actions leaves (docs/wandering.md)."""
     variants_run: Bool
-    """Also run the other learned controllers of ``wandering.LEARNED`` (each takes a
-    deviation away: no veto, the episodes' models alone, or both); reported apart."""
+    """Also run the other learned controllers of ``wandering.LEARNED``: each deviation
+    taken away from the deployed robot, all four (the paper's robot), and each added alone
+    to the paper's robot (``traversa.experiments.deviations``); reported apart."""
     record_every: Count
     """Physics steps between recorded trajectory samples."""
     economy_repeats: Count
