@@ -40,6 +40,24 @@ def committed_params() -> Params:
     return load_params(PARAMS_YAML)
 
 
+def committed_models_current(section: str = "learning") -> None:
+    """Skip unless the committed models of ``section`` (learning or experience) were learned
+    with params.yaml as it stands: after an edit of params.yaml they are stale until
+    ``dvc repro``, and a test of what they decide has nothing to test."""
+    from traversa.experiments.experience import models_fingerprint
+    from traversa.learning.models import ModelError, load_models, params_fingerprint
+
+    params = committed_params()
+    fingerprint = (
+        models_fingerprint(params) if section == "experience" else params_fingerprint(params)
+    )
+    path = Path(__file__).parent.parent / getattr(params, section).models_path
+    try:
+        load_models(path, params, fingerprint)
+    except ModelError as error:
+        pytest.skip(f"the committed models are stale for params.yaml ({error}); run dvc repro")
+
+
 def write_params(path: Path, overlay_text: str) -> Path:
     """A complete params file at ``path``: params.yaml with the YAML ``overlay_text`` merged
     over it, for the command line and the notebooks, which read one file."""

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from tests import helpers_scans
-from tests.conftest import PARAMS_YAML, committed_params
+from tests.conftest import PARAMS_YAML, committed_models_current, committed_params
 from tests.helpers_scans import TILTS_DEG
 from traversa.cli import main
 from traversa.config import ScannerParams
@@ -436,6 +436,7 @@ def test_a_sparse_real_scan_facing_a_wall_is_not_free(
     point), 10 cm higher and tilted as a real one, a wall 0.30 m ahead of the scanner,
     2% of the echoes lost: with the committed deployed models, forward and right_20 are
     not afforded or unknown, never afforded (pixels without a point are no free space)."""
+    committed_models_current("experience")
     wall_x = P.robot.scanner_forward_m + 0.30 + 0.5  # a 1 m box: its face 0.30 m ahead
     world.reset([ObjectSpec("box", size=1.0, x=wall_x, y=0.0)])
     coarse = dataclasses.replace(
