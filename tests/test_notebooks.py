@@ -14,9 +14,9 @@ from tests.conftest import TINY_PARAMS
 from tests.helpers_recordings import read_entity_paths
 from traversa.cli import main
 from traversa.experiments.episodes import generate
+from traversa.reporting.style import MAX_WIDTH_PX
 
 NOTEBOOKS = Path(__file__).parent.parent / "notebooks"
-MAX_WIDTH_PX = 2000
 
 #: The numbers a notebook's markdown may write by hand: references, the paper's figures and
 #: parameters. Any other number is a result, and a result is an output of code.

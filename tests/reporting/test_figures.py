@@ -53,15 +53,15 @@ def test_importing_the_reporting_modules_sets_no_option():
     assert done.returncode == 0, done.stderr
 
 
-def test_a_wide_figure_is_saved_within_2000_px(tmp_path):
+def test_a_wide_figure_is_saved_within_the_width_cap(tmp_path):
     big = {k: 16 for k in ("font.size", "axes.labelsize", "xtick.labelsize", "ytick.labelsize")}
-    with plt.rc_context(big):  # large enough to read at the capped dpi (about 65)
-        fig, ax = plt.subplots(figsize=(30, 3))
+    with plt.rc_context(big):  # large enough to read at the capped dpi (about 60)
+        fig, ax = plt.subplots(figsize=(19, 3))
         ax.plot([0, 1], [0, 1])
         ax.set_xlabel("x (m)")
         style.save_figure(fig, tmp_path / "wide.png")
     with Image.open(tmp_path / "wide.png") as image:
-        assert 1500 < image.width <= style.MAX_WIDTH_PX
+        assert style.MAX_WIDTH_PX - 100 < image.width <= style.MAX_WIDTH_PX
     plt.close(fig)
 
 
@@ -85,16 +85,17 @@ def test_ablation_labels_read():
     assert learning_figures.ablation_label("all_features", "rbf_svc") == "all features, RBF SVM"
 
 
-def test_the_ablation_plot_starts_at_0_with_the_majority_line():
+def test_the_ablation_plot_spans_its_data_with_the_majority_line():
     index = pd.MultiIndex.from_tuples(
         [("all_features", "linear_svc"), ("relieff_selected", "random_forest")],
         names=["features", "classifier"],
     )
     table = pd.DataFrame({"forward": [90.0, 92.0], "mean": [90.0, 92.0]}, index=index)
     ax = learning_figures.plot_ablation(table, majority=0.86)
-    assert ax.get_xlim()[0] == 0
+    low, high = ax.get_xlim()
+    assert 80 < low < 86 and 95.1 < high <= 100  # two points apart show, 0 is not on it
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert labels == ["paper", "majority answer"]
+    assert labels == ["ours", "paper", "majority answer"]
     assert style.smallest_font_pt(ax.figure) >= style.MIN_FONT_PT
     plt.close(ax.figure)
 
@@ -271,7 +272,37 @@ def test_the_accuracy_figure_has_a_panel_per_group():
     ]
     heights = [sorted(round(p.get_height(), 2) for p in ax.patches) for ax in fig.axes]
     assert heights == [[0.8, 0.9], [0.6, 0.7]]
+    assert fig.axes[0].get_ylim()[0] > 0  # the axis spans the data, not 0-1
     plt.close(fig)
+
+
+def test_the_accuracy_figure_draws_the_majority_answer_in_one_legend():
+    table = pd.DataFrame(
+        {
+            "group": ["fig6", "fig6"],
+            "kind": ["all"] * 2,
+            "world": ["training", "reality"],
+            "action": ["forward"] * 2,
+            "accuracy": [0.9, 0.8],
+            "afforded_share": [0.3, 0.4],
+        }
+    )
+    fig = sim_to_real_figures.plot_accuracy_by_group(table, groups=("fig6",))
+    (ax,) = fig.axes
+    ticks = [c for c in ax.collections if len(c.get_segments()) == 1]
+    assert sorted(c.get_segments()[0][0][1] for c in ticks) == pytest.approx([0.6, 0.7])
+    assert ax.get_legend() is None  # the figure's legend, below the panels, holds every entry
+    assert [t.get_text() for t in fig.legends[0].get_texts()] == [
+        "majority answer",
+        "training",
+        "reality",
+    ]
+    plt.close(fig)
+
+
+def test_error_bars_stop_at_0():
+    errors = wander_figures.clipped_errors([5.5, 0.0, 40.0], [6.0, 1.0, 2.0])
+    assert errors.tolist() == [[5.5, 0.0, 2.0], [6.0, 1.0, 2.0]]
 
 
 def _scan(first_hit_row: int, last_hit_row: int, shape=(360, 360), max_range=4.0):

@@ -34,7 +34,7 @@ def plot_table1_heatmap(mean: pd.DataFrame, std: pd.DataFrame, paper: pd.DataFra
         f"{case}: " + ", ".join(SHAPE_SHORT[s] for s in trained.split("+"))
         for case, trained in zip(mean["case"], mean["trained_on"], strict=True)
     ]
-    fig, axes = plt.subplots(1, 2, figsize=(13, 9), sharey=True, layout="constrained")
+    fig, axes = plt.subplots(1, 2, figsize=(10.8, 8.4), sharey=True, layout="constrained")
     panels = (
         ("ours: mean ± std over splits", mean[shapes].to_numpy(), std[shapes].to_numpy()),
         ("paper (Table I)", paper[shapes].to_numpy(), None),
@@ -76,7 +76,7 @@ def plot_single_object_scenes(episodes: pd.DataFrame, labels, robot: RobotParams
     from traversa.world.scene import scene_from_dict
 
     shapes = list(SHAPE_SHORT)
-    fig, axes = plt.subplots(1, len(shapes), figsize=(3.2 * len(shapes), 3.4), sharey=True)
+    fig, axes = plt.subplots(1, len(shapes), figsize=(2.0 * len(shapes) + 1.6, 2.8), sharey=True)
     labels = np.asarray(labels, dtype=bool)
     for ax, shape in zip(axes, shapes, strict=True):
         rows = np.flatnonzero(episodes["shape"].to_numpy() == shape)[:per_shape]
@@ -85,7 +85,7 @@ def plot_single_object_scenes(episodes: pd.DataFrame, labels, robot: RobotParams
             draw_object(ax, o, alpha=0.15)
             ax.plot(o.x, o.y, "o", ms=3, color=AFFORDED_COLOUR if labels[i] else STOPPED_COLOUR)
         draw_robot(ax, robot)
-        ax.set_title(f"{SHAPE_SHORT[shape]}: {labels[rows].mean():.0%} of {rows.size} afforded")
+        ax.set_title(f"{SHAPE_SHORT[shape]}\n{labels[rows].mean():.0%} of {rows.size} afforded")
         ax.set_xlim(-0.3, 1.2)
         ax.set_ylim(-0.55, 0.55)
         ax.set_aspect("equal")

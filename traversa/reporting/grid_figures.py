@@ -28,7 +28,7 @@ def plot_relevant_grids(masks, names, headings, background=None, title=None):
     """The paper's Fig. 4: each action's relevant grids (dark) over the image, laid out
     from the leftmost heading to the rightmost."""
     order = by_heading(names, headings)
-    fig, axes = plt.subplots(1, len(order), figsize=(2.3 * len(order), 3.2), layout="constrained")
+    fig, axes = plt.subplots(1, len(order), figsize=(1.5 * len(order), 2.5), layout="constrained")
     for ax, i in zip(np.atleast_1d(axes), order, strict=True):
         shown = np.where(masks[i], 0.0, 0.75)
         if background is not None:
@@ -46,10 +46,11 @@ def plot_relevant_grids(masks, names, headings, background=None, title=None):
             alpha=0.85 if background is not None else 1.0,
             extent=(0, masks[i].shape[1], masks[i].shape[0], 0),
         )
-        ax.set_title(f"{names[i]} ({headings[i]:+.0f}°)\n{masks[i].sum()} grids")
+        ax.set_title(f"{names[i]}\n({headings[i]:+.0f}°)\n{masks[i].sum()} grids")
         ax.set_xticks([])
         ax.set_yticks([])
     np.atleast_1d(axes)[0].set_ylabel("grid rows (top: sky)")
+    fig.supxlabel("grid columns (the scan's fan, left to right)", fontsize=10)
     fig.suptitle(title or "relevant grids (dark) per action, leftmost heading first")
     return fig
 
@@ -65,11 +66,11 @@ def weight_maps(weights: np.ndarray, table: pd.DataFrame, shape) -> np.ndarray:
 
 def plot_weight_maps(maps, names, headings):
     order = by_heading(names, headings)
-    fig, axes = plt.subplots(1, len(order), figsize=(2.3 * len(order), 3.0))
+    fig, axes = plt.subplots(1, len(order), figsize=(1.45 * len(order), 2.6))
     top = max(float(maps.max()), 1e-12)
     for ax, i in zip(np.atleast_1d(axes), order, strict=True):
         im = ax.imshow(np.clip(maps[i], 0, None), cmap="viridis", vmin=0, vmax=top)
-        ax.set_title(f"{names[i]} ({headings[i]:+.0f}°)")
+        ax.set_title(f"{names[i]}\n({headings[i]:+.0f}°)")
         ax.set_xticks([])
         ax.set_yticks([])
     fig.colorbar(im, ax=list(np.atleast_1d(axes)), fraction=0.02, label="largest ReliefF weight")

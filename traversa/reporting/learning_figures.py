@@ -10,6 +10,7 @@ import pandas as pd
 from traversa.palette import OKABE_ITO
 from traversa.reporting.style import (
     outside_legend,
+    zoomed_limits,
 )
 
 #: The paper's Sec. V-A: accuracy range over the 7 actions and selected features per action.
@@ -126,20 +127,25 @@ def ablation_label(features: str, classifier: str) -> str:
 
 
 def plot_ablation(ablation_pct: pd.DataFrame, majority: float, ax=None):
-    """Mean test accuracy per (features, classifier), from 0, with the paper's range and
-    the majority answer's accuracy."""
+    """Mean test accuracy per (features, classifier), a dot each with its value written
+    beside it, with the paper's range and the majority answer's accuracy; the axis spans
+    the data (``zoomed_limits``), so that half a point between two rows shows."""
     if ax is None:
         _, ax = plt.subplots(figsize=(7, 3.5))
     labels = [ablation_label(f, c) for f, c in ablation_pct.index]
     y = np.arange(len(labels))
-    ax.barh(y, ablation_pct["mean"], color=OKABE_ITO["blue"])
+    means = ablation_pct["mean"].to_numpy(dtype=float)
+    ax.plot(means, y, "o", color=OKABE_ITO["blue"], label="ours")
+    for yi, m in zip(y, means, strict=True):
+        ax.annotate(f"{m:.1f}", (m, yi), xytext=(5, 0), textcoords="offset points", va="center")
     ax.set_yticks(y, labels)
     ax.invert_yaxis()
     lo, hi = PAPER_ACCURACY_RANGE
     ax.axvspan(100 * lo, 100 * hi, color=OKABE_ITO["green"], alpha=0.3, label="paper")
     ax.axvline(100 * majority, color="k", ls="--", lw=1, label="majority answer")
     ax.set_xlabel("mean test accuracy over the actions (%)")
-    ax.set_xlim(0, 100)
+    ax.set_xlim(*zoomed_limits([*means, 100 * majority, 100 * lo, 100 * hi], right_pad=1.5))
+    ax.grid(axis="x", alpha=0.3)
     outside_legend(ax)
     return ax
 

@@ -132,7 +132,7 @@ def plot_perception_phases(image, vector, table, phi_map, theta_map, scanner, fe
     """The paper's Fig. 2 as a 2 x 3 grid: range image, grids, normals (latitude and
     longitude, in degrees), and one grid's phi and theta histograms."""
     grid = most_telling_grid(vector, table) if grid is None else grid
-    fig, axes = plt.subplots(2, 3, figsize=(13, 8.4), layout="constrained")
+    fig, axes = plt.subplots(2, 3, figsize=(10.8, 7.4), layout="constrained")
     axes = axes.ravel()
     plot_range_image(image, scanner.max_range_m, ax=axes[0], title="(a) range image")
     axes[1].imshow(image, cmap="gray", vmin=0, vmax=scanner.max_range_m)

@@ -15,6 +15,7 @@ from traversa.palette import OKABE_ITO
 from traversa.reporting.drawing import draw_object, draw_robot
 from traversa.reporting.style import (
     outside_legend,
+    zoomed_limits,
 )
 
 AGREE_COLOUR, DISAGREE_COLOUR = OKABE_ITO["blue"], OKABE_ITO["vermillion"]
@@ -94,10 +95,18 @@ def plot_fig6(
     n_r, n_c = len(distances), len(bearings)
     block_rows, block_cols = len(kinds), len(worlds)
     panel_h = panel_in * (reach + 0.35) / (2 * side)
-    fig = plt.figure(
-        figsize=(panel_in * n_c * block_cols + 0.8, (panel_h * n_r + 0.6) * block_rows + 0.6)
+    height_in = (panel_h * n_r + 0.6) * block_rows + 0.6
+    fig = plt.figure(figsize=(panel_in * n_c * block_cols + 0.8, height_in))
+    # The legend's two rows below the blocks, the first block's title above them: fixed
+    # inches, not shares of the height, so a tall figure keeps no empty band.
+    outer = fig.add_gridspec(
+        block_rows,
+        block_cols,
+        wspace=0.12,
+        hspace=0.35,
+        bottom=0.75 / height_in,
+        top=1 - 0.45 / height_in,
     )
-    outer = fig.add_gridspec(block_rows, block_cols, wspace=0.12, hspace=0.35)
     for bi, kind in enumerate(kinds):
         for bj, world in enumerate(worlds):
             inner = outer[bi, bj].subgridspec(n_r, n_c, wspace=0.04, hspace=0.04)
@@ -116,8 +125,7 @@ def plot_fig6(
             top.set_xticks([])
             top.set_yticks([])
             top.set_title(
-                f"{kind.replace('_', ' ')}, {world} world\n"
-                f"{right:.0%} of actions right over its {n_placements} placements",
+                f"{kind.replace('_', ' ')}, {world}\n{right:.0%} right, {n_placements} placements",
                 fontsize=9,
             )
     handles = [
@@ -196,18 +204,33 @@ def plot_fig6_table(rows: pd.DataFrame, worlds, kinds):
     return fig
 
 
-def plot_accuracy_by_action(table: pd.DataFrame, ax=None):
-    """Per action, accuracy in each world (bars), over every placement of a group."""
+def plot_accuracy_by_action(table: pd.DataFrame, ax=None, legend: bool = True):
+    """Per action, accuracy in each world (bars), over every placement of a group, and the
+    majority answer's accuracy (a black tick over each bar: the share of the class more
+    often true there); the axis spans the data (``zoomed_limits``)."""
     if ax is None:
         _, ax = plt.subplots(figsize=(7, 3.2))
     mine = table[(table["kind"] == "all")]
     wide = mine.pivot_table(index="action", columns="world", values="accuracy", sort=False)
-    wide.plot.bar(ax=ax, rot=30)
-    outside_legend(ax, title="world")
-    ax.set_ylim(0, 1)
+    wide.plot.bar(ax=ax, rot=30, legend=False)
+    values = list(wide.to_numpy().ravel())
+    if "afforded_share" in mine:
+        share = mine.pivot_table(
+            index="action", columns="world", values="afforded_share", sort=False
+        )
+        majority = np.maximum(share, 1 - share).reindex(index=wide.index, columns=wide.columns)
+        width = 0.5 / len(wide.columns)  # pandas' bars: 0.5 wide per action, split by world
+        for j, world in enumerate(wide.columns):
+            x = np.arange(len(wide)) + (j - (len(wide.columns) - 1) / 2) * width
+            ax.hlines(majority[world], x - width / 2, x + width / 2, color="k", lw=2)
+        ax.plot([], [], "k-", lw=2, label="majority answer")
+        values += list(majority.to_numpy().ravel())
+    ax.set_ylim(*zoomed_limits(values, pad=0.05, top=1.0))
     ax.set_xlabel("action")
-    ax.set_ylabel("accuracy (share of placements)")
+    ax.set_ylabel("accuracy (share of runs)")
     ax.grid(axis="y", alpha=0.3)
+    if legend:
+        outside_legend(ax, title="world")
     return ax
 
 
@@ -278,9 +301,14 @@ def office_objects_table(office_objects: dict) -> pd.DataFrame:
 
 
 def plot_accuracy_by_group(table: pd.DataFrame, groups=("fig6", "office")):
-    """``plot_accuracy_by_action`` side by side, one panel per placement group."""
-    fig, axes = plt.subplots(1, len(groups), figsize=(5.5 * len(groups), 3.4), sharey=True)
+    """``plot_accuracy_by_action`` side by side, one panel per placement group, one legend
+    for both below them (inside the figure)."""
+    fig, axes = plt.subplots(
+        1, len(groups), figsize=(4.6 * len(groups), 3.6), sharey=True, layout="constrained"
+    )
     for ax, group in zip(np.atleast_1d(axes), groups, strict=True):
-        plot_accuracy_by_action(table[table["group"] == group], ax=ax)
+        plot_accuracy_by_action(table[table["group"] == group], ax=ax, legend=False)
         ax.set_title(f"{group}: accuracy per action")
+    handles, labels = np.atleast_1d(axes)[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(handles), frameon=False)
     return fig

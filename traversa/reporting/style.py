@@ -10,6 +10,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import matplotlib.pyplot as plt
+import numpy as np
 import pandas as pd
 from matplotlib import patches
 
@@ -58,9 +59,11 @@ def use_style() -> None:
         pd.set_option(option, value)
 
 
-#: The smallest font any figure uses (pt at the saved size) and the widest saved figure.
+#: The smallest font any figure uses (pt at the saved size) and the widest saved figure:
+#: 1200 px, about a notebook's width in JupyterLab or on GitHub, so that a figure is shown
+#: at 100% and its text reads at the size set (a wider one is scaled down, its text too).
 MIN_FONT_PT = 9
-MAX_WIDTH_PX = 2000
+MAX_WIDTH_PX = 1200
 #: The pixels per inch at which a saved PNG is read: one image pixel per screen pixel, as
 #: JupyterLab and GitHub show a PNG at 100%, on a screen of matplotlib's 100 px per inch.
 #: A font of ``s`` pt saved at ``dpi`` reads as ``s * dpi / READ_DPI`` pt: 9 pt text saved
@@ -88,6 +91,16 @@ def outside_legend(ax, handles=None, **kwargs):
         return None
     kwargs = {"loc": "upper left", "bbox_to_anchor": (1.02, 1.0), "frameon": False, **kwargs}
     return ax.legend(handles=handles, **kwargs)
+
+
+def zoomed_limits(values, pad: float = 1.0, right_pad: float | None = None, top=100.0):
+    """Axis limits around ``values``: ``pad`` below the lowest, ``right_pad`` (default
+    ``pad``) above the highest, never below 0 nor above ``top`` (100 for percent, 1 for
+    shares), so that differences of a fraction of a point show where an axis from 0 would
+    flatten them."""
+    values = [float(v) for v in values if np.isfinite(v)]
+    high = max(values) + (pad if right_pad is None else right_pad)
+    return max(0.0, min(values) - pad), min(top, high)
 
 
 def shape_handles(shapes):

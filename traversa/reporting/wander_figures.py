@@ -23,7 +23,7 @@ CONTROLLER_COLOURS = {
     "affordance_sign": OKABE_ITO["vermillion"],
     "affordance_memoryless": OKABE_ITO["sky"],
     "affordance_scenes_only": OKABE_ITO["purple"],
-    "affordance_action_turns": OKABE_ITO["black"],
+    "affordance_action_turns": "#882255",  # wine (Tol): not black, the error bars' colour
     "affordance_as_paper": OKABE_ITO["yellow"],
     "oracle": OKABE_ITO["green"],
     "obstacle_avoidance": OKABE_ITO["orange"],
@@ -107,12 +107,12 @@ def plot_wander(room, log, final_objects, robot: RobotParams, ax=None, title=Non
     return ax
 
 
-def plot_wander_grid(panels, robot: RobotParams, ncols: int = 4):
+def plot_wander_grid(panels, robot: RobotParams, ncols: int = 3):
     """Fig. 5 for several controllers: ``panels`` is a list of (name, room, log, final
     objects); one legend for all, below the panels, with only what some panel draws."""
     nrows = math.ceil(len(panels) / ncols)
     fig, axes = plt.subplots(
-        nrows, ncols, figsize=(4.2 * ncols, 4.6 * nrows), layout="constrained", squeeze=False
+        nrows, ncols, figsize=(3.6 * ncols, 4.0 * nrows), layout="constrained", squeeze=False
     )
     labelled = {}
     shapes = set()
@@ -133,10 +133,10 @@ def plot_wander_grid(panels, robot: RobotParams, ncols: int = 4):
 
 #: Axis labels (with units) of the quantities the controller comparison plots.
 QUANTITY_LABELS = {
-    "distance_m": "distance driven (m per run)",
-    "stops": "stops at objects (per run)",
-    "pushes": "pushes (objects set moving, per run)",
-    "confirmed": "confirmed (share of afforded decisions)",
+    "distance_m": "distance driven\n(m per run)",
+    "stops": "stops at objects\n(per run)",
+    "pushes": "pushes (objects set\nmoving, per run)",
+    "confirmed": "confirmed (share of\nafforded decisions)",
     "random_turns": "random turns (per run)",
     "failures": "failures (stopped actions, per run)",
     "wall_stops": "wall stops (per run)",
@@ -144,16 +144,23 @@ QUANTITY_LABELS = {
 }
 
 
+def clipped_errors(means, stds) -> np.ndarray:
+    """(2, n) asymmetric error bars: ``std`` either side of the mean, the lower one cut at 0,
+    since no count, distance or share is below 0."""
+    means, stds = np.asarray(means, float), np.asarray(stds, float)
+    return np.vstack([np.minimum(stds, np.maximum(means, 0.0)), stds])
+
+
 def plot_controller_comparison(
     metrics: dict, quantities=("distance_m", "stops", "pushes", "confirmed")
 ):
     """Mean +- std over rooms of each quantity, one horizontal bar per controller (the
-    names once, on the left)."""
+    names once, on the left); an error bar stops at 0 (``clipped_errors``)."""
     names = list(metrics)
     fig, axes = plt.subplots(
         1,
         len(quantities),
-        figsize=(3.2 * len(quantities) + 1.5, 0.42 * len(names) + 1.4),
+        figsize=(2.2 * len(quantities) + 1.9, 0.42 * len(names) + 1.6),
         sharey=True,
         layout="constrained",
     )
@@ -162,8 +169,13 @@ def plot_controller_comparison(
         means = [metrics[n][q]["mean"] or 0.0 for n in names]
         stds = [metrics[n][q]["std"] or 0.0 for n in names]
         ax.barh(
-            y, means, xerr=stds, capsize=3, color=[CONTROLLER_COLOURS.get(n, "0.5") for n in names]
+            y,
+            means,
+            xerr=clipped_errors(means, stds),
+            capsize=3,
+            color=[CONTROLLER_COLOURS.get(n, "0.5") for n in names],
         )
+        ax.set_xlim(left=0)
         ax.set_xlabel(QUANTITY_LABELS.get(q, q.replace("_", " ")))
         ax.grid(axis="x", alpha=0.3)
     first = np.atleast_1d(axes)[0]
