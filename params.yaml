@@ -55,7 +55,7 @@ scenes:
   shapes: [box, sphere, cylinder_upright, cylinder_lying]
   size_min_m: 0.2
   size_max_m: 0.4
-  distance_min_m: 0.25         # objects may touch the bumper (2 cm gap), as in the room
+  distance_min_m: 0.25         # objects as close as gap_m to the bumper, never touching it
   distance_max_m: 2.5          # 10 objects per 9.7 m2: the clutter of 40 objects in 6 x 6 m
   bearing_deg: 90.0
   gap_m: 0.02
@@ -152,7 +152,7 @@ wandering:                    # the room runs: every controller in the same room
   economy_repeats: 15
   workers: 2                  # processes for the untimed runs; the timed ones (wandering.TIMED) stay in the notebook's process, alone
 
-experience:                   # the robot's own bumps (a deviation, README): walks through training rooms
+experience:                   # the robot's own bumps (a deviation, docs/deviations.md): walks through training rooms
   n_rooms: 20                 # rooms drawn like `room`, from their own seed (never the wandering rooms)
   steps_per_room: 150         # states per walk, each scanned and labeled by trying every action from it
   policy: random              # the walking robot's moves: random, or mixed (half the time the first success)
@@ -160,7 +160,7 @@ experience:                   # the robot's own bumps (a deviation, README): wal
   workers: 2
   out_dir: data/experience
   test_share: 0.3             # whole walks held out for the test
-  max_features: 400           # the paper's 100-400; uncapped, 600-800 won by at most 1.1 points (README)
+  max_features: 400           # the paper's 100-400; notebook 04 shows where the search flattens under it
   models_path: data/models_experienced/affordances.json
 
 perception_study:             # normal estimator x training noise, measured side by side (06, README)

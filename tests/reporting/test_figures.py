@@ -335,3 +335,16 @@ def test_real_scans_panels_are_cropped_to_the_rows_with_hits(tmp_path):
     assert height < width  # two rows of short panels, not two rows of squares
     style.save_figure(fig, tmp_path / "real_scans.png")  # every font reads >= 9 pt
     plt.close(fig)
+
+
+def test_the_noise_sentence_says_what_the_ablation_shows():
+    def table(noise):
+        return pd.DataFrame(
+            {
+                "profile": ["all", "range noise only", "downscale only"],
+                "accuracy": [0.9469, noise, 0.9755],
+            }
+        )
+
+    assert "the noise alone costs nothing" in sim_to_real_figures.noise_cost_sentence(table(0.9755))
+    assert "costs 2.0 points" in sim_to_real_figures.noise_cost_sentence(table(0.9555))

@@ -234,6 +234,19 @@ def plot_accuracy_by_action(table: pd.DataFrame, ax=None, legend: bool = True):
     return ax
 
 
+def noise_cost_sentence(ablation: pd.DataFrame) -> str:
+    """What the range noise alone costs in the profile ablation (``run_ablation``'s table):
+    its accuracy against the downscaling it is added to, and the whole profile's."""
+    acc = ablation.set_index("profile")["accuracy"]
+    noise, base, whole = (float(acc[k]) for k in ("range noise only", "downscale only", "all"))
+    cost = 100 * (base - noise)
+    verdict = "costs nothing" if cost <= 0 else f"costs {cost:.1f} points"
+    return (
+        f"On these placements the range noise alone scores {noise:.1%}, the downscaling it "
+        f"is added to {base:.1%}, the whole profile {whole:.1%}: the noise alone {verdict}."
+    )
+
+
 def real_scan_view(table: pd.DataFrame, decimals: int = 4) -> pd.DataFrame:
     """The real-scan study's table (``synthetic.real_scan_study``), one row per placement
     when every format read back the same values (at ``decimals``), the formats counted in a
