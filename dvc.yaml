@@ -104,7 +104,6 @@ stages:
           cache: false
       - reports/recordings/01_episode.rrd:
           cache: false
-    metrics:
       - reports/metrics/class_balance.json:
           cache: false
 
@@ -136,7 +135,7 @@ stages:
       - learning
     outs:
       - data/models
-    metrics:                  # the times apart: a re-run writes the same models, keeping 02 on
+      # the times apart: a re-run writes the same models, keeping 02 on
       - reports/metrics/learn_times.json:
           cache: false
 
@@ -264,9 +263,10 @@ stages:
           cache: false
       - reports/tables/scene_sweep.csv:
           cache: false
+      - reports/tables/search_curves.csv:
+          cache: false
       - reports/figures/scene_sweep.png:
           cache: false
-    metrics:
       - reports/metrics/learning.json:
           cache: false
 
@@ -319,7 +319,6 @@ stages:
           cache: false
       - reports/tables/channel_shares.csv:
           cache: false
-    metrics:
       - reports/metrics/relevant_grids.json:
           cache: false
 
@@ -424,7 +423,6 @@ stages:
       - data/models_experienced/relieff_weights.npy
       - data/models_experienced/protocol_summary.csv
       - data/models_experienced/search_curves.csv
-    metrics:
       - reports/metrics/learn_experienced_times.json:
           cache: false
 
@@ -533,7 +531,6 @@ stages:
           cache: false
       - reports/recordings/04_wandering.rrd:
           cache: false
-    metrics:
       - reports/metrics/wandering.json:
           cache: false
       - reports/metrics/economy.json:
@@ -656,7 +653,6 @@ stages:
           cache: false
       - reports/figures/table1_scenes.png:
           cache: false
-    metrics:
       - reports/metrics/generalization.json:
           cache: false
 
@@ -722,7 +718,7 @@ stages:
       - perception_study.out_dir
     outs:
       - data/perception_study
-    metrics:                  # the feature times apart: a re-run writes the same results
+      # the feature times apart: a re-run writes the same results
       - reports/metrics/perception_study_times.json:
           cache: false
 
@@ -784,7 +780,7 @@ stages:
     outs:
       - reports/tables/missing_data.csv:
           cache: false
-    metrics:                  # the feature times apart: a re-run writes the same results
+      # the feature times apart: a re-run writes the same results
       - reports/metrics/missing_data.json:
           cache: false
       - reports/metrics/missing_data_times.json:
@@ -903,7 +899,6 @@ stages:
           cache: false
       - reports/recordings/06_sim_to_real.rrd:
           cache: false
-    metrics:
       - reports/metrics/sim_to_real.json:
           cache: false
 
@@ -979,8 +974,27 @@ stages:
           cache: false
       - reports/tables/curiosity_curves.csv:
           cache: false
-    metrics:
       - reports/metrics/curiosity.json:
+          cache: false
+
+  # The only metrics DVC prints and diffs: a file per headline quantity, with the same
+  # columns (traversa, paper, majority, random), copied from the metrics files.
+  headline:
+    cmd: python -m traversa.reporting.headline
+    deps:
+      - reports/metrics/economy.json
+      - reports/metrics/learning.json
+      - reports/metrics/sim_to_real.json
+      - reports/metrics/wandering.json
+      - traversa/__init__.py
+      - traversa/errors.py
+      - traversa/reporting/__init__.py
+      - traversa/reporting/headline.py
+      - traversa/reporting/outputs.py
+      - traversa/storage/__init__.py
+      - traversa/storage/atomic.py
+    metrics:
+      - reports/metrics/headline:
           cache: false
 
   # README's result tables, written from the metrics (tests/test_readme.py checks them);
@@ -1016,3 +1030,52 @@ stages:
       - README.md:
           cache: false
           persist: true
+
+
+# The curves a researcher compares between runs: `dvc plots show` draws them from the
+# committed tables, `dvc plots diff <rev> ...` overlays revisions (colour: revision). The
+# by_action, by_controller and curiosity templates are .dvc/plots/*.json (one panel per
+# action, controller or bootstrap size); `dvc plots show` writes dvc_plots/ (not committed).
+plots:
+  - learning curve:
+      template: by_action
+      x: size
+      y:
+        reports/tables/learning_curve.csv: test_accuracy
+      x_label: training episodes (log)
+      y_label: test accuracy
+  - threshold search:
+      template: by_action
+      x: m
+      y:
+        reports/tables/search_curves.csv: selection_accuracy
+      x_label: features kept (top m by ReliefF weight, log)
+      y_label: accuracy on the selection part
+  - scene sweep:
+      template: simple
+      x: distance_max_m
+      y:
+        reports/tables/scene_sweep.csv: [test_accuracy, balanced_accuracy, majority_accuracy]
+      x_label: objects scattered out to (m)
+      y_label: test accuracy, mean over actions and splits
+  - curiosity curves:
+      template: curiosity
+      x: budget
+      y:
+        reports/tables/curiosity_curves.csv: mean
+      x_label: labelled episodes (budget)
+      y_label: test accuracy, mean over repeats
+  - wandering distance per room:
+      template: by_controller
+      x: room
+      y:
+        reports/tables/wandering_runs.csv: distance_m
+      x_label: room
+      y_label: distance driven (m)
+  - wandering stops per room:
+      template: by_controller
+      x: room
+      y:
+        reports/tables/wandering_runs.csv: stops
+      x_label: room
+      y_label: stops at objects
