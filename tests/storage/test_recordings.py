@@ -614,7 +614,8 @@ def test_value_plots_leave_gaps_where_an_action_was_not_asked(wander):
         want = []
         for t, (requested, values, _, _) in enumerate(DECISIONS):
             asked = dict(zip(requested, values, strict=True))
-            want.append((t, [pytest.approx(asked[name])] if name in asked else []))
+            if name in asked:  # no row where it was not asked
+                want.append((t, [pytest.approx(asked[name])]))
         assert rows == want
     ((rgba,),) = helpers_recordings.read_column(
         path, f"{recordings.VALUES}/left_20", "SeriesPoints:colors"
@@ -701,3 +702,59 @@ def test_trail_grows_along_the_path_in_action_colours(wander):
     assert [_rgb(c) for c in colours] == [
         recording_views.ACTION_COLORS[n] for n in ("forward", "left_20", "right_60")
     ] + [wander_views.TURN_IN_PLACE_COLOR]
+
+
+def test_no_value_is_logged_for_an_action_not_asked(wander):
+    """An action not asked has no row at all at that decision (an empty row drew a dot
+    at 0 in the viewer), and the plot draws points, no line across the gaps."""
+    path = wander["path"]
+    rows = helpers_recordings.read_rows(
+        path, f"{recordings.VALUES}/right_60", "Scalars:scalars", recordings.DECISION
+    )
+    assert rows == []
+    assert (
+        helpers_recordings.read_column(path, f"{recordings.VALUES}/right_60", "SeriesLines:colors")
+        == []
+    )
+
+
+def test_the_value_plot_says_the_margin_and_draws_it(tmp_path):
+    path = tmp_path / "margin.rrd"
+    with wander_views.open_wander_recording(path, "margin_test", 6.0, margin=1.0) as rec:
+        wander_views.WanderRecorder(rec, OBJECTS, [], PARAMS.robot, PARAMS.scanner, margin=1.0)
+    names = {v.get("name", "") for v in helpers_recordings.read_blueprint(path)["views"]}
+    assert wander_views.values_title(1.0) in names
+    assert "margin 1" in wander_views.values_title(1.0)
+    assert "> 0: afforded" not in " ".join(names)
+    styles = helpers_recordings.read_column(
+        path, f"{recordings.VALUES}/{wander_views.MARGIN}", "SeriesLines:names"
+    )
+    assert styles == [["margin 1"]]
+
+
+def _no_return_layer(path: Path, shape) -> np.ndarray:
+    ((buffer,),) = helpers_recordings.read_column(
+        path, recording_views.NO_RETURN, "SegmentationImage:buffer"
+    )[-1:]
+    return np.frombuffer(bytes(buffer), dtype=np.uint8).reshape(shape)
+
+
+def test_no_returns_have_a_colour_of_their_own_over_the_range_image(rrd, episode):
+    """Viridis draws 0 m darkest: the no-returns, which the depth image holds as no data,
+    are drawn over it in their own colour (not viridis' 0 m), named in a colour key."""
+    layer = _no_return_layer(rrd, (360, 360))
+    misses = episode["range_image"] >= MAX_RANGE_M
+    np.testing.assert_array_equal(layer == 1, misses)
+    ((context,),) = helpers_recordings.read_column(
+        rrd, recording_views.NO_RETURN, "AnnotationContext:context"
+    )
+    classes = {c["class_id"]: c["class_description"]["info"] for c in context}
+    assert classes[1]["label"] == "no return"
+    assert _rgb(classes[1]["color"]) == recording_views.NO_RETURN_COLOR
+    assert classes[0]["color"] & 0xFF == 0  # a return: transparent, the depth image shows
+    viridis_zero = (68, 1, 84)
+    assert recording_views.NO_RETURN_COLOR != viridis_zero
+    names = {v.get("name") for v in helpers_recordings.read_blueprint(rrd)["views"]}
+    assert (
+        recording_views.RANGE_VIEW_NAME in names and "no return" in recording_views.RANGE_VIEW_NAME
+    )

@@ -92,6 +92,13 @@ _SUCCESS_RADIUS_M = 0.012
 _FAILURE_RADIUS_M = 0.005
 #: The range image's colour map (perceptually uniform and colour-blind-safe).
 _RANGE_COLORMAP = "viridis"
+#: The no-return pixels (no echo within the scanner's range) drawn over the range image
+#: in a colour of their own, not viridis' darkest, which is 0 m, nearest of all.
+NO_RETURN = f"{RANGE_IMAGE}/no_return"
+NO_RETURN_COLOR = (255, 255, 255)
+_NO_RETURN_DRAW_ORDER = 100.0  # above the depth image
+#: The range image view's name, its colour key.
+RANGE_VIEW_NAME = "range image (m): viridis, dark 0 m to yellow at max range; white: no return"
 
 
 def action_color(name: str, index: int = 0) -> tuple[int, int, int]:
@@ -125,7 +132,7 @@ def make_blueprint(
                 ),
             ),
             rrb.Vertical(
-                rrb.Spatial2DView(name="range image (m)", origin=RANGE_IMAGE),
+                rrb.Spatial2DView(name=RANGE_VIEW_NAME, origin=RANGE_IMAGE),
                 rrb.TimeSeriesView(
                     name=values_name, origin=values, plot_legend=rrb.PlotLegend(visible=True)
                 ),
@@ -302,14 +309,28 @@ def log_range_image(
     rec: rr.RecordingStream, range_image: np.ndarray, max_range_m: float = DEFAULT_MAX_RANGE_M
 ) -> None:
     """The range image at the current time, in metres, no-returns as NaN, coloured on a
-    fixed 0 to ``max_range_m`` scale (the same colour is the same range in every scan)."""
+    fixed 0 to ``max_range_m`` scale (the same colour is the same range in every scan);
+    over it, the no-returns in NO_RETURN_COLOR (a segmentation layer: 1 where no echo
+    came back, 0 transparent), named "no return" in the viewer's hover."""
+    image = range_image_for_display(range_image, max_range_m)
     rec.log(
         RANGE_IMAGE,
         rr.DepthImage(
-            range_image_for_display(range_image, max_range_m),
+            image,
             meter=1.0,
             colormap=_RANGE_COLORMAP,
             depth_range=(0.0, float(max_range_m)),
+        ),
+    )
+    rec.log(
+        NO_RETURN,
+        rr.AnnotationContext([(0, "return", (0, 0, 0, 0)), (1, "no return", NO_RETURN_COLOR)]),
+        static=True,
+    )
+    rec.log(
+        NO_RETURN,
+        rr.SegmentationImage(
+            np.isnan(image).astype(np.uint8), opacity=1.0, draw_order=_NO_RETURN_DRAW_ORDER
         ),
     )
 

@@ -107,14 +107,27 @@ def log_walls(rec: rr.RecordingStream, walls) -> None:
     )
 
 
-def wander_blueprint(room_size_m: float) -> rrb.Blueprint:
+#: The value plot's line at the controller's decision margin (beside the zero line).
+MARGIN = "margin"
+_MARGIN_COLOR = (200, 200, 200)
+
+
+def values_title(margin: float) -> str:
+    """The value plot's title: what a value must exceed for the robot to act on it."""
+    if margin > 0:
+        return f"decision value per requested action (acted on above the margin {margin:g})"
+    return "decision value per requested action (acted on above 0)"
+
+
+def wander_blueprint(room_size_m: float, margin: float = 0.0) -> rrb.Blueprint:
     """Notebook 04's layout: the room seen from above its south side, the range image,
-    each requested action's decision value per decision, the log; on the DECISION
-    timeline (SIM_TIME plays the motion)."""
+    each requested action's decision value per decision (its title says ``margin``, the
+    value above which the robot acts), the log; on the DECISION timeline (SIM_TIME plays
+    the motion)."""
     half = room_size_m / 2.0
     return make_blueprint(
         values=VALUES,
-        values_name="decision value per requested action (> 0: afforded)",
+        values_name=values_title(margin),
         timeline=DECISION,
         eye=((0.0, -2.2 * half, 2.4 * half), (0.0, 0.0, 0.0)),
     )
@@ -122,13 +135,14 @@ def wander_blueprint(room_size_m: float) -> rrb.Blueprint:
 
 @contextmanager
 def open_wander_recording(
-    path: str | Path, recording_id: str, room_size_m: float
+    path: str | Path, recording_id: str, room_size_m: float, margin: float = 0.0
 ) -> Iterator[rr.RecordingStream]:
-    """``open_recording`` with the wander's blueprint, for a ``WanderRecorder``."""
+    """``open_recording`` with the wander's blueprint, for a ``WanderRecorder`` of a
+    controller acting on decision values above ``margin``."""
     with open_recording(
         path,
         recording_id,
-        blueprint=wander_blueprint(room_size_m),
+        blueprint=wander_blueprint(room_size_m, margin),
         application_id=f"{APPLICATION_ID}_wander",
     ) as rec:
         yield rec
@@ -149,8 +163,10 @@ class WanderRecorder:
     WANDER_CLOUD_POINTS points), the robot and the objects that moved, the requested
     actions as short arrows and the executed one as a long arrow (each in its action's
     colour; a random turn in place as an arc round the robot by its angle, with an
-    arrowhead, in TURN_IN_PLACE_COLOR, as its trail stretch and log lines), each action's decision value (a gap where it was not requested, so the plot
-    never joins decisions far apart; a zero line) and a text line. Then, on SIM_TIME
+    arrowhead, in TURN_IN_PLACE_COLOR, as its trail stretch and log lines), each requested
+    action's decision value as a point (nothing where it was not requested, so no dot and
+    no line stands for a question not asked), a zero line and one at ``margin``, above
+    which the controller acts, and a text line. Then, on SIM_TIME
     only, the robot's and the objects' recorded samples; at the action's end, on both,
     the trail of the path so far (each action's stretch in its colour) and the outcome.
     The extra scan casts rays only; it changes neither the world nor any random stream,
@@ -164,8 +180,10 @@ class WanderRecorder:
         robot_params,
         scanner_params,
         actions: Sequence[Action] = (),
+        margin: float = 0.0,
     ):
         self.rec, self.objects = rec, list(objects)
+        self.margin = float(margin)
         self.scanner_params = scanner_params
         self.robot_params = robot_params
         self.actions = {a.name: a for a in actions}
@@ -179,7 +197,17 @@ class WanderRecorder:
         log_object_shapes(rec, self.objects)
         log_walls(rec, walls)
         log_robot_shape(rec, robot_params)
-        log_value_styles(rec, VALUES, list(self.actions))
+        # Points only: a line would join two decisions that asked an action across those
+        # between that did not.
+        log_value_styles(rec, VALUES, list(self.actions), lines=False)
+        if self.margin > 0:
+            rec.log(
+                f"{VALUES}/{MARGIN}",
+                rr.SeriesLines(
+                    colors=[_MARGIN_COLOR], names=[f"margin {self.margin:g}"], widths=[1.0]
+                ),
+                static=True,
+            )
 
     def _color(self, name: str) -> tuple[int, int, int]:
         return self._colors.get(name) or action_color(name)
@@ -292,14 +320,12 @@ class WanderRecorder:
         self._log_moved(world.object_states(), decision=True)
         self._log_arrows(decision)
         values = dict(zip(decision.requested, decision.values, strict=True))
-        for name in self.actions:
-            value = values.get(name)
-            # An empty row is a gap in the plot: this action was not asked this time. The
-            # time series view marks a point of any empty row as cleared and breaks its line
-            # there, exactly as at an rr.Clear (which a range query also returns as an empty
-            # row: rerun's re_view_time_series collect_scalars; issue #6136, PR #4957).
-            rec.log(f"{VALUES}/{name}", rr.Scalars([] if value is None else [float(value)]))
+        for name, value in values.items():
+            if name in self.actions:  # an action not asked logs nothing: no point at all
+                rec.log(f"{VALUES}/{name}", rr.Scalars(float(value)))
         rec.log(f"{VALUES}/{ZERO}", rr.Scalars(0.0))
+        if self.margin > 0:
+            rec.log(f"{VALUES}/{MARGIN}", rr.Scalars(self.margin))
         asked = ", ".join(f"{n} {v:+.2f}" for n, v in values.items())
         verdict = "random turn" if decision.random_turn else "afforded"
         rec.log(
