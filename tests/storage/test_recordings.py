@@ -758,3 +758,33 @@ def test_no_returns_have_a_colour_of_their_own_over_the_range_image(rrd, episode
     assert (
         recording_views.RANGE_VIEW_NAME in names and "no return" in recording_views.RANGE_VIEW_NAME
     )
+
+
+def test_placements_go_by_the_notebooks_ids_with_the_verdict_first(placements, tmp_path):
+    """Placements under the experiment's numbers (the notebook prints them), the log's
+    first line per placement its verdict before anything a narrow column cuts off, and
+    the runs drawn above the robot's top, unlabelled (the arrows' labels say it)."""
+    path = tmp_path / "ids.rrd"
+    results, actions = placements["results"], placements["actions"]
+    clouds = [np.zeros((1, 3))] * len(results)
+    ids = [3, 38, 71]
+    placement_views.record_placements(
+        path, results, clouds, actions, PARAMS.robot, max_range_m=MAX_RANGE_M, ids=ids
+    )
+    rows = helpers_recordings.read_rows(path, recordings.LOG, "TextLog:text", recordings.PLACEMENT)
+    assert sorted({t for t, _ in rows}) == ids
+    firsts = {}
+    for t, (text,) in rows:
+        firsts.setdefault(t, text)
+    for k, result in zip(ids, results, strict=True):
+        right = int((np.asarray(result.predicted) == np.asarray(result.truth)).sum())
+        assert firsts[k].startswith(f"placement {k}: {right} of {len(actions)} right")
+    assert sum(t == 38 for t, _ in rows) == 1 + len(actions)  # the verdict, then per action
+    runs = placement_views.placement_root(recordings.TRAJECTORIES, 38)
+    strip = helpers_recordings.read_column(path, f"{runs}/forward", "LineStrips3D:strips")
+    assert strip and min(p[2] for p in strip[0][0]) > PARAMS.robot.height_m
+    assert helpers_recordings.read_column(path, f"{runs}/forward", "LineStrips3D:labels") == []
+    with pytest.raises(ValueError, match="ids"):
+        placement_views.record_placements(
+            tmp_path / "bad.rrd", results, clouds, actions, PARAMS.robot, ids=[1]
+        )

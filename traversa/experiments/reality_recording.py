@@ -37,6 +37,12 @@ def record_reality(
     finally:
         world.close()
     placement_views.record_placements(
-        path, results, clouds, actions, params.robot, max_range_m=params.scanner.max_range_m
+        path,
+        results,
+        clouds,
+        actions,
+        params.robot,
+        max_range_m=params.scanner.max_range_m,
+        ids=list(indices),
     )
     return results

@@ -362,18 +362,21 @@ def log_trajectory(
     *,
     root: str = TRAJECTORIES,
     color: Sequence[int] | None = None,
+    z_m: float = _TRAJECTORY_Z_M,
+    label: bool = True,
 ) -> None:
     """The floor path of one run of action ``name``, rows (x, y, ...), in the action's
-    colour, labelled with its outcome and drawn thick if it succeeded, thin if stopped."""
+    colour, drawn thick if it succeeded, thin if stopped, at height ``z_m`` (just above
+    the floor by default), labelled with its outcome unless ``label`` is False."""
     poses = np.asarray(poses, dtype=np.float32)
-    strip = np.column_stack([poses[:, 0], poses[:, 1], np.full(len(poses), _TRAJECTORY_Z_M)])
+    strip = np.column_stack([poses[:, 0], poses[:, 1], np.full(len(poses), z_m, np.float32)])
     rec.log(
         f"{root}/{name}",
         rr.LineStrips3D(
             [strip],
             colors=[color if color is not None else action_color(name)],
             radii=_SUCCESS_RADIUS_M if success else _FAILURE_RADIUS_M,
-            labels=[f"{name}: {'success' if success else 'stopped'}"],
+            labels=[f"{name}: {'success' if success else 'stopped'}"] if label else None,
         ),
     )
 
