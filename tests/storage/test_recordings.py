@@ -15,6 +15,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import rerun as rr
+import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
 from tests import helpers_recordings
@@ -173,7 +174,19 @@ def test_trajectory_strips_end_at_end_pose_in_the_actions_colour(rrd, episode):
         (rgba,) = _strip(rrd, action.name, "colors")
         assert _rgb(rgba) == recording_views.ACTION_COLORS[action.name]
         verdict = "success" if outcome.success else "stopped"
-        assert _strip(rrd, action.name, "labels") == [f"{action.name}: {verdict}"]
+        # The label at the path's end, not at its start, where every path begins.
+        end = f"{recordings.TRAJECTORIES}/{action.name}/end"
+        assert helpers_recordings.read_column(rrd, end, "Points3D:labels") == [
+            [f"{action.name}: {verdict}"]
+        ]
+        ((xyz,),) = helpers_recordings.read_column(rrd, end, "Points3D:positions")
+        np.testing.assert_allclose(xyz[:2], outcome.end_pose[:2], atol=1e-6)
+        assert (
+            helpers_recordings.read_column(
+                rrd, f"{recordings.TRAJECTORIES}/{action.name}", "LineStrips3D:labels"
+            )
+            == []
+        )
         want = (
             recording_views._SUCCESS_RADIUS_M
             if outcome.success
@@ -186,7 +199,8 @@ def test_given_success_labels_override_the_outcomes(episode, tmp_path):
     path = recording_views.record_episode(
         tmp_path / "relabelled.rrd", **episode, success=[True, True]
     )
-    assert _strip(path, "forward", "labels") == ["forward: success"]
+    end = f"{recordings.TRAJECTORIES}/forward/end"
+    assert helpers_recordings.read_column(path, end, "Points3D:labels") == [["forward: success"]]
 
 
 def test_cloud_is_strided_float32(rrd, episode):
@@ -788,3 +802,15 @@ def test_placements_go_by_the_notebooks_ids_with_the_verdict_first(placements, t
         placement_views.record_placements(
             tmp_path / "bad.rrd", results, clouds, actions, PARAMS.robot, ids=[1]
         )
+
+
+def test_the_progress_plot_leaves_room_above_the_curves_for_its_legend():
+    """The legend (top left) sat over the forward curve: the axis now reaches well above
+    the longest chord, so the curves fill its lower half and the legend the rest."""
+    side = recording_views.episode_blueprint(0.6).root_container.contents[1]
+    plot = side.contents[1]
+    assert plot.class_identifier == "TimeSeries"
+    corner = plot.properties["PlotLegend"].corner.as_arrow_array().to_pylist()
+    assert corner == [rrb.Corner2D.LeftTop.value]
+    ((low, high),) = plot.properties["ScalarAxis"].range.as_arrow_array().to_pylist()
+    assert low < 0 and high >= 2 * 0.6

@@ -116,11 +116,15 @@ def make_blueprint(
     values_name: str,
     timeline: str,
     eye: tuple[Sequence[float], Sequence[float]],
+    y_range: tuple[float, float] | None = None,
+    legend_corner: rrb.Corner2D | None = None,
 ) -> rrb.Blueprint:
     """The layout every recording opens with: the 3D world on three fifths of the width
     (its eye at ``eye`` = (position, look target), z up); beside it the range image, the
     plot of the series under ``values`` and the text log; the time panel on ``timeline``.
-    ``auto_layout`` and ``auto_views`` are off, so the viewer adds and rearranges nothing."""
+    ``auto_layout`` and ``auto_views`` are off, so the viewer adds and rearranges nothing.
+    ``y_range`` fixes the plot's value axis (room above the curves for the legend, at
+    ``legend_corner``)."""
     position, target = eye
     return rrb.Blueprint(
         rrb.Horizontal(
@@ -134,7 +138,10 @@ def make_blueprint(
             rrb.Vertical(
                 rrb.Spatial2DView(name=RANGE_VIEW_NAME, origin=RANGE_IMAGE),
                 rrb.TimeSeriesView(
-                    name=values_name, origin=values, plot_legend=rrb.PlotLegend(visible=True)
+                    name=values_name,
+                    origin=values,
+                    plot_legend=rrb.PlotLegend(legend_corner, visible=True),
+                    axis_y=rrb.ScalarAxis(range=y_range) if y_range is not None else None,
                 ),
                 rrb.TextLogView(name="log", origin=LOG),
                 row_shares=[2.0, 2.0, 1.5],
@@ -452,13 +459,44 @@ def _outcome_text(action: Action, outcome: ActionOutcome, success: bool) -> str:
 _SCENE_EYE = ((-1.6, -1.3, 1.7), (1.0, 0.0, 0.0))
 
 
-def episode_blueprint() -> rrb.Blueprint:
-    """Notebook 01's layout: the scene, the range image, each action's progress, the log."""
+#: Notebook 01's progress axis reaches this many times the longest chord: the curves
+#: fill its lower part, the legend (top left) its upper part, hiding none of them.
+_PROGRESS_HEADROOM = 2.2
+
+
+def episode_blueprint(chord_m: float = 0.6) -> rrb.Blueprint:
+    """Notebook 01's layout: the scene, the range image, each action's progress (its axis
+    to ``_PROGRESS_HEADROOM`` times the longest chord ``chord_m``, the legend above the
+    curves), the log."""
     return make_blueprint(
         values=PROGRESS,
         values_name="progress along each action's chord (m)",
         timeline=SIM_TIME,
         eye=_SCENE_EYE,
+        y_range=(-0.05 * chord_m, _PROGRESS_HEADROOM * chord_m),
+        legend_corner=rrb.Corner2D.LeftTop,
+    )
+
+
+def log_path_end(
+    rec: rr.RecordingStream,
+    name: str,
+    end_xy,
+    success: bool,
+    *,
+    root: str = TRAJECTORIES,
+    color: Sequence[int] | None = None,
+) -> None:
+    """The label of action ``name``'s path at its end (its strip's own label would sit at
+    its first point, where every path of an episode starts)."""
+    rec.log(
+        f"{root}/{name}/end",
+        rr.Points3D(
+            [[float(end_xy[0]), float(end_xy[1]), _TRAJECTORY_Z_M]],
+            colors=[color if color is not None else action_color(name)],
+            radii=_SUCCESS_RADIUS_M,
+            labels=[f"{name}: {'success' if success else 'stopped'}"],
+        ),
     )
 
 
@@ -517,7 +555,7 @@ def record_episode(
     with open_recording(
         path,
         recording_id,
-        blueprint=episode_blueprint(),
+        blueprint=episode_blueprint(max((a.expected_m for a in actions), default=0.6)),
         application_id=f"{APPLICATION_ID}_episode",
     ) as rec:
         log_object_shapes(rec, objects)
@@ -562,7 +600,9 @@ def record_episode(
             # with the true end pose.
             end_xy = [outcome.end_pose[0], outcome.end_pose[1]]
             path_xy = np.vstack([[start[0], start[1]], traj[:, 1:3], end_xy])
-            log_trajectory(rec, action.name, path_xy, label, color=action_color(action.name, k))
+            color = action_color(action.name, k)
+            log_trajectory(rec, action.name, path_xy, label, color=color, label=False)
+            log_path_end(rec, action.name, end_xy, label, color=color)
             level = rr.TextLogLevel.INFO if label else rr.TextLogLevel.WARN
             rec.log(LOG, rr.TextLog(_outcome_text(action, outcome, label), level=level))
             t0 += max(action.duration_s, float(traj[-1, 0])) + _RESET_GAP_S
