@@ -275,9 +275,9 @@ def test_04_wandering(workspace):
     assert (reports / "recordings" / "04_wandering.rrd").stat().st_size > 10_000
 
 
-def test_figures_within_2000_px(workspace):
+def test_figures_within_the_width_cap(workspace):
     """Every figure the notebooks wrote under the tiny params (after the tests above ran
-    them; on its own, notebook 01's) is at most 2000 px wide."""
+    them; on its own, notebook 01's) is at most ``MAX_WIDTH_PX`` wide."""
     reports = workspace / "reports"
     if not (reports / "figures").exists():
         execute("01_perception.ipynb", workspace)
