@@ -15,9 +15,9 @@ from tests.helpers_recordings import read_entity_paths
 from traversa.cli import main
 from traversa.experiments import office
 from traversa.experiments.episodes import generate
+from traversa.reporting.style import MAX_WIDTH_PX
 
 NOTEBOOKS = Path(__file__).parent.parent / "notebooks"
-MAX_WIDTH_PX = 2000
 
 #: The numbers a notebook's markdown may write by hand: references, the paper's figures and
 #: parameters. Any other number is a result, and a result is an output of code.
@@ -306,9 +306,9 @@ def test_04_wandering(workspace):
     assert (reports / "recordings" / "04_wandering.rrd").stat().st_size > 10_000
 
 
-def test_figures_within_2000_px(workspace):
+def test_figures_within_the_width_cap(workspace):
     """Every figure the notebooks wrote under the tiny params (after the tests above ran
-    them; on its own, notebook 01's) is at most 2000 px wide."""
+    them; on its own, notebook 01's) is at most ``MAX_WIDTH_PX`` wide."""
     reports = workspace / "reports"
     if not (reports / "figures").exists():
         execute("01_perception.ipynb", workspace)

@@ -15,6 +15,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import rerun as rr
+import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
 from tests import helpers_recordings
@@ -173,7 +174,19 @@ def test_trajectory_strips_end_at_end_pose_in_the_actions_colour(rrd, episode):
         (rgba,) = _strip(rrd, action.name, "colors")
         assert _rgb(rgba) == recording_views.ACTION_COLORS[action.name]
         verdict = "success" if outcome.success else "stopped"
-        assert _strip(rrd, action.name, "labels") == [f"{action.name}: {verdict}"]
+        # The label at the path's end, not at its start, where every path begins.
+        end = f"{recordings.TRAJECTORIES}/{action.name}/end"
+        assert helpers_recordings.read_column(rrd, end, "Points3D:labels") == [
+            [f"{action.name}: {verdict}"]
+        ]
+        ((xyz,),) = helpers_recordings.read_column(rrd, end, "Points3D:positions")
+        np.testing.assert_allclose(xyz[:2], outcome.end_pose[:2], atol=1e-6)
+        assert (
+            helpers_recordings.read_column(
+                rrd, f"{recordings.TRAJECTORIES}/{action.name}", "LineStrips3D:labels"
+            )
+            == []
+        )
         want = (
             recording_views._SUCCESS_RADIUS_M
             if outcome.success
@@ -186,7 +199,8 @@ def test_given_success_labels_override_the_outcomes(episode, tmp_path):
     path = recording_views.record_episode(
         tmp_path / "relabelled.rrd", **episode, success=[True, True]
     )
-    assert _strip(path, "forward", "labels") == ["forward: success"]
+    end = f"{recordings.TRAJECTORIES}/forward/end"
+    assert helpers_recordings.read_column(path, end, "Points3D:labels") == [["forward: success"]]
 
 
 def test_cloud_is_strided_float32(rrd, episode):
@@ -614,7 +628,8 @@ def test_value_plots_leave_gaps_where_an_action_was_not_asked(wander):
         want = []
         for t, (requested, values, _, _) in enumerate(DECISIONS):
             asked = dict(zip(requested, values, strict=True))
-            want.append((t, [pytest.approx(asked[name])] if name in asked else []))
+            if name in asked:  # no row where it was not asked
+                want.append((t, [pytest.approx(asked[name])]))
         assert rows == want
     ((rgba,),) = helpers_recordings.read_column(
         path, f"{recordings.VALUES}/left_20", "SeriesPoints:colors"
@@ -701,3 +716,101 @@ def test_trail_grows_along_the_path_in_action_colours(wander):
     assert [_rgb(c) for c in colours] == [
         recording_views.ACTION_COLORS[n] for n in ("forward", "left_20", "right_60")
     ] + [wander_views.TURN_IN_PLACE_COLOR]
+
+
+def test_no_value_is_logged_for_an_action_not_asked(wander):
+    """An action not asked has no row at all at that decision (an empty row drew a dot
+    at 0 in the viewer), and the plot draws points, no line across the gaps."""
+    path = wander["path"]
+    rows = helpers_recordings.read_rows(
+        path, f"{recordings.VALUES}/right_60", "Scalars:scalars", recordings.DECISION
+    )
+    assert rows == []
+    assert (
+        helpers_recordings.read_column(path, f"{recordings.VALUES}/right_60", "SeriesLines:colors")
+        == []
+    )
+
+
+def test_the_value_plot_says_the_margin_and_draws_it(tmp_path):
+    path = tmp_path / "margin.rrd"
+    with wander_views.open_wander_recording(path, "margin_test", 6.0, margin=1.0) as rec:
+        wander_views.WanderRecorder(rec, OBJECTS, [], PARAMS.robot, PARAMS.scanner, margin=1.0)
+    names = {v.get("name", "") for v in helpers_recordings.read_blueprint(path)["views"]}
+    assert wander_views.values_title(1.0) in names
+    assert "margin 1" in wander_views.values_title(1.0)
+    assert "> 0: afforded" not in " ".join(names)
+    styles = helpers_recordings.read_column(
+        path, f"{recordings.VALUES}/{wander_views.MARGIN}", "SeriesLines:names"
+    )
+    assert styles == [["margin 1"]]
+
+
+def _no_return_layer(path: Path, shape) -> np.ndarray:
+    ((buffer,),) = helpers_recordings.read_column(
+        path, recording_views.NO_RETURN, "SegmentationImage:buffer"
+    )[-1:]
+    return np.frombuffer(bytes(buffer), dtype=np.uint8).reshape(shape)
+
+
+def test_no_returns_have_a_colour_of_their_own_over_the_range_image(rrd, episode):
+    """Viridis draws 0 m darkest: the no-returns, which the depth image holds as no data,
+    are drawn over it in their own colour (not viridis' 0 m), named in a colour key."""
+    layer = _no_return_layer(rrd, (360, 360))
+    misses = episode["range_image"] >= MAX_RANGE_M
+    np.testing.assert_array_equal(layer == 1, misses)
+    ((context,),) = helpers_recordings.read_column(
+        rrd, recording_views.NO_RETURN, "AnnotationContext:context"
+    )
+    classes = {c["class_id"]: c["class_description"]["info"] for c in context}
+    assert classes[1]["label"] == "no return"
+    assert _rgb(classes[1]["color"]) == recording_views.NO_RETURN_COLOR
+    assert classes[0]["color"] & 0xFF == 0  # a return: transparent, the depth image shows
+    viridis_zero = (68, 1, 84)
+    assert recording_views.NO_RETURN_COLOR != viridis_zero
+    names = {v.get("name") for v in helpers_recordings.read_blueprint(rrd)["views"]}
+    assert (
+        recording_views.RANGE_VIEW_NAME in names and "no return" in recording_views.RANGE_VIEW_NAME
+    )
+
+
+def test_placements_go_by_the_notebooks_ids_with_the_verdict_first(placements, tmp_path):
+    """Placements under the experiment's numbers (the notebook prints them), the log's
+    first line per placement its verdict before anything a narrow column cuts off, and
+    the runs drawn above the robot's top, unlabelled (the arrows' labels say it)."""
+    path = tmp_path / "ids.rrd"
+    results, actions = placements["results"], placements["actions"]
+    clouds = [np.zeros((1, 3))] * len(results)
+    ids = [3, 38, 71]
+    placement_views.record_placements(
+        path, results, clouds, actions, PARAMS.robot, max_range_m=MAX_RANGE_M, ids=ids
+    )
+    rows = helpers_recordings.read_rows(path, recordings.LOG, "TextLog:text", recordings.PLACEMENT)
+    assert sorted({t for t, _ in rows}) == ids
+    firsts = {}
+    for t, (text,) in rows:
+        firsts.setdefault(t, text)
+    for k, result in zip(ids, results, strict=True):
+        right = int((np.asarray(result.predicted) == np.asarray(result.truth)).sum())
+        assert firsts[k].startswith(f"placement {k}: {right} of {len(actions)} right")
+    assert sum(t == 38 for t, _ in rows) == 1 + len(actions)  # the verdict, then per action
+    runs = placement_views.placement_root(recordings.TRAJECTORIES, 38)
+    strip = helpers_recordings.read_column(path, f"{runs}/forward", "LineStrips3D:strips")
+    assert strip and min(p[2] for p in strip[0][0]) > PARAMS.robot.height_m
+    assert helpers_recordings.read_column(path, f"{runs}/forward", "LineStrips3D:labels") == []
+    with pytest.raises(ValueError, match="ids"):
+        placement_views.record_placements(
+            tmp_path / "bad.rrd", results, clouds, actions, PARAMS.robot, ids=[1]
+        )
+
+
+def test_the_progress_plot_leaves_room_above_the_curves_for_its_legend():
+    """The legend (top left) sat over the forward curve: the axis now reaches well above
+    the longest chord, so the curves fill its lower half and the legend the rest."""
+    side = recording_views.episode_blueprint(0.6).root_container.contents[1]
+    plot = side.contents[1]
+    assert plot.class_identifier == "TimeSeries"
+    corner = plot.properties["PlotLegend"].corner.as_arrow_array().to_pylist()
+    assert corner == [rrb.Corner2D.LeftTop.value]
+    ((low, high),) = plot.properties["ScalarAxis"].range.as_arrow_array().to_pylist()
+    assert low < 0 and high >= 2 * 0.6

@@ -92,6 +92,13 @@ _SUCCESS_RADIUS_M = 0.012
 _FAILURE_RADIUS_M = 0.005
 #: The range image's colour map (perceptually uniform and colour-blind-safe).
 _RANGE_COLORMAP = "viridis"
+#: The no-return pixels (no echo within the scanner's range) drawn over the range image
+#: in a colour of their own, not viridis' darkest, which is 0 m, nearest of all.
+NO_RETURN = f"{RANGE_IMAGE}/no_return"
+NO_RETURN_COLOR = (255, 255, 255)
+_NO_RETURN_DRAW_ORDER = 100.0  # above the depth image
+#: The range image view's name, its colour key.
+RANGE_VIEW_NAME = "range image (m): viridis, dark 0 m to yellow at max range; white: no return"
 
 
 def action_color(name: str, index: int = 0) -> tuple[int, int, int]:
@@ -109,11 +116,15 @@ def make_blueprint(
     values_name: str,
     timeline: str,
     eye: tuple[Sequence[float], Sequence[float]],
+    y_range: tuple[float, float] | None = None,
+    legend_corner: rrb.Corner2D | None = None,
 ) -> rrb.Blueprint:
     """The layout every recording opens with: the 3D world on three fifths of the width
     (its eye at ``eye`` = (position, look target), z up); beside it the range image, the
     plot of the series under ``values`` and the text log; the time panel on ``timeline``.
-    ``auto_layout`` and ``auto_views`` are off, so the viewer adds and rearranges nothing."""
+    ``auto_layout`` and ``auto_views`` are off, so the viewer adds and rearranges nothing.
+    ``y_range`` fixes the plot's value axis (room above the curves for the legend, at
+    ``legend_corner``)."""
     position, target = eye
     return rrb.Blueprint(
         rrb.Horizontal(
@@ -125,9 +136,12 @@ def make_blueprint(
                 ),
             ),
             rrb.Vertical(
-                rrb.Spatial2DView(name="range image (m)", origin=RANGE_IMAGE),
+                rrb.Spatial2DView(name=RANGE_VIEW_NAME, origin=RANGE_IMAGE),
                 rrb.TimeSeriesView(
-                    name=values_name, origin=values, plot_legend=rrb.PlotLegend(visible=True)
+                    name=values_name,
+                    origin=values,
+                    plot_legend=rrb.PlotLegend(legend_corner, visible=True),
+                    axis_y=rrb.ScalarAxis(range=y_range) if y_range is not None else None,
                 ),
                 rrb.TextLogView(name="log", origin=LOG),
                 row_shares=[2.0, 2.0, 1.5],
@@ -302,14 +316,28 @@ def log_range_image(
     rec: rr.RecordingStream, range_image: np.ndarray, max_range_m: float = DEFAULT_MAX_RANGE_M
 ) -> None:
     """The range image at the current time, in metres, no-returns as NaN, coloured on a
-    fixed 0 to ``max_range_m`` scale (the same colour is the same range in every scan)."""
+    fixed 0 to ``max_range_m`` scale (the same colour is the same range in every scan);
+    over it, the no-returns in NO_RETURN_COLOR (a segmentation layer: 1 where no echo
+    came back, 0 transparent), named "no return" in the viewer's hover."""
+    image = range_image_for_display(range_image, max_range_m)
     rec.log(
         RANGE_IMAGE,
         rr.DepthImage(
-            range_image_for_display(range_image, max_range_m),
+            image,
             meter=1.0,
             colormap=_RANGE_COLORMAP,
             depth_range=(0.0, float(max_range_m)),
+        ),
+    )
+    rec.log(
+        NO_RETURN,
+        rr.AnnotationContext([(0, "return", (0, 0, 0, 0)), (1, "no return", NO_RETURN_COLOR)]),
+        static=True,
+    )
+    rec.log(
+        NO_RETURN,
+        rr.SegmentationImage(
+            np.isnan(image).astype(np.uint8), opacity=1.0, draw_order=_NO_RETURN_DRAW_ORDER
         ),
     )
 
@@ -341,18 +369,21 @@ def log_trajectory(
     *,
     root: str = TRAJECTORIES,
     color: Sequence[int] | None = None,
+    z_m: float = _TRAJECTORY_Z_M,
+    label: bool = True,
 ) -> None:
     """The floor path of one run of action ``name``, rows (x, y, ...), in the action's
-    colour, labelled with its outcome and drawn thick if it succeeded, thin if stopped."""
+    colour, drawn thick if it succeeded, thin if stopped, at height ``z_m`` (just above
+    the floor by default), labelled with its outcome unless ``label`` is False."""
     poses = np.asarray(poses, dtype=np.float32)
-    strip = np.column_stack([poses[:, 0], poses[:, 1], np.full(len(poses), _TRAJECTORY_Z_M)])
+    strip = np.column_stack([poses[:, 0], poses[:, 1], np.full(len(poses), z_m, np.float32)])
     rec.log(
         f"{root}/{name}",
         rr.LineStrips3D(
             [strip],
             colors=[color if color is not None else action_color(name)],
             radii=_SUCCESS_RADIUS_M if success else _FAILURE_RADIUS_M,
-            labels=[f"{name}: {'success' if success else 'stopped'}"],
+            labels=[f"{name}: {'success' if success else 'stopped'}"] if label else None,
         ),
     )
 
@@ -428,13 +459,44 @@ def _outcome_text(action: Action, outcome: ActionOutcome, success: bool) -> str:
 _SCENE_EYE = ((-1.6, -1.3, 1.7), (1.0, 0.0, 0.0))
 
 
-def episode_blueprint() -> rrb.Blueprint:
-    """Notebook 01's layout: the scene, the range image, each action's progress, the log."""
+#: Notebook 01's progress axis reaches this many times the longest chord: the curves
+#: fill its lower part, the legend (top left) its upper part, hiding none of them.
+_PROGRESS_HEADROOM = 2.2
+
+
+def episode_blueprint(chord_m: float = 0.6) -> rrb.Blueprint:
+    """Notebook 01's layout: the scene, the range image, each action's progress (its axis
+    to ``_PROGRESS_HEADROOM`` times the longest chord ``chord_m``, the legend above the
+    curves), the log."""
     return make_blueprint(
         values=PROGRESS,
         values_name="progress along each action's chord (m)",
         timeline=SIM_TIME,
         eye=_SCENE_EYE,
+        y_range=(-0.05 * chord_m, _PROGRESS_HEADROOM * chord_m),
+        legend_corner=rrb.Corner2D.LeftTop,
+    )
+
+
+def log_path_end(
+    rec: rr.RecordingStream,
+    name: str,
+    end_xy,
+    success: bool,
+    *,
+    root: str = TRAJECTORIES,
+    color: Sequence[int] | None = None,
+) -> None:
+    """The label of action ``name``'s path at its end (its strip's own label would sit at
+    its first point, where every path of an episode starts)."""
+    rec.log(
+        f"{root}/{name}/end",
+        rr.Points3D(
+            [[float(end_xy[0]), float(end_xy[1]), _TRAJECTORY_Z_M]],
+            colors=[color if color is not None else action_color(name)],
+            radii=_SUCCESS_RADIUS_M,
+            labels=[f"{name}: {'success' if success else 'stopped'}"],
+        ),
     )
 
 
@@ -493,7 +555,7 @@ def record_episode(
     with open_recording(
         path,
         recording_id,
-        blueprint=episode_blueprint(),
+        blueprint=episode_blueprint(max((a.expected_m for a in actions), default=0.6)),
         application_id=f"{APPLICATION_ID}_episode",
     ) as rec:
         log_object_shapes(rec, objects)
@@ -538,7 +600,9 @@ def record_episode(
             # with the true end pose.
             end_xy = [outcome.end_pose[0], outcome.end_pose[1]]
             path_xy = np.vstack([[start[0], start[1]], traj[:, 1:3], end_xy])
-            log_trajectory(rec, action.name, path_xy, label, color=action_color(action.name, k))
+            color = action_color(action.name, k)
+            log_trajectory(rec, action.name, path_xy, label, color=color, label=False)
+            log_path_end(rec, action.name, end_xy, label, color=color)
             level = rr.TextLogLevel.INFO if label else rr.TextLogLevel.WARN
             rec.log(LOG, rr.TextLog(_outcome_text(action, outcome, label), level=level))
             t0 += max(action.duration_s, float(traj[-1, 0])) + _RESET_GAP_S
