@@ -15,7 +15,7 @@ def controller_margin(name: str, params: Params) -> float:
     """The decision value above which controller ``name`` acts, for the recording's value
     plot: ``wandering.decision_margin`` for a learned controller with the margin (as
     ``wandering.make_controller`` builds it), else 0 (the sign)."""
-    with_margin = name in LEARNED and LEARNED[name][2]
+    with_margin = name in LEARNED and LEARNED[name].margin
     return params.wandering.decision_margin if with_margin else 0.0
 
 
