@@ -67,11 +67,12 @@ stages:
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
       - traversa/reporting/__init__.py
+      - traversa/reporting/claims.py
+      - traversa/reporting/claims_rules.py
       - traversa/reporting/drawing.py
       - traversa/reporting/outputs.py
       - traversa/reporting/perception_figures.py
       - traversa/reporting/style.py
-      - traversa/reporting/verdicts.py
       - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
@@ -221,10 +222,11 @@ stages:
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
       - traversa/reporting/__init__.py
+      - traversa/reporting/claims.py
+      - traversa/reporting/claims_rules.py
       - traversa/reporting/learning_figures.py
       - traversa/reporting/outputs.py
       - traversa/reporting/style.py
-      - traversa/reporting/verdicts.py
       - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
@@ -296,11 +298,12 @@ stages:
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
       - traversa/reporting/__init__.py
+      - traversa/reporting/claims.py
+      - traversa/reporting/claims_rules.py
       - traversa/reporting/grid_figures.py
       - traversa/reporting/learning_figures.py
       - traversa/reporting/outputs.py
       - traversa/reporting/style.py
-      - traversa/reporting/verdicts.py
       - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
@@ -470,11 +473,12 @@ stages:
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
       - traversa/reporting/__init__.py
+      - traversa/reporting/claims.py
+      - traversa/reporting/claims_rules.py
       - traversa/reporting/drawing.py
       - traversa/reporting/learning_figures.py
       - traversa/reporting/outputs.py
       - traversa/reporting/style.py
-      - traversa/reporting/verdicts.py
       - traversa/reporting/wander_figures.py
       - traversa/reporting/wandering_views.py
       - traversa/storage/__init__.py
@@ -618,12 +622,13 @@ stages:
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
       - traversa/reporting/__init__.py
+      - traversa/reporting/claims.py
+      - traversa/reporting/claims_rules.py
       - traversa/reporting/drawing.py
       - traversa/reporting/generalization_figures.py
       - traversa/reporting/generalization_views.py
       - traversa/reporting/outputs.py
       - traversa/reporting/style.py
-      - traversa/reporting/verdicts.py
       - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
@@ -839,13 +844,15 @@ stages:
       - traversa/perception/scanner.py
       - traversa/perception/tilt.py
       - traversa/reporting/__init__.py
+      - traversa/reporting/baselines.py
+      - traversa/reporting/claims.py
+      - traversa/reporting/claims_rules.py
       - traversa/reporting/drawing.py
       - traversa/reporting/missing_data_views.py
       - traversa/reporting/outputs.py
       - traversa/reporting/sim_to_real_figures.py
       - traversa/reporting/study_table.py
       - traversa/reporting/style.py
-      - traversa/reporting/verdicts.py
       - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
@@ -940,10 +947,11 @@ stages:
       - traversa/perception/plane_fit.py
       - traversa/perception/scanner.py
       - traversa/reporting/__init__.py
+      - traversa/reporting/claims.py
+      - traversa/reporting/claims_rules.py
       - traversa/reporting/curiosity_verdict.py
       - traversa/reporting/outputs.py
       - traversa/reporting/style.py
-      - traversa/reporting/verdicts.py
       - traversa/storage/__init__.py
       - traversa/storage/atomic.py
       - traversa/storage/dataset.py
@@ -983,11 +991,42 @@ stages:
       - reports/metrics/curiosity.json:
           cache: false
 
+  # The claims ledger: every claim of the paper judged by its rule in claims.yaml on the
+  # metrics (tests/reporting/test_claims.py recomputes it); README's results table is its
+  # summary.
+  claims:
+    cmd: python -m traversa.reporting.claims
+    deps:
+      - claims.yaml
+      - reports/metrics/class_balance.json
+      - reports/metrics/curiosity.json
+      - reports/metrics/economy.json
+      - reports/metrics/generalization.json
+      - reports/metrics/learning.json
+      - reports/metrics/relevant_grids.json
+      - reports/metrics/sim_to_real.json
+      - reports/metrics/wandering.json
+      - traversa/__init__.py
+      - traversa/errors.py
+      - traversa/reporting/__init__.py
+      - traversa/reporting/claims.py
+      - traversa/reporting/claims_rules.py
+      - traversa/reporting/outputs.py
+      - traversa/storage/__init__.py
+      - traversa/storage/atomic.py
+    outs:
+      - reports/claims.md:
+          cache: false
+    metrics:
+      - reports/metrics/claims.json:
+          cache: false
+
   # README's result tables, written from the metrics (tests/test_readme.py checks them);
   # persist: the rest of README is prose, kept as it is.
   readme:
     cmd: python -m traversa.reporting.readme
     deps:
+      - reports/metrics/claims.json
       - reports/metrics/class_balance.json
       - reports/metrics/curiosity.json
       - reports/metrics/economy.json
@@ -1009,7 +1048,6 @@ stages:
       - traversa/reporting/outputs.py
       - traversa/reporting/readme.py
       - traversa/reporting/study_table.py
-      - traversa/reporting/verdicts.py
       - traversa/storage/__init__.py
       - traversa/storage/atomic.py
     outs:

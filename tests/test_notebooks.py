@@ -14,6 +14,8 @@ from tests.conftest import TINY_PARAMS
 from tests.helpers_recordings import read_entity_paths
 from traversa.cli import main
 from traversa.experiments.episodes import generate
+from traversa.reporting import claims
+from traversa.reporting.claims_rules import VERDICTS
 
 NOTEBOOKS = Path(__file__).parent.parent / "notebooks"
 MAX_WIDTH_PX = 2000
@@ -71,6 +73,7 @@ def workspace(tmp_path_factory, tiny_params):
     """A folder laid out like the repository, with the tiny dataset generated."""
     root = tmp_path_factory.mktemp("workspace")
     shutil.copy(TINY_PARAMS, root / "params.yaml")
+    shutil.copy(NOTEBOOKS.parent / claims.CLAIMS_FILE, root / claims.CLAIMS_FILE)
     (root / "dvc.yaml").write_text("stages: {}\n")
     generate(tiny_params, out_dir=root / tiny_params.episodes.out_dir, workers=1, progress=False)
     with contextlib.chdir(root):  # the CLI's paths are relative to where it runs
@@ -86,18 +89,23 @@ def workspace(tmp_path_factory, tiny_params):
 
 
 def result_beside_the_paper(executed) -> str:
-    """The markdown output of an executed notebook's last cell: its verdicts table."""
-    cell = json.loads(Path(executed).read_text())["cells"][-1]
-    texts = [
-        "".join(o["data"]["text/markdown"])
-        for o in cell.get("outputs", [])
-        if "text/markdown" in o.get("data", {})
+    """The markdown output of an executed notebook's last cell: its section's ledger rows,
+    which also replaced the table its top cell showed."""
+    cells = json.loads(Path(executed).read_text())["cells"]
+    shown = [
+        [
+            "".join(o["data"]["text/markdown"])
+            for o in cell.get("outputs", [])
+            if "text/markdown" in o.get("data", {})
+        ]
+        for cell in (cells[-1], next(c for c in cells if c.get("id", "").endswith("-top")))
     ]
-    assert texts, "the last cell shows no markdown"
-    text = texts[0]
-    assert text.startswith("| claim (paper) | paper | here | verdict |")
+    assert shown[0], "the last cell shows no markdown"
+    text = shown[0][0]
+    assert shown[1] == [text], "the top's ledger rows are not the end's"
+    assert text.startswith(claims.HEADER)
     verdicts = [line.split(" | ")[-1] for line in text.splitlines()[2:]]
-    assert verdicts and all(v.startswith(("holds", "fails", "distances")) for v in verdicts)
+    assert verdicts and all(v.startswith(tuple(f"**{v}**" for v in VERDICTS)) for v in verdicts)
     return text
 
 

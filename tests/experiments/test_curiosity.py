@@ -13,7 +13,6 @@ import pytest
 from tests.conftest import TINY_PARAMS
 from traversa.experiments import curiosity
 from traversa.experiments.episodes import generate
-from traversa.reporting import curiosity_verdict
 
 N_FEATURES = 40
 NOTEBOOK = Path(__file__).parents[2] / "notebooks" / "07_curiosity.ipynb"
@@ -149,8 +148,6 @@ def test_the_study_is_deterministic_and_curiosity_asks_less(settings):
     assert set(metrics["budget_within_1pt"]) == {"curiosity", "random"}
     assert 0.5 < metrics["full_data_accuracy"] <= 1.0
     json.dumps(metrics)  # plain JSON
-    text = curiosity_verdict.curiosity(metrics)
-    assert text.startswith("| claim (paper) | paper | here | verdict |")
 
 
 def test_budget_within():
@@ -167,6 +164,7 @@ def test_budget_within():
 def test_notebook_07_under_tiny_params(tmp_path, tiny_params):
     root = tmp_path
     shutil.copy(TINY_PARAMS, root / "params.yaml")
+    shutil.copy(NOTEBOOK.parents[1] / "claims.yaml", root / "claims.yaml")
     (root / "dvc.yaml").write_text("stages: {}\n")
     generate(tiny_params, out_dir=root / tiny_params.episodes.out_dir, workers=1, progress=False)
     out = root / "reports" / "07_curiosity.ipynb"
@@ -190,9 +188,8 @@ def test_notebook_07_under_tiny_params(tmp_path, tiny_params):
         for o in cell["outputs"]
         if "text/markdown" in o.get("data", {})
     ]
-    assert text.startswith("| claim (paper) | paper | here | verdict |")
-    verdicts = [line.split(" | ")[-1] for line in text.splitlines()[2:]]
-    assert verdicts and all(v.startswith(("holds", "fails")) for v in verdicts)
+    assert text.startswith("| id | claim (paper) | paper | here | verdict |")
+    assert "| C25 |" in text and "**" in text  # the ledger's rows for section 07
 
 
 def test_the_budget_tables_come_from_the_metrics():

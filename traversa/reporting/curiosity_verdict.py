@@ -1,6 +1,6 @@
 """Notebook 07 (beyond the paper: curiosity-driven learning, Ugur et al., ICDL 2007): its
-figure, and its "Result beside the paper" table written from ``curiosity.json`` in the
-style of ``traversa.reporting.verdicts``."""
+figure and tables written from ``curiosity.json`` (its verdicts are the claims ledger's,
+``traversa.reporting.claims``)."""
 
 from __future__ import annotations
 
@@ -9,15 +9,10 @@ import numpy as np
 import pandas as pd
 
 from traversa.palette import OKABE_ITO
-from traversa.reporting.verdicts import _pct, _rows
 
 #: Okabe-Ito colours: curiosity's bands, then random choice.
 _COLOURS = tuple(OKABE_ITO[k] for k in ("blue", "green", "purple", "orange"))
 _RANDOM = OKABE_ITO["vermillion"]
-
-
-def _n(x) -> str:
-    return "never" if x is None else f"{x:g}"
 
 
 def plot_curves(lines: pd.DataFrame, full: dict[int, float]):
@@ -111,73 +106,3 @@ def headline_budgets_by_action(metrics: dict) -> pd.DataFrame:
             for action, a in headline["per_action"].items()
         }
     ).T
-
-
-def curiosity(metrics: dict, live: dict | None = None) -> str:
-    """The claims of the ICDL paper (fewer interactions for nearly the same learning; its
-    numbers are not available), the headline run's numbers, and a verdict each."""
-    head = metrics["budget_within_1pt"]
-    c, r = head["curiosity"], head["random"]
-    config = next(
-        e
-        for e in metrics["configs"]
-        if e["bootstrap"] == metrics["headline"]["bootstrap"]
-        and e["band"] == metrics["headline"]["band"]
-    )
-    if c is None:
-        verdict = "fails: curiosity never comes within one point of the full-data accuracy"
-    elif r is None or c <= r / 2:
-        verdict = "holds: at most half the interactions random choice needs (the goal)"
-    elif c < r:
-        verdict = "holds, with a caveat: fewer interactions than random, but more than half"
-    else:
-        verdict = "fails: curiosity needs as many interactions as random choice"
-    rows = [
-        (
-            "curiosity reaches the accuracy of learning from everything with fewer"
-            " interactions (within one point)",
-            "fewer, not measured publicly",
-            f"{_n(c)} interactions per action against {_n(r)} for random choice"
-            f" (full data {_pct(metrics['full_data_accuracy'])}; bootstrap"
-            f" {config['bootstrap']}, band {config['band']:g} x margin;"
-            f" {len(metrics['seeds'])} seeds)",
-            verdict,
-        )
-    ]
-    inter, final = config["interactions"], config["final_accuracy"]
-    gain = final["mean"] - config["random_at_same_interactions"]
-    rows.append(
-        (
-            "a pass over the training percepts asks for few interactions, at nearly the"
-            " accuracy of all of them",
-            "not given",
-            f"{inter['mean']:.0f} +- {inter['std']:.0f} of {metrics['pool_size']} per action,"
-            f" {_pct(final['mean'])} +- {_pct(final['std'])} (random at as many:"
-            f" {_pct(config['random_at_same_interactions'])})",
-            ("holds" if gain > 0 else "fails")
-            + f": {100 * gain:+.1f} points over random choice at the same budget",
-        )
-    )
-    per_action = config["per_action"].values()
-    reached = sum(a["budget_within_1pt"]["curiosity"] is not None for a in per_action)
-    rows.append(
-        (
-            "every action's model learns so (one SVM per action)",
-            "not given",
-            f"{reached} of {len(config['per_action'])} actions come within one point",
-            "holds"
-            if reached == len(config["per_action"])
-            else "holds, with a caveat: not every action does",
-        )
-    )
-    if live is not None:
-        rows.append(
-            (
-                "the learner runs against the live world (Gymnasium `traversa/Scene-v0`)",
-                "the real robot",
-                f"{live['interactions']} interactions in {live['scenes']} scenes, every"
-                " outcome " + ("as recorded" if live["as_recorded"] else "NOT as recorded"),
-                "holds" if live["as_recorded"] else "fails: the live world differs",
-            )
-        )
-    return _rows(rows)

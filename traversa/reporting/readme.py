@@ -15,8 +15,6 @@ from pathlib import Path
 
 from traversa.reporting import missing_data_views
 from traversa.reporting.study_table import markdown_table
-from traversa.reporting.verdicts import _pct
-from traversa.reporting.verdicts import _span as _range
 
 
 def load_metrics(reports: Path) -> dict:
@@ -24,121 +22,23 @@ def load_metrics(reports: Path) -> dict:
     return {p.stem: json.loads(p.read_text()) for p in sorted((reports / "metrics").glob("*.json"))}
 
 
+def _cell(text: str) -> str:
+    return text.replace("|", "/").replace("\n", " ")
+
+
 def results_table(m: dict) -> str:
-    """The paper's claims beside ours, one row each (Sec. V)."""
-    learning = m["learning"]
-    actions = learning["actions"]
-    paper = learning["paper"]
-    lo = min(actions, key=lambda a: a["spread"]["test_accuracy"]["mean"])
-    hi = max(actions, key=lambda a: a["spread"]["test_accuracy"]["mean"])
-    selected = [a["n_selected"] for a in actions]
-    channels = m["relevant_grids"]["selected_by_channel"]
-    ctrl = m["wandering"]["controllers"]
-    economy = m["economy"]
-    decision = economy["per_decision"]["decision_ms"]
-    s2r = m["sim_to_real"]
-    study = s2r["perception_study"]["default"]
-    missing = m["missing_data"]["models"]["paper"]["conditions"]
-    noisy_lost = next(k for k, c in missing.items() if c["kind"] == "lost" and "noise" in k)
-    sparse = next(k for k, c in missing.items() if c["kind"] == "sparse")
-
-    def room(name):
-        c = ctrl[name]
-        return f"{c['distance_m']['mean']:.1f} m, {c['stops']['mean']:.1f} stops"
-
-    rows = [
-        ("", "paper", "traversa"),
-        (
-            "afforded share per action",
-            "not given",
-            _range(m["class_balance"]["afforded_share"].values()),
-        ),
-        (
-            "test accuracy per action (one split)",
-            _range(paper["accuracy_range"]),
-            _range(a["test_accuracy"] for a in actions),
-        ),
-        (
-            "test accuracy over 5 other splits (mean +- std)",
-            "-",
-            f"{_pct(lo['spread']['test_accuracy']['mean'])} +- "
-            f"{_pct(lo['spread']['test_accuracy']['std'])} ({lo['action']}) to "
-            f"{_pct(hi['spread']['test_accuracy']['mean'])} +- "
-            f"{_pct(hi['spread']['test_accuracy']['std'])} ({hi['action']})",
-        ),
-        (
-            "balanced accuracy (mean recall of both classes), one split",
-            "not given",
-            _range(a["balanced_accuracy"] for a in actions),
-        ),
-        (
-            "selected features per action",
-            f"{paper['n_selected_range'][0]}-{paper['n_selected_range'][1]}"
-            f" (at most {100 * paper['max_share_selected']:.1f}%)",
-            f"{min(selected)}-{max(selected)}",
-        ),
-        (
-            "relevant grids shift left to right with the heading (Fig. 4)",
-            "yes",
-            "rank correlation of heading and grid angle "
-            f"{m['relevant_grids']['heading_vs_grid_angle_rank_correlation']:.2f}",
-        ),
-        (
-            "vertical shape (phi) matters more than horizontal (theta)",
-            "yes",
-            f"{channels['phi']} phi, {channels['theta']} theta, {channels['distance']}"
-            " distance features selected over the 7 actions",
-        ),
-        (
-            "wandering 5 rooms x 80 actions: distance, stops at objects (mean)",
-            "Fig. 5, not measured",
-            f"learned {room('affordance')}; obstacle avoidance {room('obstacle_avoidance')};"
-            f" random {room('random')}; oracle {room('oracle')}",
-        ),
-        (
-            "relevant-only perception saves, per request: scan / features",
-            f"{_pct(economy['paper']['scan_time_saving'])} /"
-            f" {_pct(economy['paper']['feature_time_saving'])}",
-            f"{_pct(economy['scan_time_saving'])} / {_pct(economy['feature_time_saving'])}",
-        ),
-        (
-            "one decision (all its requests)",
-            "-",
-            f"median {decision['median']:.1f} ms, p95 {decision['p95']:.1f} ms,"
-            f" {_pct(decision['share_over_30'])} over 30 ms",
-        ),
-        (
-            "Fig. 6 placements, training world / reality profile",
-            "eliminates the non-afforded actions",
-            f"{_pct(s2r['fig6']['training']['accuracy'])} /"
-            f" {_pct(s2r['fig6']['reality']['accuracy'])}",
-        ),
-        (
-            "office objects, training world / reality profile",
-            "eliminates the non-afforded actions",
-            f"{_pct(s2r['office']['training']['accuracy'])} /"
-            f" {_pct(s2r['office']['reality']['accuracy'])}",
-        ),
-        (
-            f"unseen scenes, {noisy_lost} / {sparse}: accuracy (unknown as not afforded)",
-            "-",
-            f"{_pct(missing[noisy_lost]['accuracy'])} / {_pct(missing[sparse]['accuracy'])}"
-            f" (dense {_pct(missing['dense']['accuracy'])})",
-        ),
-        (
-            "empty floor's pixels in the floor bin under 1 cm range noise",
-            "-",
-            _pct(study["floor_bin_share_1cm"]),
-        ),
-        (
-            "Table I: mean difference to the paper's cells",
-            "-",
-            f"{m['generalization']['mean_abs_difference_to_paper_pct_points']:.1f} points",
-        ),
+    """The claims ledger's summary (``reports/metrics/claims.json``, stage ``claims``): one
+    short row per claim (its notebook, the paper's figure, our headline number, the
+    verdict), and the tally."""
+    rows = m["claims"]["claims"]
+    lines = ["| | nb | claim (paper) | paper | here | verdict |", "|---|---|---|---|---|---|"]
+    lines += [
+        f"| {r['id']} | {r['section']} | {_cell(r['claim'])} | {_cell(r['paper'])} |"
+        f" {_cell(r['value'])} | {r['verdict']} |"
+        for r in rows
     ]
-    lines = [f"| {a} | {b} | {c} |" for a, b, c in rows]
-    lines.insert(1, "|---|---|---|")
-    return "\n".join(lines) + "\n"
+    tally = ", ".join(f"{n} {v}" for v, n in m["claims"]["counts"].items())
+    return "\n".join(lines) + f"\n\n{len(rows)} claims: {tally}.\n"
 
 
 def blocks(m: dict) -> dict[str, str]:
