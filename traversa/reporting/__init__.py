@@ -1,2 +1,2 @@
-"""Reporting: the figures and tables of the notebooks, the verdicts beside the paper, and
-README's generated blocks."""
+"""Reporting: the figures and tables of the notebooks, the claims ledger that judges the
+paper's claims (``claims``), and README's generated blocks."""

@@ -392,7 +392,8 @@ def compare(metrics: dict, rule, value, unit: str) -> Outcome:
     elif rule.kind == "beats_baseline":
         other, said = _operand(metrics, rule.baseline, unit)
         holds = value > other + rule.margin
-        margin = f" + {fmt(rule.margin, unit)}" if rule.margin else ""
+        step = f"{100 * rule.margin:.1f} points" if unit == "pct" else fmt(rule.margin, unit)
+        margin = f" + {step}" if rule.margin else ""
         text = f"{shown} {'>' if holds else '<='} {said}{margin}"
     elif rule.kind == "within":
         other, said = _operand(metrics, rule.target, unit)
