@@ -363,7 +363,7 @@ claims:
     rule:
       kind: all_of
       conditions:
-        - {kind: at_most, threshold: {path: curiosity.budget_within_1pt.random, label: random's, unit: count}, label: fewer}
+        - {kind: at_most, threshold: {path: curiosity.budget_within_1pt.random, label: random's, unit: count}, label: no more than random}
         - {kind: at_most, threshold: {path: curiosity.budget_within_1pt.random, factor: 0.5, label: half random's, unit: count}, label: half}
   - id: C26
     section: "07"

@@ -216,7 +216,8 @@ def _one_line(error: dict, document: dict) -> str:
         where = f"claim {name or '#' + str(loc[1] + 1)}: "
         loc = loc[2:]
     # pydantic names the union member it tried (e.g. 'at_least'); a reader wants the key
-    key = ".".join(str(p) for p in loc if not (isinstance(p, str) and p.islower() and p in _KINDS))
+    parts = [p for p in loc if p not in _KINDS and p not in _MEMBERS]
+    key = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in parts).lstrip(".")
     if error["type"] == "union_tag_invalid":
         message = (
             f"unknown rule kind {clip(error['input'].get('kind'))} (known: {', '.join(_KINDS)})"
@@ -230,6 +231,7 @@ def _one_line(error: dict, document: dict) -> str:
     return f"{where}{key}: {message}" if key else f"{where}{message}"
 
 
+_MEMBERS = ("float", "bool", "list[any]", "Ref")  # an operand's union members
 _KINDS = ("at_least", "at_most", "beats_baseline", "within", "equals", "all_of", "not_testable")
 
 
