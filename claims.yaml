@@ -204,9 +204,9 @@ claims:
     claim: Fig. 3's loop needs none of the four deviations
     paper: the loop as written
     measured: stops when one deviation (experience, margin, veto, turns) is removed from the deployed robot, the worst of the four
-    value: {path: wandering.deviations.*.removed_from_deployed.stops, reduce: max, unit: count, label: stops}
+    value: {path: wandering.deviations.*.removed_from_deployed.stops, map: mean_of_spread, reduce: max, unit: count, label: stops}
     show:
-      - {path: wandering.deviations.*.added_to_paper.stops, reduce: min, unit: count, label: best one added to the paper's}
+      - {path: wandering.deviations.*.added_to_paper.stops, map: mean_of_spread, reduce: min, unit: count, label: best one added to the paper's}
     rule:
       kind: at_most
       threshold: {path: wandering.controllers.random.stops.mean, factor: 0.5, label: half of random's stops, unit: count}

@@ -77,20 +77,39 @@ def test_all_of_gives_partly_when_some_conditions_hold():
     assert seen == {2.0: "reproduced", 6.0: "partly", 20.0: "not reproduced"}
 
 
-def test_an_absent_metric_is_not_testable_and_says_which():
-    rule = {"kind": "at_least", "threshold": 2}
-    row = claims.judge(claim_of(rule, "relevant_grids.compactness.mean_components"), METRICS)
-    if "compactness" in METRICS["relevant_grids"]:
-        pytest.skip("the compactness metric is produced now")
+#: Metrics other studies add: the ledger reads them once they are written.
+LATER = {
+    "relevant_grids.compactness.mean_components": (
+        "relevant_grids",
+        "compactness",
+        {"mean_components": 3.0},
+    ),
+    "relevant_grids.phi_theta.phi_share_where_theta_exists": (
+        "relevant_grids",
+        "phi_theta",
+        {"phi_share_where_theta_exists": 0.7},
+    ),
+    "wandering.deviations.*.removed_from_deployed.stops": (
+        "wandering",
+        "deviations",
+        {
+            name: {"added_to_paper": {"stops": 30.0}, "removed_from_deployed": {"stops": 9.0}}
+            for name in ("experience", "margin", "veto", "turns")
+        },
+    ),
+}
+
+
+@pytest.mark.parametrize("path", LATER)
+def test_an_absent_metric_is_not_testable_until_it_is_written(path):
+    (claim,) = [c for c in LEDGER.claims if c.value is not None and c.value.path == path]
+    stem, key, value = LATER[path]
+    without = {**METRICS, stem: {k: v for k, v in METRICS[stem].items() if k != key}}
+    row = claims.judge(claim, without)
     assert row["verdict"] == "not testable here"
-    assert row["reason"] == "metric not yet produced: relevant_grids.compactness.mean_components"
-    # ... and it fills in once the metric is there
-    filled = {
-        "relevant_grids": {**METRICS["relevant_grids"], "compactness": {"mean_components": 3}}
-    }
-    assert claims.judge(claim_of(rule, "relevant_grids.compactness.mean_components"), filled)[
-        "verdict"
-    ] == ("reproduced")
+    assert row["reason"] == f"metric not yet produced: {path}"
+    written = {**METRICS, stem: {**METRICS[stem], key: value}}
+    assert claims.judge(claim, written)["verdict"] == "reproduced"
 
 
 def _operand(rule):
@@ -235,3 +254,11 @@ def test_each_executed_notebook_shows_its_ledger_rows(section):
             if "text/markdown" in o.get("data", {})
         ]
         assert shown == [expected]
+
+
+def test_a_path_to_a_table_is_not_a_number():
+    row = claims.judge(claim_of({"kind": "at_least", "threshold": 1}), {"learning": {"x": {}}})
+    assert (row["verdict"], row["reason"]) == (
+        "not testable here",
+        "metric not a number: learning.x",
+    )

@@ -82,12 +82,11 @@ def judge(claim: Claim, metrics: dict) -> dict:
         conditions = rule.conditions if rule.kind == "all_of" else [rule]
         outcomes = [compare(metrics, c, value, claim.value.unit) for c in conditions]
     except MissingMetric as missing:
-        return {
-            **row,
-            "here": _here(claim, metrics),
-            "verdict": VERDICTS[3],
-            "reason": f"metric not yet produced: {missing.args[0]}",
-        }
+        reason = f"metric not yet produced: {missing.args[0]}"
+        return {**row, "here": _here(claim, metrics), "verdict": VERDICTS[3], "reason": reason}
+    except TypeError:  # a path that names a table where a number belongs
+        reason = f"metric not a number: {claim.value.path}"
+        return {**row, "here": "-", "verdict": VERDICTS[3], "reason": reason}
     label = f"{claim.value.label} " if claim.value.label else ""
     row["value"] = label + fmt(value, claim.value.unit)
     held = sum(o.holds for o in outcomes)

@@ -96,6 +96,7 @@ MAPS = {
     "gain_over_majority": _gain_over_majority,
     "abs_diff_to_paper": lambda cell: abs(cell["mean"] - cell["paper"]),
     "pair_asymmetry": _pair_asymmetry,
+    "mean_of_spread": lambda v: v["mean"] if isinstance(v, dict) else v,  # {mean, std} or a number
     "headline_gain": _headline_gain,
     "headline_share_within": _headline_share_within,
 }
