@@ -18,7 +18,7 @@ claims:
   - id: C1
     section: "01"
     place: Sec. IV-A
-    quote: "30 x 30 grids ... 35100 features"
+    quote: "total number of features computed over a downscaled range image is 900 x (3 + 2 x 18) = 35100"
     claim: features per range image
     paper: "35100"
     measured: the feature vector's length
@@ -27,7 +27,7 @@ claims:
   - id: C2
     section: "01"
     place: Sec. IV-A, Fig. 3
-    quote: "seven different actions"
+    quote: "The robot is provided with seven simple hand-coded actions"
     claim: actions learned, one model each
     paper: "7"
     measured: actions with a class balance
@@ -284,8 +284,8 @@ claims:
         - {kind: at_most, value: {path: "generalization.cases[*].accuracy_%.*", map: abs_diff_to_paper, reduce: max, unit: points}, threshold: 15, label: worst cell}
   - id: C20
     section: "05"
-    place: Table I, cases 1-2
-    quote: "2 | sphere | 0 | 100 | 0 | 46.6"
+    place: Table I, case 2 (as NOTES.md restores it)
+    quote: "sphere | 0 | 100 | 0 | 46.6"
     claim: share of lying cylinders that roll
     paper: "46.6%"
     measured: afforded share of the lying cylinders (forward)
@@ -351,8 +351,8 @@ claims:
   # -- 07: curiosity (ICDL 2007 sequel) ---------------------------------------------------
   - id: C25
     section: "07"
-    place: ICDL 2007, Sec. IV
-    quote: "curiosity-driven learning ... fewer interactions"
+    place: ICDL 2007 (our reading, docs/curiosity.md)
+    quote: "paraphrase, the sequel's text is not here: curiosity needs fewer interactions for about the same accuracy"
     claim: curiosity learns with fewer interactions
     paper: fewer (no numbers)
     measured: interactions per action to come within one point of the full-data accuracy, headline configuration
@@ -367,8 +367,8 @@ claims:
         - {kind: at_most, threshold: {path: curiosity.budget_within_1pt.random, factor: 0.5, label: half random's, unit: count}, label: half}
   - id: C26
     section: "07"
-    place: ICDL 2007, Sec. IV
-    quote: "only the interesting situations are explored"
+    place: ICDL 2007 (our reading, docs/curiosity.md)
+    quote: "paraphrase: interacting only inside the curiosity band learns more per interaction"
     claim: at the same budget, curiosity beats random choice
     paper: "yes"
     measured: final accuracy of one curiosity pass minus random choice's at as many interactions (headline configuration)
@@ -376,8 +376,8 @@ claims:
     rule: {kind: beats_baseline, baseline: 0.0}
   - id: C27
     section: "07"
-    place: ICDL 2007, Sec. III
-    quote: "a separate model for each action"
+    place: ICDL 2007 (our reading, docs/curiosity.md)
+    quote: "paraphrase: one SVM per action, each learned so"
     claim: every action's model learns so
     paper: "yes"
     measured: share of actions whose curiosity learner comes within one point (headline configuration)
@@ -385,8 +385,8 @@ claims:
     rule: {kind: at_least, threshold: 1.0}
   - id: C28
     section: "07"
-    place: ICDL 2007, Sec. V
-    quote: "experiments ... on the real robot"
+    place: ICDL 2007 (our reading, docs/curiosity.md)
+    quote: "paraphrase: the sequel learns on the real robot"
     claim: curiosity on the real robot
     paper: the real robot
     measured: the learner against the simulated live world (Gymnasium traversa/Scene-v0)

@@ -401,7 +401,9 @@ def compare(metrics: dict, rule, value, unit: str) -> Outcome:
     elif rule.kind == "within":
         other, said = _operand(metrics, rule.target, unit)
         holds = abs(value - other) <= rule.tol + 1e-12
-        text = f"{shown} {'within' if holds else 'not within'} {fmt(rule.tol, unit)} of {said}"
+        tol = {"pct": "pp", "pct100": "points"}.get(unit, unit)  # a share's tolerance is points
+        tol = fmt(rule.tol, tol).lstrip("+")
+        text = f"{shown} {'within' if holds else 'not within'} {tol} of {said}"
     else:  # equals
         other, said = _operand(metrics, rule.expected, unit)
         holds = value == other or (
