@@ -262,3 +262,17 @@ def test_a_path_to_a_table_is_not_a_number():
         "not testable here",
         "metric not a number: learning.x",
     )
+
+
+def test_an_undefined_number_is_not_testable(tmp_path):
+    (tmp_path / "learning.json").write_text('{"x": NaN}')
+    row = claims.judge(
+        claim_of({"kind": "at_least", "threshold": 1}), claims.load_metrics(tmp_path)
+    )
+    assert (row["verdict"], row["reason"]) == (
+        "not testable here",
+        "metric not yet produced: learning.x (NaN)",
+    )
+    (tmp_path / "learning.json").write_text("{")
+    with pytest.raises(ClaimsError, match="learning.json: not a metrics file"):
+        claims.load_metrics(tmp_path)

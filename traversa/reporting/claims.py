@@ -9,6 +9,7 @@ tests) in ``claims.yaml``, judged by its fixed rule on ``reports/metrics/*.json`
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
@@ -49,13 +50,18 @@ def load(path: str | Path | None = None) -> Ledger:
 
 
 def load_metrics(metrics_dir: str | Path) -> dict:
-    """The metrics files the ledger reads that exist in ``metrics_dir``, by stem."""
-    folder = Path(metrics_dir)
-    return {
-        name: read_document(folder / f"{name}.json", ClaimsError)
-        for name in METRICS_FILES
-        if (folder / f"{name}.json").exists()
-    }
+    """The metrics files the ledger reads that exist in ``metrics_dir``, by stem. Python's
+    parser, not the strict reader: a stage writes NaN where a number is undefined (a rank
+    correlation of constant values), which the ledger judges *not testable here*."""
+    out = {}
+    for name in METRICS_FILES:
+        path = Path(metrics_dir) / f"{name}.json"
+        if path.exists():
+            try:
+                out[name] = json.loads(path.read_text())
+            except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+                raise ClaimsError(f"{path}: not a metrics file: {exc}") from None
+    return out
 
 
 def _here(claim: Claim, metrics: dict) -> str:

@@ -312,6 +312,8 @@ def resolve(metrics: dict, ref: Ref) -> tuple[object, str]:
         except (KeyError, TypeError, ValueError, ZeroDivisionError, StopIteration):
             raise MissingMetric(f"{ref.path} (as {ref.map})") from None
     values = [v for _, v in items]
+    if any(isinstance(v, float) and math.isnan(v) for v in values):
+        raise MissingMetric(f"{ref.path} (NaN)")
     if ref.reduce == "one":
         if len(items) != 1:
             raise MissingMetric(f"{ref.path} (one value expected, {len(items)} found)")
