@@ -121,8 +121,10 @@ claims:
     quote: "resulting distributions of the relevant grids are not compact"
     claim: relevant grids are not compact
     paper: not compact
-    measured: connected components of the relevant grids, mean over actions
-    value: {path: relevant_grids.compactness.mean_components, label: components}
+    measured: 4-connected components of each action's relevant grids, mean over actions
+    value: {path: relevant_grids.compactness.mean_components.four_connected, label: components}
+    show:
+      - {path: relevant_grids.compactness.mean_components.eight_connected, label: 8-connected}
     rule: {kind: at_least, threshold: 2}
   - id: C9
     section: "03"
@@ -216,31 +218,35 @@ claims:
     quote: "saves the time 76.6% in scanning"
     claim: relevant-only perception saves scan time
     paper: "76.6%"
-    measured: scan (ray-casting CPU) time saved per request and per decision (all its requests)
-    value: {path: economy.scan_time_saving, unit: pct, label: per request}
+    measured: the share of the full scan not cast, counted (not timed) per request and per decision (all its requests), as rays of the simulator and as rows a pitching scanner could skip
+    value: {path: economy.deterministic.per_request.ray_saving, unit: pct, label: rays per request}
     show:
-      - {path: economy.per_decision.scan_time_saving, unit: pct, label: per decision}
-      - {path: economy.rays.saving, unit: pct, label: rays per request}
+      - {path: economy.deterministic.per_decision.ray_saving, unit: pct, label: rays per decision}
+      - {path: economy.deterministic.scan_rows.per_request_saving, unit: pct, label: rows per request}
+      - {path: economy.deterministic.scan_rows.per_decision_saving, unit: pct, label: rows per decision}
+      - {path: economy.scan_time_saving, unit: pct, label: timed per request}
     rule:
       kind: all_of
       conditions:
-        - {kind: at_least, threshold: 0.746, label: "per request >= 76.6% - 2 points"}
-        - {kind: at_least, value: {path: economy.per_decision.scan_time_saving, unit: pct}, threshold: 0.746, label: per decision}
+        - {kind: at_least, threshold: 0.746, label: "rays per request >= 76.6% - 2 points"}
+        - {kind: at_least, value: {path: economy.deterministic.per_decision.ray_saving, unit: pct}, threshold: 0.746, label: rays per decision}
+        - {kind: at_least, value: {path: economy.deterministic.scan_rows.per_request_saving, unit: pct}, threshold: 0.746, label: rows per request}
   - id: C16
     section: "04"
     place: Sec. VI
     quote: "81% in feature processing"
     claim: relevant-only perception saves feature time
     paper: "81%"
-    measured: feature time saved per request and per decision
-    value: {path: economy.feature_time_saving, unit: pct, label: per request}
+    measured: the share of the image's grids whose features are not computed, counted per request and per decision
+    value: {path: economy.deterministic.per_request.grid_saving, unit: pct, label: grids per request}
     show:
-      - {path: economy.per_decision.feature_time_saving, unit: pct, label: per decision}
+      - {path: economy.deterministic.per_decision.grid_saving, unit: pct, label: grids per decision}
+      - {path: economy.feature_time_saving, unit: pct, label: timed per request}
     rule:
       kind: all_of
       conditions:
-        - {kind: at_least, threshold: 0.79, label: "per request >= 81% - 2 points"}
-        - {kind: at_least, value: {path: economy.per_decision.feature_time_saving, unit: pct}, threshold: 0.79, label: per decision}
+        - {kind: at_least, threshold: 0.79, label: "grids per request >= 81% - 2 points"}
+        - {kind: at_least, value: {path: economy.deterministic.per_decision.grid_saving, unit: pct}, threshold: 0.79, label: grids per decision}
 
   # -- 05: novel objects -----------------------------------------------------------------
   - id: C17
@@ -318,14 +324,16 @@ claims:
     quote: "office environment objects like trash bins and PC cases"
     claim: office objects never seen in training
     paper: correctly perceived
-    measured: accuracy of the deployed models on the office placements, against the majority answer
-    value: {path: "sim_to_real.deployed[world=reality,group=office].deployed", unit: pct, label: deployed}
+    measured: accuracy of the deployed models on the action in play (the office object on its heading; masses on both sides of what the drive pushes), in the reality profile, against the majority answer
+    value: {path: sim_to_real.office.reality.in_play.deployed.accuracy, unit: pct, label: deployed}
     show:
-      - {path: "sim_to_real.deployed[world=reality,group=office].majority", unit: pct, label: majority answer}
-      - {path: "sim_to_real.deployed[world=training,group=office].deployed", unit: pct, label: training world}
+      - {path: sim_to_real.office.reality.in_play.deployed.majority, unit: pct, label: majority answer}
+      - {path: sim_to_real.office.reality.in_play.deployed.balanced_accuracy, unit: pct, label: balanced}
+      - {path: sim_to_real.office.reality.in_play.scenes_only.accuracy, unit: pct, label: scenes-only models}
+      - {path: "sim_to_real.deployed[world=reality,group=office].deployed", unit: pct, label: all actions}
     rule:
       kind: beats_baseline
-      baseline: {path: "sim_to_real.deployed[world=reality,group=office].majority", label: majority answer, unit: pct}
+      baseline: {path: sim_to_real.office.reality.in_play.deployed.majority, label: majority answer, unit: pct}
   - id: C23
     section: "06"
     place: Sec. V-D

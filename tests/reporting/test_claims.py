@@ -79,10 +79,10 @@ def test_all_of_gives_partly_when_some_conditions_hold():
 
 #: Metrics other studies add: the ledger reads them once they are written.
 LATER = {
-    "relevant_grids.compactness.mean_components": (
+    "relevant_grids.compactness.mean_components.four_connected": (
         "relevant_grids",
         "compactness",
-        {"mean_components": 3.0},
+        {"mean_components": {"four_connected": 3.0, "eight_connected": 2.0}},
     ),
     "relevant_grids.phi_theta.phi_share_where_theta_exists": (
         "relevant_grids",
