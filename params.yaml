@@ -160,7 +160,7 @@ experience:                   # the robot's own bumps (a deviation, docs/deviati
   workers: 2
   out_dir: data/experience
   test_share: 0.3             # whole walks held out for the test
-  max_features: 400           # the paper's 100-400; notebook 04 shows where the search flattens under it
+  max_features: 200           # the paper's 100-400; 400 lost twice as much under 1 cm range noise (docs/wandering.md)
   models_path: data/models_experienced/affordances.json
 
 perception_study:             # normal estimator x training noise, measured side by side (06, README)
