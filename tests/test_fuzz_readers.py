@@ -8,6 +8,7 @@ by hand. Shrunk examples found stay here as @example.
 """
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -191,7 +192,7 @@ def test_scenes_with_extreme_numbers(tmp_path, key, value):
 
 
 @given(data=mutated(PARAMS_YAML.read_bytes()))
-@example(data=PARAMS_YAML.read_bytes().replace(b"n_episodes: 3000", b"n_episodes: 3e4000"))
+@example(data=re.sub(rb"n_episodes: \d+", b"n_episodes: 3e4000", PARAMS_YAML.read_bytes()))
 def test_mutated_params(tmp_path, data):
     path = tmp_path / "params.yaml"
     path.write_bytes(data)

@@ -4,6 +4,7 @@ one-line error naming the file and exit status 2, never a traceback or a silent 
 import fcntl
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -333,9 +334,10 @@ def test_a_read_only_install_without_a_writable_home_imports_the_compiled_module
 def test_a_yaml_alias_bomb_is_refused_at_once(tmp_path, capsys):
     levels = ["&a0 [" + ", ".join(["lol"] * 9) + "]"]
     levels += [f"&a{k} [" + ", ".join([f"*a{k - 1}"] * 9) + "]" for k in range(1, 12)]
-    text = PARAMS_YAML.read_text().replace(
-        "  n_episodes: 3000", f"  n_episodes: [{', '.join(levels)}]"
+    text, replaced = re.subn(
+        r"(?m)^  n_episodes: \d+", f"  n_episodes: [{', '.join(levels)}]", PARAMS_YAML.read_text()
     )
+    assert replaced  # whatever the value params.yaml holds
     params = tmp_path / "params.yaml"
     params.write_text(text)
     args, _ = scene_run(tmp_path, json.dumps(SCENE))
