@@ -195,5 +195,17 @@ curiosity:                    # beyond the paper: curiosity-driven learning (ICD
   live_scenes: 60             # the live demo against traversa/Scene-v0: scenes of the stream ...
   live_bootstrap: 10          # ... the first 10 with every action tried
 
+learning_while_wandering:     # beyond the paper: the robot improves from its own wandering (notebook 08)
+  seed: 2027
+  rounds: 2                   # privileged rounds after round 0 (the episodes' models)
+  rooms_per_round: 5          # training rooms of `experience` wandered per round
+  steps_per_room: 100         # actions per wander; every state met is labelled by all seven
+  max_labelled_states: 3000   # the budget of the deployed models' walks
+  one_outcome_steps: 2000     # the one-outcome robot's own steps (and the random walks')
+  relearn_every: 500          # one-outcome models relearned and scored every 500 steps
+  epsilon: 0.2                # exploration: a random one of the seven instead of the decision
+  workers: 2
+  models_path: data/learning_while_wandering/affordances.json
+
 engine:                       # where the parallel loops run (docs/cluster.md); no result depends on it
   scheduler: null             # tcp://HOST:PORT of a running dask scheduler; null: a LocalCluster of each section's workers

@@ -101,3 +101,12 @@ curiosity:
   budgets: [2, 4]
   live_scenes: 4
   live_bootstrap: 2
+
+learning_while_wandering:
+  rounds: 1
+  rooms_per_round: 2
+  steps_per_room: 3
+  one_outcome_steps: 12
+  relearn_every: 6
+  workers: 1
+  models_path: data/learning_while_wandering/affordances.json

@@ -51,6 +51,7 @@ from traversa.study_params import (
     CuriosityParams,
     ExperienceParams,
     GeneralizationParams,
+    LearningWhileWanderingParams,
     MissingDataParams,
     PerceptionStudyParams,
     RealityParams,
@@ -317,6 +318,7 @@ class Params:
     perception_study: PerceptionStudyParams
     missing_data: MissingDataParams
     curiosity: CuriosityParams
+    learning_while_wandering: LearningWhileWanderingParams
     engine: EngineParams
 
     def __post_init__(self):

@@ -324,3 +324,53 @@ class CuriosityParams:
 
     def __post_init__(self):
         _require(self.live_bootstrap < self.live_scenes, "live_bootstrap", "must be < live_scenes")
+
+
+@_section
+class LearningWhileWanderingParams:
+    """The robot learning from its own wandering (``traversa.experiments.learning_while_
+    wandering``): rounds in the training rooms of ``experience`` with every action tried
+    from each state met (the simulator's privilege), and the real robot's protocol, one
+    outcome per state, beside random walks of the same budget."""
+
+    seed: Seed
+    """Root of every wander's random turns and exploration draws."""
+    rounds: Count
+    """Privileged rounds after round 0 (the episodes' models): each wanders, labels and relearns."""
+    rooms_per_round: Annotated[Int, _ge(2)]
+    """Training rooms wandered per round (whole walks: one is held out for the test)."""
+    steps_per_room: Count
+    """Actions per wander of a training room; each state met is labelled."""
+    max_labelled_states: Count
+    """The privileged rounds' budget: rounds x rooms_per_round x steps_per_room at most."""
+    one_outcome_steps: Count
+    """Steps of the one-outcome robot's own wandering (and of the random walks beside it)."""
+    relearn_every: Count
+    """The one-outcome models are relearned (and scored) every this many steps: whole
+    wanders of ``steps_per_room``."""
+    epsilon: Share
+    """Share of steps on which the one-outcome robot executes a random one of the actions
+    instead of its decision (its exploration)."""
+    workers: Count
+    """Processes the wanders and the scoring runs go to (``traversa.engine``)."""
+    models_path: NonEmpty
+    """The last privileged round's models (for the notebook's recording)."""
+
+    def __post_init__(self):
+        states = self.rounds * self.rooms_per_round * self.steps_per_room
+        _require(
+            states <= self.max_labelled_states,
+            "rounds",
+            f"{self.rounds} rounds of {self.rooms_per_round} x {self.steps_per_room} label "
+            f"{states} states, over max_labelled_states ({self.max_labelled_states})",
+        )
+        _require(
+            self.relearn_every % self.steps_per_room == 0,
+            "relearn_every",
+            f"{self.relearn_every} is not whole wanders of steps_per_room ({self.steps_per_room})",
+        )
+        _require(
+            self.one_outcome_steps % self.relearn_every == 0,
+            "one_outcome_steps",
+            f"{self.one_outcome_steps} is not a multiple of relearn_every ({self.relearn_every})",
+        )

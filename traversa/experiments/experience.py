@@ -29,7 +29,7 @@ import pandas as pd
 
 from traversa.config import ExperienceParams, Params, RoomParams
 from traversa.control.priorities import default_priorities
-from traversa.experiments.episodes import EpisodeResult
+from traversa.experiments.episodes import EpisodeResult, episode_seeds
 from traversa.fingerprints import fingerprint
 from traversa.learning.models import ModelSet, load_models, params_fingerprint
 from traversa.learning.training import (
@@ -58,9 +58,12 @@ __all__ = [
     "experience_params",
     "learn_with_experience",
     "load_experienced_models",
+    "label_actions",
     "load_walks",
     "models_fingerprint",
+    "observe_state",
     "test_parts",
+    "training_rooms",
     "walks_of",
 ]
 
@@ -147,6 +150,44 @@ def _in_robot_frame(objects: list[ObjectSpec], pose) -> list[ObjectSpec]:
     ]
 
 
+def label_actions(world: World, actions, success_fraction: float) -> list:
+    """Every action's outcome from the world's current state, each run from the same
+    snapshot (Bullet's saveState/restoreState); the world is left in that state."""
+    state, clock = world.save_state(), world.time_s
+    outcomes = []
+    try:
+        for action in actions:
+            world.restore_state(state, clock)
+            outcomes.append(world.run_action(action, success_fraction))
+        world.restore_state(state, clock)
+    finally:
+        world.remove_state(state)
+    return outcomes
+
+
+def observe_state(world: World, params: Params, actions, rng: np.random.Generator) -> tuple:
+    """The current state scanned in full, its features, and every action's outcome from it
+    (``label_actions``): (image, features, outcomes). A walk's state, and a privileged
+    wandering robot's."""
+    image = scanner.scan(world, params.scanner, rng=rng)
+    vector = feature_module.compute_features(image, params.scanner, params.features)
+    return image, vector, label_actions(world, actions, params.actions.success_fraction)
+
+
+def walk_room(walk_seed: int, room: RoomParams, params: Params):
+    """The training room of the walk of ``walk_seed`` and the seed of its moves."""
+    layout_seed, moves_seed = np.random.SeedSequence(int(walk_seed)).spawn(2)
+    return sample_room(layout_seed, room, params.robot), moves_seed
+
+
+def training_rooms(params: Params) -> list:
+    """The ``experience.n_rooms`` training rooms the walks run in (each walk's first seed,
+    as ``episodes.generate`` hands the chunks out), never the rooms of ``wandering``."""
+    e = params.experience
+    seeds = episode_seeds(e.seed, e.n_rooms * e.steps_per_room)[:: e.steps_per_room]
+    return [walk_room(s, params.room, params)[0] for s in seeds]
+
+
 class WalkRunner:
     """Runs walks in one reusable world. A chunk of ``steps`` seeds is one walk: its room
     and its moves come from the chunk's first seed; each row's seed is that walk seed."""
@@ -161,20 +202,6 @@ class WalkRunner:
         self._priority = [next(i for i, a in enumerate(self.actions) if a.name == n) for n in order]
         self.world = World(params.world, params.robot)
 
-    def _label(self) -> list:
-        """Every action's outcome from the current state, each run from the same snapshot."""
-        world, fraction = self.world, self.params.actions.success_fraction
-        state, clock = world.save_state(), world.time_s
-        outcomes = []
-        try:
-            for action in self.actions:
-                world.restore_state(state, clock)
-                outcomes.append(world.run_action(action, fraction))
-            world.restore_state(state, clock)
-        finally:
-            world.remove_state(state)
-        return outcomes
-
     def _next_move(self, outcomes, rng: np.random.Generator) -> int:
         if self.walks.policy == "mixed" and rng.random() < 0.5:
             for i in self._priority:
@@ -185,8 +212,7 @@ class WalkRunner:
     def run_chunk(self, seeds) -> list[EpisodeResult]:
         """One walk of ``len(seeds)`` states (``walks.steps``) in the room of ``seeds[0]``."""
         p, walk_seed = self.params, int(seeds[0])
-        layout_seed, moves_seed = np.random.SeedSequence(walk_seed).spawn(2)
-        room = sample_room(layout_seed, self.walks.room, p.robot)
+        room, moves_seed = walk_room(walk_seed, self.walks.room, p)
         rng = np.random.default_rng(moves_seed)
         world = self.world
         world.reset(room.objects, room.walls)
@@ -194,9 +220,7 @@ class WalkRunner:
         for _ in range(len(seeds)):
             pose = world.robot_pose()
             seen = _in_robot_frame(objects_at(room.objects, world.object_states()), pose)
-            image = scanner.scan(world, p.scanner, rng=rng)
-            vector = feature_module.compute_features(image, p.scanner, p.features)
-            outcomes = self._label()
+            image, vector, outcomes = observe_state(world, p, self.actions, rng)
             results.append(EpisodeResult.of(walk_seed, seen, image, vector, outcomes))
             world.run_action(
                 self.actions[self._next_move(outcomes, rng)], p.actions.success_fraction

@@ -315,8 +315,10 @@ def _stored(values) -> np.ndarray:
     return np.array([stored(v) for v in np.asarray(values, dtype=np.float64)])
 
 
-def _run_on_split(features, labels, names, params: LearningParams, split: Split, seed):
-    """The protocol on a given split; the test rows are read only to score final models."""
+def _run_on_split(features, labels, names, params: LearningParams, split: Split, seed, given=None):
+    """The protocol on a given split; the test rows are read only to score final models.
+    ``given``: ReliefF weights (n_actions, n_features) to rank the features by instead of
+    ReliefF on the split's ReliefF part."""
     start = time.perf_counter()
     n_features = features.shape[1]
     relief, select, test = split.relief, split.select, split.test
@@ -328,7 +330,9 @@ def _run_on_split(features, labels, names, params: LearningParams, split: Split,
     weights = np.zeros((len(names), n_features))
     two_class = np.array([np.unique(y_relief_all[:, a]).size == 2 for a in range(len(names))])
     t0 = time.perf_counter()
-    if two_class.any():
+    if given is not None:
+        weights[two_class] = np.asarray(given, dtype=np.float64)[two_class]
+    elif two_class.any():
         X_norm = range_normalize(features[relief])
         distances = pairwise_manhattan(X_norm)
         weights[two_class] = relieff_weights_from_distances(
@@ -428,11 +432,12 @@ def run_protocol(features, labels, action_names, params: LearningParams, seed) -
 
 
 def run_on_split(
-    features, labels, action_names, params: LearningParams, split: Split, seed=None
+    features, labels, action_names, params: LearningParams, split: Split, seed=None, weights=None
 ) -> ProtocolResult:
     """The paper's protocol on a split made by the caller (Table I makes one per case, with
     a test set per object type). Only ``params``' ReliefF k, candidate counts and C are
-    used; the test rows are read only to score the final models."""
+    used; the test rows are read only to score the final models. ``weights`` (n_actions,
+    n_features): a ReliefF ranking made before, used instead of ReliefF on the split."""
     features, labels, names = _check_inputs(features, labels, action_names)
     parts = [np.asarray(part) for part in split]
     every = np.concatenate(parts)
@@ -442,4 +447,4 @@ def run_on_split(
         raise ValueError("the split's parts must be disjoint and without repeats")
     if parts[0].size < 2 or parts[1].size < 1 or parts[2].size < 1:
         raise ValueError("a split needs at least 2 ReliefF, 1 selection and 1 test episode")
-    return _run_on_split(features, labels, names, params, Split(*parts), seed)
+    return _run_on_split(features, labels, names, params, Split(*parts), seed, weights)

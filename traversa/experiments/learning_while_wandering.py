@@ -1,0 +1,368 @@
+"""Learning while wandering: the robot gets better from its own runs (notebook 08).
+
+Three learners start from the episodes' models (round 0) and wander the training rooms of
+``experience`` (never the evaluation rooms of ``wandering.rooms``):
+
+- ``privileged``: the affordance controller wanders; from every state met every action is
+  tried (``experience.observe_state``: Bullet's saveState/restoreState); the models are
+  relearned by the deployed models' protocol on the episodes and every state labelled so
+  far, and the next round wanders with them;
+- ``one_outcome``: the robot labels only the action it executes (its decision, or, with
+  ``epsilon``, a random one of the seven): ``OneOutcomeRecorder`` is handed the executed
+  action's outcome by ``wander`` and the world is never snapshot; relearned every
+  ``relearn_every`` steps (``wander_learning.learn_one_outcome``);
+- ``random_walks``: random actions, one outcome each, the same steps and learner.
+
+After each round or checkpoint the affordance controller runs with the models in the
+evaluation rooms, from the seeds of notebook 04 (``wandering.run_room``). Every wander and
+every scoring run is one engine task seeded from its own key, so the curves are the same
+bits whatever the number of workers; the wanders of the next iteration and the scoring
+runs of the current models go to the engine together.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from traversa import engine
+from traversa.config import Params
+from traversa.control.controller import wander
+from traversa.experiments.experience import observe_state, training_rooms
+from traversa.experiments.wander_learning import (
+    LabelledStates,
+    Outcomes,
+    learn_one_outcome,
+    learn_privileged,
+)
+from traversa.experiments.wandering import make_controller, rooms, run_room
+from traversa.fingerprints import fingerprint
+from traversa.learning.models import ModelSet, params_fingerprint
+from traversa.perception import scanner
+from traversa.perception.features import compute_features
+from traversa.world.robot import make_actions
+from traversa.world.room import Room
+from traversa.world.sim import World
+
+#: The learners, in the order of their seeds' keys.
+CHAINS = ("privileged", "one_outcome", "random_walks")
+#: Per scoring run, the quantities kept (the log's times are not: they are the machine's).
+SCORED = ("stops", "distance_m", "confirmed", "random_turns", "pushes", "failures")
+
+
+class Labeller:
+    """A ``wander`` observer with the simulator's privilege: before each action, the state
+    scanned in full and every action tried from it; the world is left as it was."""
+
+    def __init__(self, params: Params, rng: np.random.Generator):
+        self.params, self.rng = params, rng
+        self.actions = make_actions(params.actions)
+        self.features: list[np.ndarray] = []
+        self.labels: list[list[bool]] = []
+
+    def before_action(self, world, step: int, decision) -> None:
+        _, vector, outcomes = observe_state(world, self.params, self.actions, self.rng)
+        self.features.append(vector)
+        self.labels.append([o.success for o in outcomes])
+
+    def after_action(self, world, step: int, decision, outcome) -> None:
+        pass
+
+    def states(self) -> LabelledStates:
+        names = tuple(a.name for a in self.actions)
+        return LabelledStates(
+            np.array(self.features, dtype=np.float32), np.array(self.labels, dtype=bool), names
+        )
+
+
+class OneOutcomeRecorder:
+    """A ``wander`` observer with a real robot's lot: it scans the state before each action
+    (a scan reads, it runs nothing) and keeps the outcome ``wander`` hands it, the executed
+    action's; a turn on the spot is none of the seven and labels nothing."""
+
+    def __init__(self, params: Params, rng: np.random.Generator):
+        self.params, self.rng = params, rng
+        self.index = {a.name: i for i, a in enumerate(make_actions(params.actions))}
+        self._seen: np.ndarray | None = None
+        self.rows: list[tuple[np.ndarray, int, bool]] = []
+
+    def before_action(self, world, step: int, decision) -> None:
+        image = scanner.scan(world, self.params.scanner, rng=self.rng)
+        self._seen = compute_features(image, self.params.scanner, self.params.features)
+
+    def after_action(self, world, step: int, decision, outcome) -> None:
+        if decision.executed in self.index:
+            self.rows.append((self._seen, self.index[decision.executed], bool(outcome.success)))
+
+    def outcomes(self) -> Outcomes:
+        if not self.rows:
+            return Outcomes.empty(0)
+        features, action, success = zip(*self.rows, strict=True)
+        return Outcomes(
+            np.array(features, dtype=np.float32),
+            np.array(action, dtype=np.int64),
+            np.array(success, dtype=bool),
+        )
+
+
+class Exploring:
+    """A controller that, on a share ``epsilon`` of its steps, executes a random one of the
+    ``names`` instead of what ``inner`` decided (its veto still learns from the outcome)."""
+
+    def __init__(self, inner, names, epsilon: float, rng: np.random.Generator):
+        self.inner, self.names, self.epsilon, self.rng = inner, list(names), epsilon, rng
+
+    def decide(self, world):
+        decision = self.inner.decide(world)
+        if self.rng.random() < self.epsilon:
+            name = self.names[int(self.rng.integers(len(self.names)))]
+            decision = dataclasses.replace(decision, executed=name, turn=None, random_turn=False)
+        return decision
+
+    def step(self, world, action, success_fraction: float, record_every: int = 0):
+        return self.inner.step(world, action, success_fraction, record_every)
+
+
+def _seeds(params: Params, key: tuple[int, ...], n: int) -> list[np.random.SeedSequence]:
+    return [
+        np.random.SeedSequence(params.learning_while_wandering.seed, spawn_key=(*key, k))
+        for k in range(n)
+    ]
+
+
+def wander_training(world: World, params: Params, chain: str, models, room: Room, key):
+    """One learner's wander of ``steps_per_room`` actions through a training room, from
+    its start: ``LabelledStates`` (privileged) or ``Outcomes``."""
+    lw = params.learning_while_wandering
+    turns, explore, scans = _seeds(params, key, 3)
+    actions = make_actions(params.actions)
+    name = "random" if chain == "random_walks" else "affordance"
+    controller = make_controller(name, params, models, turns)
+    if chain == "privileged":
+        observer = Labeller(params, np.random.default_rng(scans))
+    else:
+        observer = OneOutcomeRecorder(params, np.random.default_rng(scans))
+        if chain == "one_outcome":
+            names = [a.name for a in actions]
+            controller = Exploring(controller, names, lw.epsilon, np.random.default_rng(explore))
+    world.reset(room.objects, room.walls)
+    wander(
+        world, controller, actions, lw.steps_per_room, params.actions.success_fraction, 0, observer
+    )
+    return observer.states() if chain == "privileged" else observer.outcomes()
+
+
+@dataclass
+class _Worker:
+    params: Params
+    world: World
+
+    def close(self) -> None:
+        self.world.close()
+
+
+def _make_worker(params: Params) -> _Worker:
+    return _Worker(params, World(params.world, params.robot))
+
+
+def _task(state: _Worker, task):
+    """A scoring run (``affordance`` or ``oracle`` in an evaluation room: its summary) or
+    a learner's wander of a training room."""
+    kind, models, room, seed = task
+    if kind in CHAINS:
+        return wander_training(state.world, state.params, kind, models, room, seed)
+    log, _ = run_room(state.params, models, room, seed, kind, state.world)
+    return {k: log.summary.get(k, math.nan) for k in SCORED}
+
+
+def same_room(a: Room, b: Room) -> bool:
+    return a.objects == b.objects and a.walls == b.walls
+
+
+@dataclass
+class Study:
+    """What ``run_study`` made: one row per scoring run, the rooms each learner wandered
+    (index into ``training``) and the last models of each learner."""
+
+    runs: pd.DataFrame
+    wandered: list[tuple[str, int, int]]
+    training: list[Room]
+    models: dict[str, ModelSet] = field(default_factory=dict)
+
+
+def run_study(params: Params, episodes, scenes_only, deployed, weights, client=None, progress=None):
+    """The three learners from the episodes' models (``scenes_only``), scored with the
+    oracle and today's robot (``deployed``) in the evaluation rooms; ``weights``: the
+    episodes' ReliefF weights (the one-outcome learner's ranking). ``progress(text)``
+    is called as each iteration starts."""
+    lw = params.learning_while_wandering
+    training, evaluation = training_rooms(params), rooms(params)
+    if any(same_room(t, e) for t in training for e, _ in evaluation):
+        raise ValueError("a training room is an evaluation room: experience.seed = wandering.seed?")
+    checkpoints = lw.one_outcome_steps // lw.relearn_every
+    per_segment = lw.relearn_every // lw.steps_per_room
+    n_features = episodes.features.shape[1]
+    models = dict.fromkeys(CHAINS, scenes_only)
+    states = LabelledStates.empty(n_features, episodes.actions)
+    outcomes = {c: Outcomes.empty(n_features) for c in CHAINS[1:]}
+    to_score = [
+        ("oracle", -1, 0, None),
+        ("deployed", -1, 0, deployed),
+        ("round_0", 0, 0, scenes_only),
+    ]
+    rows, wandered = [], []
+    with (
+        engine.session(lw.workers, params.engine.scheduler)
+        if client is None
+        else _given(client) as c
+    ):
+        for i in range(max(lw.rounds, checkpoints) + 1):
+            if progress is not None:
+                progress(f"iteration {i}")
+            tasks, keys = [], []
+            for label, step, count, model_set in to_score:
+                kind = "oracle" if label == "oracle" else "affordance"
+                for r, (room, run_seed) in enumerate(evaluation):
+                    tasks.append((kind, model_set, room, run_seed))
+                    keys.append(("score", label, step, count, r))
+            plan = {"privileged": lw.rooms_per_round if i < lw.rounds else 0}
+            plan.update(dict.fromkeys(CHAINS[1:], per_segment if i < checkpoints else 0))
+            for k, chain in enumerate(CHAINS):
+                for j in range(plan[chain]):
+                    index = (i * plan[chain] + j) % len(training)
+                    tasks.append((chain, models[chain], training[index], (k, i, j)))
+                    keys.append(("wander", chain))
+                    wandered.append((chain, i, index))
+            results = list(
+                engine.run(
+                    _make_worker,
+                    (params,),
+                    _task,
+                    tasks,
+                    lw.workers,
+                    params.engine.scheduler,
+                    False,
+                    client=c,
+                )
+            )
+            new = {c_: [] for c_ in CHAINS}
+            for key, result in zip(keys, results, strict=True):
+                if key[0] == "score":
+                    _, label, step, count, r = key
+                    rows.append(
+                        {
+                            "curve": label,
+                            "step": step,
+                            "labelled_states": count,
+                            "room": r,
+                            **result,
+                        }
+                    )
+                else:
+                    new[key[1]].append(result)
+            to_score = []
+            if new["privileged"]:
+                for part in new["privileged"]:
+                    states = states + part
+                models["privileged"] = learn_privileged(episodes, states, params)
+                to_score.append(("privileged", i + 1, len(states.labels), models["privileged"]))
+            for chain in CHAINS[1:]:
+                if new[chain]:
+                    for part in new[chain]:
+                        outcomes[chain] = outcomes[chain] + part if len(part) else outcomes[chain]
+                    models[chain] = learn_one_outcome(episodes, outcomes[chain], weights, params)
+                    steps = (i + 1) * lw.relearn_every
+                    to_score.append((chain, steps, len(outcomes[chain]), models[chain]))
+            if not to_score:
+                break
+    return Study(pd.DataFrame(rows), wandered, training, models)
+
+
+class _given:
+    """A client handed in, as ``engine.session`` would yield one (not closed here)."""
+
+    def __init__(self, client):
+        self.client = client
+
+    def __enter__(self):
+        return self.client
+
+    def __exit__(self, *exc):
+        return False
+
+
+def _mean(table: pd.DataFrame) -> dict:
+    out = {}
+    for k in ("stops", "distance_m", "confirmed"):
+        values = table[k].astype(float).dropna()
+        out[k] = round(float(values.mean()), 4) if len(values) else None
+        if k != "confirmed":
+            out[f"{k}_std"] = round(float(values.std(ddof=1)), 4) if len(values) > 1 else 0.0
+    return out
+
+
+def study_metrics(params: Params, study: Study) -> dict:
+    """The content of ``learning_while_wandering.json``: per learner its curve (mean over
+    the evaluation rooms at each round or checkpoint), the oracle and today's robot."""
+    runs = study.runs
+    curve = {c: g for c, g in runs.groupby("curve", sort=False)}
+    start = curve["round_0"]
+
+    def points(chain: str, what: str) -> list[dict]:
+        parts = (
+            [start, *(g for _, g in curve[chain].groupby("step", sort=True))]
+            if chain in curve
+            else [start]
+        )
+        out = []
+        for g in parts:
+            step, count = int(g["step"].iloc[0]), int(g["labelled_states"].iloc[0])
+            head = {"round": step} if what == "rounds" else {"steps": step}
+            out.append({**head, "labelled_states": count, **_mean(g)})
+        return out
+
+    lw = params.learning_while_wandering
+    metrics = {
+        "params": dataclasses.asdict(lw),
+        "evaluation": {k: getattr(params.wandering, k) for k in ("n_rooms", "n_actions", "seed")},
+        "privileged": {"rounds": points("privileged", "rounds")},
+        "one_outcome": {"epsilon": lw.epsilon, "checkpoints": points("one_outcome", "checkpoints")},
+        "random_walks": {"checkpoints": points("random_walks", "checkpoints")},
+        "oracle": _mean(curve["oracle"]),
+        "deployed": _mean(curve["deployed"]),
+        "training_rooms_wandered": sorted({index for _, _, index in study.wandered}),
+    }
+    metrics["targets"] = targets(metrics)
+    return metrics
+
+
+def targets(m: dict) -> dict:
+    """The issue's targets, judged on the last point of each curve."""
+    last = {k: m[k]["rounds" if k == "privileged" else "checkpoints"][-1] for k in CHAINS}
+    oracle, deployed = m["oracle"]["stops"], m["deployed"]
+    return {
+        "privileged_stops_within_2x_oracle": bool(last["privileged"]["stops"] <= 2 * oracle),
+        "privileged_distance_at_least_deployed": bool(
+            last["privileged"]["distance_m"] >= deployed["distance_m"]
+        ),
+        "one_outcome_stops_at_most_deployed": bool(
+            last["one_outcome"]["stops"] <= deployed["stops"]
+        ),
+        "one_outcome_fewer_stops_than_random_walks": bool(
+            last["one_outcome"]["stops"] < last["random_walks"]["stops"]
+        ),
+    }
+
+
+def models_fingerprint(params: Params) -> str:
+    """Hash of what makes the last privileged round's models."""
+    return fingerprint(
+        {
+            "models": params_fingerprint(params),
+            "lww": dataclasses.asdict(params.learning_while_wandering),
+        }
+    )
