@@ -983,6 +983,174 @@ stages:
       - reports/metrics/curiosity.json:
           cache: false
 
+  # beyond the paper: the robot learning from its own wandering
+  learning_while_wandering:
+    cmd: traversa wander-learn --params params.yaml --quiet
+    deps:
+      - data/episodes
+      - data/models
+      - data/models_experienced/affordances.json
+      - traversa/__init__.py
+      - traversa/blas.py
+      - traversa/cli.py
+      - traversa/config.py
+      - traversa/config_rules.py
+      - traversa/control/__init__.py
+      - traversa/control/baselines.py
+      - traversa/control/controller.py
+      - traversa/control/priorities.py
+      - traversa/engine.py
+      - traversa/errors.py
+      - traversa/experiments/__init__.py
+      - traversa/experiments/episodes.py
+      - traversa/experiments/experience.py
+      - traversa/experiments/learning_while_wandering.py
+      - traversa/experiments/wander_learning.py
+      - traversa/experiments/wandering.py
+      - traversa/fingerprints.py
+      - traversa/learning/__init__.py
+      - traversa/learning/known.py
+      - traversa/learning/models.py
+      - traversa/learning/protocol_files.py
+      - traversa/learning/relieff.py
+      - traversa/learning/training.py
+      - traversa/perception/__init__.py
+      - traversa/perception/features.py
+      - traversa/perception/plane_fit.py
+      - traversa/perception/scanner.py
+      - traversa/storage/__init__.py
+      - traversa/storage/atomic.py
+      - traversa/storage/dataset.py
+      - traversa/study_params.py
+      - traversa/world/__init__.py
+      - traversa/world/bodies.py
+      - traversa/world/raycast.py
+      - traversa/world/robot.py
+      - traversa/world/room.py
+      - traversa/world/rotations.py
+      - traversa/world/scene.py
+      - traversa/world/sim.py
+    params:
+      - world
+      - robot
+      - actions
+      - scanner
+      - features
+      - room
+      - wandering.n_rooms
+      - wandering.n_actions
+      - wandering.seed
+      - wandering.obstacle_margin_m
+      - wandering.obstacle_floor_m
+      - wandering.decision_margin
+      - wandering.turn_in_place_deg
+      - wandering.record_every
+      # load_models checks the models' fingerprints; the training rooms are the walks'
+      - scenes
+      - episodes.seed
+      - episodes.chunk_size
+      - learning
+      - experience
+      # learning_while_wandering but its workers: no result depends on them
+      - learning_while_wandering.seed
+      - learning_while_wandering.rounds
+      - learning_while_wandering.rooms_per_round
+      - learning_while_wandering.steps_per_room
+      - learning_while_wandering.max_labelled_states
+      - learning_while_wandering.one_outcome_steps
+      - learning_while_wandering.relearn_every
+      - learning_while_wandering.epsilon
+      - learning_while_wandering.models_path
+    outs:
+      - data/learning_while_wandering/affordances.json:
+          cache: false
+      - reports/tables/learning_while_wandering.csv:
+          cache: false
+    metrics:
+      - reports/metrics/learning_while_wandering.json:
+          cache: false
+
+  08_learning_while_wandering:
+    cmd: >-
+      papermill -k python3 --no-progress-bar
+      notebooks/08_learning_while_wandering.ipynb reports/08_learning_while_wandering.ipynb
+      -p params_path params.yaml -p reports_dir reports
+    deps:
+      - notebooks/08_learning_while_wandering.ipynb
+      - reports/metrics/learning_while_wandering.json
+      - reports/tables/learning_while_wandering.csv
+      - data/learning_while_wandering/affordances.json
+      - traversa/__init__.py
+      - traversa/blas.py
+      - traversa/config.py
+      - traversa/config_rules.py
+      - traversa/control/__init__.py
+      - traversa/control/baselines.py
+      - traversa/control/controller.py
+      - traversa/control/priorities.py
+      - traversa/engine.py
+      - traversa/errors.py
+      - traversa/experiments/__init__.py
+      - traversa/experiments/episodes.py
+      - traversa/experiments/experience.py
+      - traversa/experiments/learning_while_wandering.py
+      - traversa/experiments/wander_learning.py
+      - traversa/experiments/wander_recording.py
+      - traversa/experiments/wandering.py
+      - traversa/fingerprints.py
+      - traversa/learning/__init__.py
+      - traversa/learning/known.py
+      - traversa/learning/models.py
+      - traversa/learning/protocol_files.py
+      - traversa/learning/relieff.py
+      - traversa/learning/training.py
+      - traversa/palette.py
+      - traversa/perception/__init__.py
+      - traversa/perception/features.py
+      - traversa/perception/plane_fit.py
+      - traversa/perception/scanner.py
+      - traversa/reporting/__init__.py
+      - traversa/reporting/lww_views.py
+      - traversa/reporting/outputs.py
+      - traversa/reporting/style.py
+      - traversa/reporting/verdicts.py
+      - traversa/storage/__init__.py
+      - traversa/storage/atomic.py
+      - traversa/storage/dataset.py
+      - traversa/storage/recording_views.py
+      - traversa/storage/recordings.py
+      - traversa/storage/wander_views.py
+      - traversa/study_params.py
+      - traversa/world/__init__.py
+      - traversa/world/bodies.py
+      - traversa/world/raycast.py
+      - traversa/world/robot.py
+      - traversa/world/room.py
+      - traversa/world/rotations.py
+      - traversa/world/scene.py
+      - traversa/world/sim.py
+    params:
+      - world
+      - robot
+      - actions
+      - scanner
+      - features
+      - room
+      - wandering
+      - scenes
+      - episodes.seed
+      - episodes.chunk_size
+      - learning
+      - experience
+      - learning_while_wandering
+    outs:
+      - reports/08_learning_while_wandering.ipynb:
+          cache: false
+      - reports/figures/learning_while_wandering.png:
+          cache: false
+      - reports/recordings/08_learning_while_wandering.rrd:
+          cache: false
+
   # README's result tables, written from the metrics (tests/test_readme.py checks them);
   # persist: the rest of README is prose, kept as it is.
   readme:

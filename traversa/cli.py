@@ -302,6 +302,24 @@ def _cmd_missing(args) -> int:
     return 0
 
 
+def _cmd_wander_learn(args) -> int:
+    """Learning while wandering: the three learners' curves in the evaluation rooms."""
+    params = _params(args.params, args.scheduler)
+    outputs = [("--metrics", args.metrics), ("--table", args.table)]
+    for flag, path in outputs:
+        atomic.check_file(path, flag)
+    atomic.refuse_inputs(outputs, [_params_path(args)])
+    from traversa.experiments import learning_while_wandering as lww
+
+    say = None if args.quiet else (lambda text: print(text, file=sys.stderr))
+    m = lww.run_stage(params, ".", args.metrics, args.table, progress=say)
+    for name in ("privileged", "one_outcome", "random_walks"):
+        for p in m[name]["rounds" if name == "privileged" else "checkpoints"]:
+            print(f"{name:<12} {p['labelled_states']:>5} labelled: {p['stops']:.1f} stops")
+    print(f"oracle {m['oracle']['stops']:.1f} stops; deployed {m['deployed']['stops']:.1f} stops")
+    return 0
+
+
 def _cmd_predict(args) -> int:
     import numpy as np
 
@@ -513,6 +531,16 @@ def build_parser() -> argparse.ArgumentParser:
         "--timings", default=None, metavar="PATH", help="feature milliseconds per image (JSON)"
     )
     missing.set_defaults(func=_cmd_missing)
+
+    lww = sub.add_parser(
+        "wander-learn", help="learning while wandering: rounds, one outcome, random walks"
+    )
+    lww.add_argument("--params", default=None, help=PARAMS_HELP)
+    lww.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="dask")
+    lww.add_argument("--quiet", action="store_true", help="no progress lines")
+    lww.add_argument("--metrics", default="reports/metrics/learning_while_wandering.json")
+    lww.add_argument("--table", default="reports/tables/learning_while_wandering.csv")
+    lww.set_defaults(func=_cmd_wander_learn)
 
     predict = sub.add_parser(
         "predict",

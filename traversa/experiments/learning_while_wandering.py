@@ -23,6 +23,7 @@ runs of the current models go to the engine together.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from dataclasses import dataclass, field
 
@@ -366,3 +367,36 @@ def models_fingerprint(params: Params) -> str:
             "lww": dataclasses.asdict(params.learning_while_wandering),
         }
     )
+
+
+def run_stage(params: Params, root, metrics_path, table_path, progress=None) -> dict:
+    """The stage: the episodes, the paper's and the deployed models read under ``root``,
+    the study run, its metrics, its per-run table and the last privileged models written."""
+    from pathlib import Path
+
+    from traversa.experiments.experience import load_experienced_models
+    from traversa.learning.models import load_models, save_models
+    from traversa.learning.protocol_files import load_protocol
+    from traversa.storage.atomic import atomic_write
+    from traversa.storage.dataset import load_dataset
+
+    root = Path(root)
+    episodes = load_dataset(root / params.episodes.out_dir, params)
+    paper = root / params.learning.models_path
+    scenes_only = load_models(paper, params)
+    deployed = load_experienced_models(params, root)
+    weights = load_protocol(paper.parent)[0]
+    study = run_study(params, episodes, scenes_only, deployed, weights, progress=progress)
+    metrics = study_metrics(params, study)
+    last = dataclasses.replace(study.models["privileged"], fingerprint=models_fingerprint(params))
+    out = root / params.learning_while_wandering.models_path
+    out.parent.mkdir(parents=True, exist_ok=True)
+    save_models(out, last)
+    for path in (metrics_path, table_path):
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(
+        Path(table_path), lambda tmp: study.runs.to_csv(tmp, index=False, float_format="%.6g")
+    )
+    text = json.dumps(metrics, indent=2) + "\n"
+    atomic_write(Path(metrics_path), lambda tmp: tmp.write_text(text))
+    return metrics

@@ -1,0 +1,195 @@
+"""Learning while wandering: the learners wander the training rooms only, the one-outcome
+robot reads no outcome but its executed action's, the curves are the same bits on one
+worker and on two, and the stage runs under the tiny parameters."""
+
+import contextlib
+import dataclasses
+import inspect
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from tests.conftest import TINY_PARAMS
+from traversa.cli import main
+from traversa.config import load_params
+from traversa.experiments import learning_while_wandering as lww
+from traversa.experiments import wander_learning, wandering
+from traversa.experiments.episodes import generate
+from traversa.experiments.experience import load_experienced_models, training_rooms
+from traversa.learning.models import load_models
+from traversa.learning.protocol_files import load_protocol
+from traversa.storage.dataset import load_dataset
+from traversa.world.sim import World
+
+
+@pytest.fixture(scope="module")
+def workspace(tmp_path_factory, tiny_params):
+    """The tiny episodes, the paper's and the deployed models, as the stage reads them."""
+    root = tmp_path_factory.mktemp("lww")
+    shutil.copy(TINY_PARAMS, root / "params.yaml")
+    (root / "dvc.yaml").write_text("stages: {}\n")
+    generate(tiny_params, out_dir=root / tiny_params.episodes.out_dir, workers=1, progress=False)
+    with contextlib.chdir(root):
+        assert main(["learn", "--params", "params.yaml"]) == 0
+        experience = ["--params", "params.yaml", "--section", "experience"]
+        assert main(["generate", *experience, "--quiet"]) == 0
+        assert main(["learn", *experience]) == 0
+    return root
+
+
+def inputs(root: Path, params):
+    episodes = load_dataset(root / params.episodes.out_dir, params)
+    paper = root / params.learning.models_path
+    weights = load_protocol(paper.parent)[0]
+    return episodes, load_models(paper, params), load_experienced_models(params, root), weights
+
+
+def same_model(m, n) -> bool:
+    a, b = dataclasses.asdict(m), dataclasses.asdict(n)
+    return a.keys() == b.keys() and all(
+        a[k] == b[k] if isinstance(a[k], str) else np.array_equal(a[k], b[k], equal_nan=True)
+        for k in a
+    )
+
+
+def with_workers(params, workers: int):
+    section = dataclasses.replace(params.learning_while_wandering, workers=workers)
+    return dataclasses.replace(params, learning_while_wandering=section)
+
+
+def test_a_round_never_labels_a_state_of_the_evaluation_rooms(workspace, monkeypatch):
+    params = load_params(workspace / "params.yaml")
+    wandered = []
+    real = lww.wander_training
+
+    def spy(world, p, chain, models, room, key):
+        wandered.append((chain, room))
+        return real(world, p, chain, models, room, key)
+
+    monkeypatch.setattr(lww, "wander_training", spy)
+    study = lww.run_study(params, *inputs(workspace, params))
+    lw = params.learning_while_wandering
+    chains = [c for c, _ in wandered]
+    assert chains.count("privileged") == lw.rounds * lw.rooms_per_round
+    assert chains.count("one_outcome") == lw.one_outcome_steps // lw.steps_per_room
+    training = training_rooms(params)
+    evaluation = [room for room, _ in wandering.rooms(params)]
+    for _, room in wandered:
+        assert any(lww.same_room(room, t) for t in training)
+        assert not any(lww.same_room(room, e) for e in evaluation)
+    # ... and the scoring runs are the evaluation rooms', from notebook 04's seeds.
+    assert sorted(study.runs["room"].unique()) == list(range(params.wandering.n_rooms))
+
+
+class SpyWorld(World):
+    """A world that counts its snapshots and logs every action it runs."""
+
+    def __init__(self, *args):
+        super().__init__(*args)
+        self.snapshots, self.ran = 0, []
+
+    def save_state(self):
+        self.snapshots += 1
+        return super().save_state()
+
+    def run_action(self, action, success_fraction, record_every=0):
+        outcome = super().run_action(action, success_fraction, record_every)
+        self.ran.append((action.name, bool(outcome.success)))
+        return outcome
+
+
+def test_the_one_outcome_learner_cannot_read_another_outcome(workspace):
+    params = load_params(workspace / "params.yaml")
+    params = dataclasses.replace(
+        params,
+        learning_while_wandering=dataclasses.replace(
+            params.learning_while_wandering, steps_per_room=6, epsilon=0.5
+        ),
+    )
+    _, scenes_only, _, _ = inputs(workspace, params)
+    room = training_rooms(params)[0]
+    names = list(params.actions.names)
+    with SpyWorld(params.world, params.robot) as world:
+        got = lww.wander_training(world, params, "one_outcome", scenes_only, room, (1, 0, 0))
+        # No snapshot: nothing but the executed action was ever run from a state.
+        assert world.snapshots == 0
+        assert len(world.ran) == 6
+        executed = [(n, s) for n, s in world.ran if n in names]
+        assert [(names[a], bool(s)) for a, s in zip(got.action, got.success, strict=True)] == (
+            executed
+        )
+        assert got.features.shape == (len(executed), scenes_only.n_features)
+        # The privileged learner, by contrast, snapshots every state it labels.
+        world.ran.clear()
+        labelled = lww.wander_training(world, params, "privileged", scenes_only, room, (0, 0, 0))
+        assert world.snapshots == 6 and labelled.labels.shape == (6, len(names))
+    # The learner's input holds one outcome per state and nothing else to read.
+    fields = [f.name for f in dataclasses.fields(wander_learning.Outcomes)]
+    assert fields == ["features", "action", "success"]
+    learner = inspect.signature(wander_learning.learn_one_outcome).parameters
+    assert list(learner) == ["episodes", "outcomes", "weights", "params"]
+
+
+def test_the_one_outcome_learner_reads_an_action_only_where_it_was_executed(workspace):
+    """Flipping the outcome of states where an action was not executed cannot exist; flipping
+    those where it was changes only that action's training data."""
+    params = load_params(workspace / "params.yaml")
+    episodes, _, _, weights = inputs(workspace, params)
+    rng = np.random.default_rng(1)
+    n = 12
+    outcomes = wander_learning.Outcomes(
+        rng.random((n, episodes.features.shape[1])).astype(np.float32),
+        np.repeat([0, 1], n // 2),
+        rng.random(n) < 0.5,
+    )
+    a = wander_learning.learn_one_outcome(episodes, outcomes, weights, params)
+    flipped = dataclasses.replace(
+        outcomes, success=np.where(outcomes.action == 1, ~outcomes.success, outcomes.success)
+    )
+    b = wander_learning.learn_one_outcome(episodes, flipped, weights, params)
+    # Actions never executed learn from the episodes alone: the same models.
+    names = params.actions.names
+    for name in (names[0], *names[2:]):
+        assert same_model(a[name], b[name])
+
+
+def test_one_seed_gives_the_same_curves_on_one_worker_and_on_two(workspace):
+    params = load_params(workspace / "params.yaml")
+    given = inputs(workspace, params)
+    one = lww.run_study(with_workers(params, 1), *given)
+    two = lww.run_study(with_workers(params, 2), *given)
+    pd.testing.assert_frame_equal(one.runs, two.runs, check_exact=True)
+    assert lww.study_metrics(params, one) == lww.study_metrics(params, two)
+    for chain in lww.CHAINS:
+        x, y = one.models[chain], two.models[chain]
+        assert all(same_model(m, n) for m, n in zip(x.models, y.models, strict=True))
+    assert one.wandered == two.wandered
+
+
+def test_the_stage_runs_under_tiny_params(workspace):
+    with contextlib.chdir(workspace):
+        assert main(["wander-learn", "--params", "params.yaml", "--quiet"]) == 0
+    params = load_params(workspace / "params.yaml")
+    lw = params.learning_while_wandering
+    metrics = json.loads(
+        (workspace / "reports" / "metrics" / "learning_while_wandering.json").read_text()
+    )
+    rounds = metrics["privileged"]["rounds"]
+    assert [r["labelled_states"] for r in rounds] == [
+        i * lw.rooms_per_round * lw.steps_per_room for i in range(lw.rounds + 1)
+    ]
+    steps = [c["steps"] for c in metrics["one_outcome"]["checkpoints"]]
+    assert steps == list(range(0, lw.one_outcome_steps + 1, lw.relearn_every))
+    assert [c["steps"] for c in metrics["random_walks"]["checkpoints"]] == steps
+    for point in (*rounds, *metrics["one_outcome"]["checkpoints"]):
+        assert point["stops"] >= 0 and point["distance_m"] >= 0
+    assert metrics["oracle"]["stops"] >= 0 and "distance_m" in metrics["deployed"]
+    table = pd.read_csv(workspace / "reports" / "tables" / "learning_while_wandering.csv")
+    assert set(table["curve"]) == {"oracle", "deployed", "round_0", *lww.CHAINS}
+    load_models(
+        workspace / lw.models_path, params, lww.models_fingerprint(params)
+    )  # the last round's models, checked against their parameters
