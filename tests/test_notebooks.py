@@ -284,3 +284,16 @@ def test_figures_within_2000_px(workspace):
     written = sorted((reports / "figures").glob("*.png"))
     assert written
     assert_figures_fit(reports)
+
+
+def test_08_learning_while_wandering(workspace):
+    with contextlib.chdir(workspace):
+        assert main(["wander-learn", "--params", "params.yaml", "--quiet"]) == 0
+    executed = execute("08_learning_while_wandering.ipynb", workspace)
+    verdict = result_beside_the_paper(executed)
+    reports = workspace / "reports"
+    metrics = json.loads((reports / "metrics" / "learning_while_wandering.json").read_text())
+    last = metrics["privileged"]["rounds"][-1]
+    assert f"{last['stops']:.1f} after {last['labelled_states']} states" in verdict
+    assert (reports / "figures" / "learning_while_wandering.png").stat().st_size > 5_000
+    assert (reports / "recordings" / "08_learning_while_wandering.rrd").stat().st_size > 10_000
