@@ -15,7 +15,7 @@ import pytest
 
 from tests.conftest import TINY_PARAMS
 from traversa.cli import main
-from traversa.config import load_params
+from traversa.config import ConfigError, load_params
 from traversa.experiments import learning_while_wandering as lww
 from traversa.experiments import wander_learning, wandering
 from traversa.experiments.episodes import generate
@@ -193,3 +193,17 @@ def test_the_stage_runs_under_tiny_params(workspace):
     load_models(
         workspace / lw.models_path, params, lww.models_fingerprint(params)
     )  # the last round's models, checked against their parameters
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"rounds": 7, "rooms_per_round": 5, "steps_per_room": 100}, "over max_labelled_states"),
+        ({"relearn_every": 5, "steps_per_room": 3}, "not whole wanders"),
+        ({"one_outcome_steps": 10, "relearn_every": 6, "steps_per_room": 3}, "not a multiple"),
+        ({"rooms_per_round": 1}, "rooms_per_round"),
+    ],
+)
+def test_the_section_refuses_what_the_rounds_cannot_do(change, message):
+    with pytest.raises(ConfigError, match=message):
+        load_params(TINY_PARAMS, overlay={"learning_while_wandering": change})

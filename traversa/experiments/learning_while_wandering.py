@@ -375,7 +375,7 @@ def run_stage(params: Params, root, metrics_path, table_path, progress=None) -> 
     from pathlib import Path
 
     from traversa.experiments.experience import load_experienced_models
-    from traversa.learning.models import load_models, save_models
+    from traversa.learning.models import ModelError, load_models, save_models
     from traversa.learning.protocol_files import load_protocol
     from traversa.storage.atomic import atomic_write
     from traversa.storage.dataset import load_dataset
@@ -385,7 +385,10 @@ def run_stage(params: Params, root, metrics_path, table_path, progress=None) -> 
     paper = root / params.learning.models_path
     scenes_only = load_models(paper, params)
     deployed = load_experienced_models(params, root)
-    weights = load_protocol(paper.parent)[0]
+    try:
+        weights = load_protocol(paper.parent)[0]
+    except FileNotFoundError as exc:
+        raise ModelError(str(exc)) from None
     study = run_study(params, episodes, scenes_only, deployed, weights, progress=progress)
     metrics = study_metrics(params, study)
     last = dataclasses.replace(study.models["privileged"], fingerprint=models_fingerprint(params))
