@@ -1062,8 +1062,7 @@ stages:
       - learning_while_wandering.epsilon
       - learning_while_wandering.models_path
     outs:
-      - data/learning_while_wandering/affordances.json:
-          cache: false
+      - data/learning_while_wandering/affordances.json
       - reports/tables/learning_while_wandering.csv:
           cache: false
     metrics:
