@@ -22,6 +22,7 @@ runs of the current models go to the engine together.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
@@ -219,7 +220,7 @@ def run_study(params: Params, episodes, scenes_only, deployed, weights, client=N
     with (
         engine.session(lw.workers, params.engine.scheduler)
         if client is None
-        else _given(client) as c
+        else contextlib.nullcontext(client) as c
     ):
         for i in range(max(lw.rounds, checkpoints) + 1):
             if progress is not None:
@@ -281,19 +282,6 @@ def run_study(params: Params, episodes, scenes_only, deployed, weights, client=N
             if not to_score:
                 break
     return Study(pd.DataFrame(rows), wandered, training, models)
-
-
-class _given:
-    """A client handed in, as ``engine.session`` would yield one (not closed here)."""
-
-    def __init__(self, client):
-        self.client = client
-
-    def __enter__(self):
-        return self.client
-
-    def __exit__(self, *exc):
-        return False
 
 
 def _mean(table: pd.DataFrame) -> dict:
