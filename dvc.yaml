@@ -988,6 +988,7 @@ stages:
     cmd: traversa wander-learn --params params.yaml --quiet
     deps:
       - data/episodes
+      - data/experience
       - data/models
       - data/models_experienced/affordances.json
       - traversa/__init__.py

@@ -345,6 +345,13 @@ class Params:
             "experience.max_features",
             f"{self.experience.max_features} is below every learning.candidate_counts value",
         )
+        lw, e = self.learning_while_wandering, self.experience
+        _require(
+            lw.steps_per_room <= e.steps_per_room and lw.rounds * lw.rooms_per_round <= e.n_rooms,
+            "learning_while_wandering.rounds",
+            f"{lw.rounds} x {lw.rooms_per_round} wanders of {lw.steps_per_room} steps: more than "
+            f"the experience's {e.n_rooms} walks of {e.steps_per_room} to compare them with",
+        )
         _require(
             self.generalization.action in self.actions.names,
             "generalization.action",

@@ -19,7 +19,11 @@ from traversa.config import ConfigError, load_params
 from traversa.experiments import learning_while_wandering as lww
 from traversa.experiments import wander_learning, wandering
 from traversa.experiments.episodes import generate
-from traversa.experiments.experience import load_experienced_models, training_rooms
+from traversa.experiments.experience import (
+    load_experienced_models,
+    load_walks,
+    training_rooms,
+)
 from traversa.learning.models import load_models
 from traversa.learning.protocol_files import load_protocol
 from traversa.storage.dataset import load_dataset
@@ -106,9 +110,7 @@ def test_the_one_outcome_learner_cannot_read_another_outcome(workspace):
     params = load_params(workspace / "params.yaml")
     params = dataclasses.replace(
         params,
-        learning_while_wandering=dataclasses.replace(
-            params.learning_while_wandering, steps_per_room=6, epsilon=0.5
-        ),
+        learning_while_wandering=dataclasses.replace(params.learning_while_wandering, epsilon=0.5),
     )
     _, scenes_only, _, _ = inputs(workspace, params)
     room = training_rooms(params)[0]
@@ -117,7 +119,7 @@ def test_the_one_outcome_learner_cannot_read_another_outcome(workspace):
         got = lww.wander_training(world, params, "one_outcome", scenes_only, room, (1, 0, 0))
         # No snapshot: nothing but the executed action was ever run from a state.
         assert world.snapshots == 0
-        assert len(world.ran) == 6
+        assert len(world.ran) == 3
         executed = [(n, s) for n, s in world.ran if n in names]
         assert [(names[a], bool(s)) for a, s in zip(got.action, got.success, strict=True)] == (
             executed
@@ -126,7 +128,7 @@ def test_the_one_outcome_learner_cannot_read_another_outcome(workspace):
         # The privileged learner, by contrast, snapshots every state it labels.
         world.ran.clear()
         labelled = lww.wander_training(world, params, "privileged", scenes_only, room, (0, 0, 0))
-        assert world.snapshots == 6 and labelled.labels.shape == (6, len(names))
+        assert world.snapshots == 3 and labelled.labels.shape == (3, len(names))
     # The learner's input holds one outcome per state and nothing else to read.
     fields = [f.name for f in dataclasses.fields(wander_learning.Outcomes)]
     assert fields == ["features", "action", "success"]
@@ -188,8 +190,11 @@ def test_the_stage_runs_under_tiny_params(workspace):
     for point in (*rounds, *metrics["one_outcome"]["checkpoints"]):
         assert point["stops"] >= 0 and point["distance_m"] >= 0
     assert metrics["oracle"]["stops"] >= 0 and "distance_m" in metrics["deployed"]
+    # Beside each privileged round, as many states of today's random walks.
+    beside = metrics["random_walks_privileged"]["rounds"]
+    assert [r["labelled_states"] for r in beside] == [r["labelled_states"] for r in rounds]
     table = pd.read_csv(workspace / "reports" / "tables" / "learning_while_wandering.csv")
-    assert set(table["curve"]) == {"oracle", "deployed", "round_0", *lww.CHAINS}
+    assert set(table["curve"]) == {"oracle", "deployed", "round_0", *lww.CHAINS, lww.WALKS}
     load_models(
         workspace / lw.models_path, params, lww.models_fingerprint(params)
     )  # the last round's models, checked against their parameters
@@ -202,8 +207,21 @@ def test_the_stage_runs_under_tiny_params(workspace):
         ({"relearn_every": 5, "steps_per_room": 3}, "not whole wanders"),
         ({"one_outcome_steps": 10, "relearn_every": 6, "steps_per_room": 3}, "not a multiple"),
         ({"rooms_per_round": 1}, "rooms_per_round"),
+        ({"steps_per_room": 5, "relearn_every": 10, "one_outcome_steps": 10}, "the experience's"),
     ],
 )
 def test_the_section_refuses_what_the_rounds_cannot_do(change, message):
     with pytest.raises(ConfigError, match=message):
         load_params(TINY_PARAMS, overlay={"learning_while_wandering": change})
+
+
+def test_the_random_walks_beside_are_their_first_states(workspace):
+    params = load_params(workspace / "params.yaml")
+    walks = load_walks(params, workspace)
+    e = params.experience
+    got = wander_learning.walks_like(walks, 2, 3, e.steps_per_room)
+    rows = [0, 1, 2, e.steps_per_room, e.steps_per_room + 1, e.steps_per_room + 2]
+    assert np.array_equal(got.features, walks.features[rows])
+    assert np.array_equal(got.labels, walks.labels[rows])
+    with pytest.raises(ValueError, match="walks"):
+        wander_learning.walks_like(walks, e.n_rooms + 1, 3, e.steps_per_room)

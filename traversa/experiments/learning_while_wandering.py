@@ -40,6 +40,7 @@ from traversa.experiments.wander_learning import (
     Outcomes,
     learn_one_outcome,
     learn_privileged,
+    walks_like,
 )
 from traversa.experiments.wandering import make_controller, rooms, run_room
 from traversa.fingerprints import fingerprint
@@ -52,6 +53,8 @@ from traversa.world.sim import World
 
 #: The learners, in the order of their seeds' keys.
 CHAINS = ("privileged", "one_outcome", "random_walks")
+#: Beside the privileged rounds, learned from the same counts of today's random walks.
+WALKS = "random_walks_privileged"
 #: Per scoring run, the quantities kept (the log's times are not: they are the machine's).
 SCORED = ("stops", "distance_m", "confirmed", "random_turns", "pushes", "failures")
 
@@ -196,11 +199,22 @@ class Study:
     models: dict[str, ModelSet] = field(default_factory=dict)
 
 
-def run_study(params: Params, episodes, scenes_only, deployed, weights, client=None, progress=None):
+def run_study(
+    params: Params,
+    episodes,
+    scenes_only,
+    deployed,
+    weights,
+    walks=None,
+    client=None,
+    progress=None,
+):
     """The three learners from the episodes' models (``scenes_only``), scored with the
     oracle and today's robot (``deployed``) in the evaluation rooms; ``weights``: the
-    episodes' ReliefF weights (the one-outcome learner's ranking). ``progress(text)``
-    is called as each iteration starts."""
+    episodes' ReliefF weights (the one-outcome learner's ranking). With ``walks`` (the
+    ``experience`` dataset), after each privileged round the same protocol also learns
+    from as many states of today's random walks (``walks_like``), scored as ``WALKS``.
+    ``progress(text)`` is called as each iteration starts."""
     lw = params.learning_while_wandering
     training, evaluation = training_rooms(params), rooms(params)
     if any(same_room(t, e) for t in training for e, _ in evaluation):
@@ -272,6 +286,13 @@ def run_study(params: Params, episodes, scenes_only, deployed, weights, client=N
                     states = states + part
                 models["privileged"] = learn_privileged(episodes, states, params)
                 to_score.append(("privileged", i + 1, len(states.labels), models["privileged"]))
+                if walks is not None:
+                    n_walks = (i + 1) * lw.rooms_per_round
+                    same = walks_like(
+                        walks, n_walks, lw.steps_per_room, params.experience.steps_per_room
+                    )
+                    models[WALKS] = learn_privileged(episodes, same, params)
+                    to_score.append((WALKS, i + 1, len(same.labels), models[WALKS]))
             for chain in CHAINS[1:]:
                 if new[chain]:
                     for part in new[chain]:
@@ -319,6 +340,7 @@ def study_metrics(params: Params, study: Study) -> dict:
         "params": dataclasses.asdict(lw),
         "evaluation": {k: getattr(params.wandering, k) for k in ("n_rooms", "n_actions", "seed")},
         "privileged": {"rounds": points("privileged", "rounds")},
+        WALKS: {"rounds": points(WALKS, "rounds")} if WALKS in curve else None,
         "one_outcome": {"epsilon": lw.epsilon, "checkpoints": points("one_outcome", "checkpoints")},
         "random_walks": {"checkpoints": points("random_walks", "checkpoints")},
         "oracle": _mean(curve["oracle"]),
@@ -333,7 +355,13 @@ def targets(m: dict) -> dict:
     """The issue's targets, judged on the last point of each curve."""
     last = {k: m[k]["rounds" if k == "privileged" else "checkpoints"][-1] for k in CHAINS}
     oracle, deployed = m["oracle"]["stops"], m["deployed"]
-    return {
+    beside = {}
+    if m.get(WALKS):
+        walks = m[WALKS]["rounds"][-1]
+        beside["privileged_fewer_stops_than_random_walks_privileged"] = bool(
+            last["privileged"]["stops"] < walks["stops"]
+        )
+    return beside | {
         "privileged_stops_within_2x_oracle": bool(last["privileged"]["stops"] <= 2 * oracle),
         "privileged_distance_at_least_deployed": bool(
             last["privileged"]["distance_m"] >= deployed["distance_m"]
@@ -362,7 +390,7 @@ def run_stage(params: Params, root, metrics_path, table_path, progress=None) -> 
     the study run, its metrics, its per-run table and the last privileged models written."""
     from pathlib import Path
 
-    from traversa.experiments.experience import load_experienced_models
+    from traversa.experiments.experience import load_experienced_models, load_walks
     from traversa.learning.models import ModelError, load_models, save_models
     from traversa.learning.protocol_files import load_protocol
     from traversa.storage.atomic import atomic_write
@@ -377,7 +405,8 @@ def run_stage(params: Params, root, metrics_path, table_path, progress=None) -> 
         weights = load_protocol(paper.parent)[0]
     except FileNotFoundError as exc:
         raise ModelError(str(exc)) from None
-    study = run_study(params, episodes, scenes_only, deployed, weights, progress=progress)
+    walks = load_walks(params, root)
+    study = run_study(params, episodes, scenes_only, deployed, weights, walks, progress=progress)
     metrics = study_metrics(params, study)
     last = dataclasses.replace(study.models["privileged"], fingerprint=models_fingerprint(params))
     out = root / params.learning_while_wandering.models_path

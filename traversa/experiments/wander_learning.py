@@ -24,7 +24,7 @@ from traversa.learning.models import ModelSet
 from traversa.learning.relieff import n_threads
 from traversa.learning.training import Split, run_on_split, split_indices
 
-__all__ = ["LabelledStates", "Outcomes", "learn_one_outcome", "learn_privileged"]
+__all__ = ["LabelledStates", "Outcomes", "learn_one_outcome", "learn_privileged", "walks_like"]
 
 
 @dataclass(frozen=True)
@@ -79,6 +79,19 @@ class Outcomes:
             np.concatenate([self.action, other.action]),
             np.concatenate([self.success, other.success]),
         )
+
+
+def walks_like(walks, n_walks: int, steps: int, walk_steps: int) -> LabelledStates:
+    """The first ``steps`` states of each of the first ``n_walks`` random walks (an
+    ``experience`` dataset of walks of ``walk_steps``): today's random walks, every action
+    tried, cut to the privileged rounds' wanders, for the same counts beside them."""
+    if steps > walk_steps or n_walks * walk_steps > len(walks.features):
+        raise ValueError(
+            f"{n_walks} walks of {steps} states: the experience has "
+            f"{len(walks.features) // walk_steps} of {walk_steps}"
+        )
+    rows = (np.arange(n_walks)[:, None] * walk_steps + np.arange(steps)).ravel()
+    return LabelledStates(walks.features[rows], walks.labels[rows], tuple(walks.actions))
 
 
 def _with_walks(params: Params, steps: int) -> Params:

@@ -15,10 +15,11 @@ LEARNERS = {
     "privileged": ("every action tried from each state (privileged)", OKABE_ITO["blue"]),
     "one_outcome": ("one outcome per state, the robot's own wandering", OKABE_ITO["green"]),
     "random_walks": ("one outcome per state, random walks", OKABE_ITO["vermillion"]),
+    "random_walks_privileged": ("every action tried, today's random walks", OKABE_ITO["sky"]),
 }
 LINES = {
     "oracle": ("oracle", OKABE_ITO["black"], ":"),
-    "deployed": ("today's robot (3000 random-walk states, all actions)", OKABE_ITO["purple"], "--"),
+    "deployed": ("today's robot (random walks, every action tried)", OKABE_ITO["purple"], "--"),
 }
 
 
@@ -28,15 +29,16 @@ def curves(metrics: dict) -> pd.DataFrame:
     mean stops, distance and confirmed share over the evaluation rooms."""
     rows = []
     for learner in LEARNERS:
-        entry = metrics[learner]
-        for p in entry["rounds"] if learner == "privileged" else entry["checkpoints"]:
-            states = p["labelled_states"] if learner == "privileged" else p["steps"]
+        entry = metrics.get(learner)
+        if entry is None:
+            continue
+        every = "rounds" in entry  # every action tried from each state met
+        for p in entry["rounds"] if every else entry["checkpoints"]:
             rows.append(
                 {
                     "learner": learner,
-                    "states_met": states,
-                    "outcomes_labelled": p["labelled_states"]
-                    * (7 if learner == "privileged" else 1),
+                    "states_met": p["labelled_states"] if every else p["steps"],
+                    "outcomes_labelled": p["labelled_states"] * (7 if every else 1),
                     **{k: p[k] for k in ("stops", "stops_std", "distance_m", "confirmed")},
                 }
             )
@@ -72,15 +74,30 @@ def _n(x: float | None) -> str:
 
 def verdict(metrics: dict) -> str:
     """The issue's targets, each judged on the last point of its curve."""
-    last = {k: metrics[k]["rounds" if k == "privileged" else "checkpoints"][-1] for k in LEARNERS}
+    last = {
+        k: metrics[k]["rounds" if k == "privileged" else "checkpoints"][-1]
+        for k in ("privileged", "one_outcome", "random_walks")
+    }
     oracle, deployed, t = metrics["oracle"], metrics["deployed"], metrics["targets"]
 
     def said(ok: bool) -> str:
         return "holds" if ok else "fails"
 
     p, o, r = last["privileged"], last["one_outcome"], last["random_walks"]
+    beside = []
+    if "privileged_fewer_stops_than_random_walks_privileged" in t:
+        walks = metrics["random_walks_privileged"]["rounds"][-1]
+        beside.append(
+            (
+                "privileged: fewer stops than today's random walks, as many states",
+                f"< {_n(walks['stops'])}",
+                _n(p["stops"]),
+                said(t["privileged_fewer_stops_than_random_walks_privileged"]),
+            )
+        )
     return _rows(
         [
+            *beside,
             (
                 "privileged: stops <= 2x the oracle's",
                 f"<= {_n(2 * oracle['stops'])}",
