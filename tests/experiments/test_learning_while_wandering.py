@@ -26,6 +26,7 @@ from traversa.experiments.experience import (
 )
 from traversa.learning.models import load_models
 from traversa.learning.protocol_files import load_protocol
+from traversa.learning.training import run_on_split, split_indices
 from traversa.storage.dataset import load_dataset
 from traversa.world.sim import World
 
@@ -225,3 +226,20 @@ def test_the_random_walks_beside_are_their_first_states(workspace):
     assert np.array_equal(got.labels, walks.labels[rows])
     with pytest.raises(ValueError, match="walks"):
         wander_learning.walks_like(walks, e.n_rooms + 1, 3, e.steps_per_room)
+
+
+def test_a_ranking_made_before_stands_in_for_relieff(workspace):
+    """``run_on_split(weights=...)``, the one-outcome learner's: the ranking given is the
+    ranking used (the same models as ReliefF's own, another ranking other weights)."""
+    params = load_params(workspace / "params.yaml")
+    walks = load_walks(params, workspace)
+    split = split_indices(len(walks.features), 1, 4, 4)
+    args = (walks.features, walks.labels, walks.actions, params.learning, split, 1)
+    plain = run_on_split(*args)
+    given = run_on_split(*args, weights=plain.weights)
+    assert np.array_equal(given.weights, plain.weights)
+    assert all(
+        same_model(a.model, b.model) for a, b in zip(plain.actions, given.actions, strict=True)
+    )
+    other = run_on_split(*args, weights=-plain.weights)
+    assert np.array_equal(other.weights, -plain.weights) and plain.weights.any()
