@@ -201,7 +201,7 @@ learning_while_wandering:     # beyond the paper: the robot improves from its ow
   rooms_per_round: 5          # training rooms of `experience` wandered per round
   steps_per_room: 100         # actions per wander; every state met is labelled by all seven
   max_labelled_states: 3000   # the budget of the deployed models' walks
-  one_outcome_steps: 1500     # the robot's own steps, one outcome each (and the random walks'): 6 minutes in all
+  one_outcome_steps: 1500     # the robot's own steps, one outcome each (and the random walks')
   relearn_every: 500          # one-outcome models relearned and scored every 500 steps
   epsilon: 0.2                # exploration: a random one of the seven instead of the decision
   workers: 2
