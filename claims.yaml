@@ -405,3 +405,50 @@ claims:
     rule:
       kind: not_testable
       why: no real robot here; the live run is the simulator answering as recorded, against the majority answer shown
+
+  # -- 08: learning while wandering (the paper's thesis carried onto the robot's own runs) -
+  - id: C29
+    section: "08"
+    place: Sec. I, Sec. VI
+    quote: "automatically learn the traversability affordance from the robot's interactions with the world"
+    claim: the robot learns from its own wandering (every action tried from each state it meets)
+    paper: not tried
+    measured: stops and distance of the deployed controller in 04's rooms after the last privileged round, against the oracle and today's robot
+    value: {path: "learning_while_wandering.privileged.rounds[-1].stops", unit: count, label: stops}
+    show:
+      - {path: "learning_while_wandering.privileged.rounds[-1].labelled_states", unit: count, label: states labelled}
+      - {path: "learning_while_wandering.privileged.rounds[-1].distance_m", unit: m, label: distance}
+      - {path: learning_while_wandering.oracle.stops, unit: count, label: oracle stops}
+      - {path: learning_while_wandering.deployed.stops, unit: count, label: today's robot}
+      - {path: "learning_while_wandering.random_walks_privileged.rounds[-1].stops", unit: count, label: random walks as many states}
+    rule:
+      kind: all_of
+      conditions:
+        - kind: at_most
+          label: stops <= twice the oracle's
+          threshold: {path: learning_while_wandering.oracle.stops, factor: 2, label: twice the oracle's, unit: count}
+        - kind: at_least
+          label: distance >= today's robot's
+          value: {path: "learning_while_wandering.privileged.rounds[-1].distance_m", unit: m}
+          threshold: {path: learning_while_wandering.deployed.distance_m, label: today's robot, unit: m}
+  - id: C30
+    section: "08"
+    place: Sec. I, Sec. III
+    quote: "It perceives the environment, executes an action, and records the result"
+    claim: one outcome per state (what a real robot records) is enough to learn from its wandering
+    paper: not tried
+    measured: stops in 04's rooms after the last one-outcome checkpoint, against today's robot and random walks with one outcome each at the same budget
+    value: {path: "learning_while_wandering.one_outcome.checkpoints[-1].stops", unit: count, label: stops}
+    show:
+      - {path: "learning_while_wandering.one_outcome.checkpoints[-1].steps", unit: count, label: steps}
+      - {path: "learning_while_wandering.random_walks.checkpoints[-1].stops", unit: count, label: random walks}
+      - {path: learning_while_wandering.deployed.stops, unit: count, label: today's robot}
+    rule:
+      kind: all_of
+      conditions:
+        - kind: at_most
+          label: stops <= today's robot's
+          threshold: {path: learning_while_wandering.deployed.stops, label: today's robot, unit: count}
+        - kind: at_most
+          label: fewer stops than random walks
+          threshold: {path: "learning_while_wandering.random_walks.checkpoints[-1].stops", label: random walks, unit: count}

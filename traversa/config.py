@@ -51,6 +51,7 @@ from traversa.study_params import (
     CuriosityParams,
     ExperienceParams,
     GeneralizationParams,
+    LearningWhileWanderingParams,
     MissingDataParams,
     PerceptionStudyParams,
     RealityParams,
@@ -317,6 +318,7 @@ class Params:
     perception_study: PerceptionStudyParams
     missing_data: MissingDataParams
     curiosity: CuriosityParams
+    learning_while_wandering: LearningWhileWanderingParams
     engine: EngineParams
 
     def __post_init__(self):
@@ -342,6 +344,13 @@ class Params:
             min(self.learning.candidate_counts) <= self.experience.max_features,
             "experience.max_features",
             f"{self.experience.max_features} is below every learning.candidate_counts value",
+        )
+        lw, e = self.learning_while_wandering, self.experience
+        _require(
+            lw.steps_per_room <= e.steps_per_room and lw.rounds * lw.rooms_per_round <= e.n_rooms,
+            "learning_while_wandering.rounds",
+            f"{lw.rounds} x {lw.rooms_per_round} wanders of {lw.steps_per_room} steps: more than "
+            f"the experience's {e.n_rooms} walks of {e.steps_per_room} to compare them with",
         )
         _require(
             self.generalization.action in self.actions.names,

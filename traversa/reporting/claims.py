@@ -39,6 +39,7 @@ SECTION_TITLES = {
     "05": "novel objects (Sec. V-C, Table I)",
     "06": "the real robot (Sec. V-D, Fig. 6)",
     "07": "curiosity (ICDL 2007 sequel)",
+    "08": "learning while wandering (beyond the paper: its thesis on the robot's own runs)",
 }
 HEADER = "| id | claim (paper) | paper | here | verdict |\n|---|---|---|---|---|\n"
 

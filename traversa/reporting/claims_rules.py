@@ -19,7 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from traversa.errors import TraversaError, clip, shorten
 
 VERDICTS = ("reproduced", "partly", "not reproduced", "not testable here")
-SECTIONS = ("01", "02", "03", "04", "05", "06", "07")
+SECTIONS = ("01", "02", "03", "04", "05", "06", "07", "08")
 #: The metrics files a path may name (the ``claims`` stage's deps in dvc.yaml).
 METRICS_FILES = (
     "class_balance",
@@ -27,13 +27,14 @@ METRICS_FILES = (
     "economy",
     "generalization",
     "learning",
+    "learning_while_wandering",
     "relevant_grids",
     "sim_to_real",
     "wandering",
 )
 #: A path: a file's stem, then ``.key``, ``.*`` (every value), ``[*]`` (every item),
-#: ``[n]`` or ``[key=value,...]`` (the items whose keys hold those values).
-_STEP = r"(\.[A-Za-z_%][\w%]*|\.\*|\[\*\]|\[\d+\]|\[[\w]+=[\w.]+(,[\w]+=[\w.]+)*\])"
+#: ``[n]`` (``[-1]``: the last), or ``[key=value,...]`` (the items whose keys hold those values).
+_STEP = r"(\.[A-Za-z_%][\w%]*|\.\*|\[\*\]|\[-?\d+\]|\[[\w]+=[\w.]+(,[\w]+=[\w.]+)*\])"
 _PATH = re.compile(rf"^(?P<file>[a-z_]+)(?P<steps>{_STEP}*)$")
 _TOKEN = re.compile(_STEP)
 
@@ -282,8 +283,10 @@ def _step(items: list[tuple[str, object]], token: str) -> list[tuple[str, object
             out += [(f"{where}[{_name(i, v)}]", v) for i, v in enumerate(node)]
         elif token.startswith(".") and isinstance(node, dict) and token[1:] in node:
             out.append((where + token, node[token[1:]]))
-        elif token[1:-1].isdigit() and isinstance(node, list) and int(token[1:-1]) < len(node):
-            out.append((where + token, node[int(token[1:-1])]))
+        elif token[1:-1].lstrip("-").isdigit() and isinstance(node, list):
+            index = int(token[1:-1])
+            if -len(node) <= index < len(node):
+                out.append((where + token, node[index]))
         elif "=" in token and isinstance(node, list):
             want = dict(pair.split("=") for pair in token[1:-1].split(","))
             out += [

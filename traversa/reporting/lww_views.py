@@ -1,0 +1,67 @@
+"""Notebook 08 (beyond the paper: the robot learning while it wanders): its curves and
+tables, written from ``learning_while_wandering.json``; its verdicts are the claims
+ledger's (C29, C30)."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import pandas as pd
+
+from traversa.palette import OKABE_ITO
+
+#: Each learner's label and colour; the oracle and today's robot are lines across.
+LEARNERS = {
+    "privileged": ("every action tried from each state (privileged)", OKABE_ITO["blue"]),
+    "one_outcome": ("one outcome per state, the robot's own wandering", OKABE_ITO["green"]),
+    "random_walks": ("one outcome per state, random walks", OKABE_ITO["vermillion"]),
+    "random_walks_privileged": ("every action tried, today's random walks", OKABE_ITO["sky"]),
+}
+LINES = {
+    "oracle": ("oracle", OKABE_ITO["black"], ":"),
+    "deployed": ("today's robot (random walks, every action tried)", OKABE_ITO["purple"], "--"),
+}
+
+
+def curves(metrics: dict) -> pd.DataFrame:
+    """One row per learner and point: the states met while learning (a privileged round's
+    labelled states, or the one-outcome learners' steps), the outcomes labelled, and the
+    mean stops, distance and confirmed share over the evaluation rooms."""
+    rows = []
+    for learner in LEARNERS:
+        entry = metrics.get(learner)
+        if entry is None:
+            continue
+        every = "rounds" in entry  # every action tried from each state met
+        for p in entry["rounds"] if every else entry["checkpoints"]:
+            rows.append(
+                {
+                    "learner": learner,
+                    "states_met": p["labelled_states"] if every else p["steps"],
+                    "outcomes_labelled": p["labelled_states"] * (7 if every else 1),
+                    **{k: p[k] for k in ("stops", "stops_std", "distance_m", "confirmed")},
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def plot_curves(metrics: dict):
+    """Stops and distance (mean over the evaluation rooms) against the states met while
+    learning, per learner; the oracle and today's robot as horizontal lines."""
+    table = curves(metrics)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, (key, title) in zip(
+        axes,
+        (("stops", "stops at an object per run"), ("distance_m", "distance per run (m)")),
+        strict=True,
+    ):
+        for learner, (label, colour) in LEARNERS.items():
+            rows = table[table["learner"] == learner]
+            ax.plot(rows["states_met"], rows[key], "o-", color=colour, label=label)
+        for name, (label, colour, style) in LINES.items():
+            ax.axhline(metrics[name][key], color=colour, linestyle=style, label=label)
+        ax.set_xlabel("states met while learning (steps of wandering)")
+        ax.set_title(title)
+        ax.grid(True)
+    axes[0].legend(loc="upper center", bbox_to_anchor=(1.1, -0.18), ncol=2, frameon=False)
+    fig.tight_layout()
+    return fig
