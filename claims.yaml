@@ -411,7 +411,7 @@ claims:
     section: "08"
     place: Sec. I, Sec. VI
     quote: "automatically learn the traversability affordance from the robot's interactions with the world"
-    claim: the robot learns from its own wandering (every action tried from each state it meets)
+    claim: learning from its own wandering improves the robot
     paper: not tried
     measured: stops and distance of the deployed controller in 04's rooms after the last privileged round, against the oracle and today's robot
     value: {path: "learning_while_wandering.privileged.rounds[-1].stops", unit: count, label: stops}
@@ -435,7 +435,7 @@ claims:
     section: "08"
     place: Sec. I, Sec. III
     quote: "It perceives the environment, executes an action, and records the result"
-    claim: one outcome per state (what a real robot records) is enough to learn from its wandering
+    claim: so does one outcome per state, as a real robot records
     paper: not tried
     measured: stops in 04's rooms after the last one-outcome checkpoint, against today's robot and random walks with one outcome each at the same budget
     value: {path: "learning_while_wandering.one_outcome.checkpoints[-1].stops", unit: count, label: stops}

@@ -46,7 +46,9 @@ def blocks(m: dict) -> dict[str, str]:
     return {
         "results": results_table(m),
         "perception-study": markdown_table(
-            m["sim_to_real"]["perception_study"], m["perception_study_times"]
+            m["sim_to_real"]["perception_study"],
+            m["perception_study_times"],
+            train_noise_m=m["sim_to_real"]["perception_study"]["default"]["train_noise_m"],
         ),
         "missing-data-verdicts": missing_data_views.verdict_table(m["missing_data"], rules=False)
         + "\n",
