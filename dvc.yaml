@@ -1075,7 +1075,6 @@ stages:
       - data/learning_while_wandering/affordances.json
       - reports/tables/learning_while_wandering.csv:
           cache: false
-    metrics:
       - reports/metrics/learning_while_wandering.json:
           cache: false
 

@@ -85,7 +85,10 @@ def headline(m: dict) -> dict[str, dict[str, float]]:
             "traversa": e["scan_time_saving"],
             "paper": e["paper"]["scan_time_saving"],
         }
-        out["economy_ray_saving"] = {"traversa": e["rays"]["saving"]}
+        out["economy_ray_saving"] = {
+            "traversa": e["deterministic"]["per_request"]["ray_saving"],
+            "paper": e["paper"]["scan_time_saving"],
+        }
     if "sim_to_real" in m:
         for group in ("fig6", "office"):
             r = m["sim_to_real"][group]["reality"]
