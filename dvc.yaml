@@ -1174,6 +1174,7 @@ stages:
       - traversa/__init__.py
       - traversa/errors.py
       - traversa/reporting/__init__.py
+      - traversa/reporting/claims_rules.py
       - traversa/reporting/headline.py
       - traversa/reporting/outputs.py
       - traversa/storage/__init__.py

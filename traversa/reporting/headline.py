@@ -11,7 +11,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from traversa.reporting.claims_rules import MAPS
 from traversa.storage.atomic import atomic_write
+
+#: The majority answer's accuracy on a test split, from its confusion counts (the ledger's).
+_majority = MAPS["majority_of_confusion"]
 
 #: The metrics files the headline copies from (``reports/metrics/<stem>.json``).
 SOURCES = ("learning", "wandering", "economy", "sim_to_real")
@@ -25,13 +29,6 @@ def load_sources(reports: Path) -> dict:
         for s in SOURCES
         if (folder / f"{s}.json").exists()
     }
-
-
-def _majority(confusion: dict) -> float:
-    """The majority answer's accuracy on a test split (from its confusion counts)."""
-    n = sum(confusion.values())
-    afforded = confusion["tp"] + confusion["fn"]
-    return max(afforded, n - afforded) / n
 
 
 def _learning(learning: dict) -> dict[str, dict]:
