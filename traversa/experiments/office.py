@@ -21,6 +21,7 @@ import math
 import numpy as np
 import pandas as pd
 
+from traversa.learning.training import balanced_accuracy, confusion
 from traversa.world.scene import ObjectSpec
 
 __all__ = ["OFFICE_OBJECTS", "in_play", "in_play_accuracy", "office_object", "place"]
@@ -90,12 +91,9 @@ def in_play(rows: pd.DataFrame) -> pd.Series:
 
 def _scores(predicted: pd.Series, truth: pd.Series) -> dict:
     afforded = float(truth.mean())
-    recalls = [
-        float((predicted[truth == c] == c).mean()) for c in (True, False) if (truth == c).any()
-    ]
     return {
         "accuracy": round(float((predicted == truth).mean()), 4),
-        "balanced_accuracy": round(float(np.mean(recalls)), 4),
+        "balanced_accuracy": round(balanced_accuracy(confusion(truth, predicted)), 4),
         "majority": round(max(afforded, 1.0 - afforded), 4),
         "afforded_share": round(afforded, 4),
     }
