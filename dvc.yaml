@@ -992,7 +992,9 @@ stages:
 
   # beyond the paper: the robot learning from its own wandering
   learning_while_wandering:
-    cmd: traversa wander-learn --params params.yaml --quiet
+    cmd: >-
+      traversa wander-learn --params params.yaml --quiet
+      --timings reports/metrics/learning_while_wandering_times.json
     deps:
       - data/episodes
       - data/experience
@@ -1070,12 +1072,17 @@ stages:
       - learning_while_wandering.one_outcome_steps
       - learning_while_wandering.relearn_every
       - learning_while_wandering.epsilon
+      - learning_while_wandering.band
+      - learning_while_wandering.margins
+      - learning_while_wandering.distance_share
       - learning_while_wandering.models_path
     outs:
       - data/learning_while_wandering/affordances.json
       - reports/tables/learning_while_wandering.csv:
           cache: false
       - reports/metrics/learning_while_wandering.json:
+          cache: false
+      - reports/metrics/learning_while_wandering_times.json:
           cache: false
 
   08_learning_while_wandering:

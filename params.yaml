@@ -197,13 +197,16 @@ curiosity:                    # beyond the paper: curiosity-driven learning (ICD
 
 learning_while_wandering:     # beyond the paper: the robot improves from its own wandering (notebook 08)
   seed: 2027
-  rounds: 2                   # privileged rounds after round 0 (the episodes' models)
+  rounds: 4                   # privileged rounds after round 0 (the episodes' models)
   rooms_per_round: 5          # training rooms of `experience` wandered per round
-  steps_per_room: 100         # actions per wander; every state met is labelled by all seven
+  steps_per_room: 150         # actions per wander (as the walks'); every state met is labelled by all seven
   max_labelled_states: 3000   # the budget of the deployed models' walks
-  one_outcome_steps: 1500     # the robot's own steps, one outcome each (and the random walks')
-  relearn_every: 500          # one-outcome models relearned and scored every 500 steps
-  epsilon: 0.2                # exploration: a random one of the seven instead of the decision
+  one_outcome_steps: 4500     # the robot's own steps, one outcome each (and the random walks'): an afternoon
+  relearn_every: 750          # one-outcome models relearned and scored every 750 steps
+  epsilon: 0.2                # exploration: another action than the decision on a fifth of the steps ...
+  band: 1.0                   # ... one the models are unsure of, |f| < 1 (notebook 07's band); 0: any of the seven
+  margins: [1.0, 1.25, 1.5]   # after each privileged relearn, its runs in the round's training rooms at each margin ...
+  distance_share: 0.95        # ... choose the most cautious that keeps 95% of the best distance (never the evaluation rooms)
   workers: 2
   models_path: data/learning_while_wandering/affordances.json
 

@@ -304,15 +304,21 @@ def _cmd_missing(args) -> int:
 
 def _cmd_wander_learn(args) -> int:
     """Learning while wandering: the three learners' curves in the evaluation rooms."""
+    import dataclasses
+
     params = _params(args.params, args.scheduler)
+    if args.workers is not None:
+        section = dataclasses.replace(params.learning_while_wandering, workers=args.workers)
+        params = dataclasses.replace(params, learning_while_wandering=section)
     outputs = [("--metrics", args.metrics), ("--table", args.table)]
     for flag, path in outputs:
         atomic.check_file(path, flag)
     atomic.refuse_inputs(outputs, [_params_path(args)])
+    _check_timings(args)
     from traversa.experiments import learning_while_wandering as lww
 
     say = None if args.quiet else (lambda text: print(text, file=sys.stderr))
-    m = lww.run_stage(params, ".", args.metrics, args.table, progress=say)
+    m = lww.run_stage(params, ".", args.metrics, args.table, say, args.timings)
     for name in ("privileged", "one_outcome", "random_walks"):
         for p in m[name]["rounds" if name == "privileged" else "checkpoints"]:
             print(f"{name:<12} {p['labelled_states']:>5} labelled: {p['stops']:.1f} stops")
@@ -418,11 +424,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     gen = sub.add_parser("generate", help="make the labeled episode dataset")
-    gen.add_argument(
-        "--params",
-        default=None,
-        help=PARAMS_HELP,
-    )
+    _engine_options(gen, "the section's workers")
     gen.add_argument(
         "--section",
         choices=("episodes", "generalization", "experience"),
@@ -432,17 +434,6 @@ def build_parser() -> argparse.ArgumentParser:
         "through training rooms, every state labeled (README, Deviations)",
     )
     gen.add_argument("--out", default=None, help="output folder (default: the section's out_dir)")
-    gen.add_argument(
-        "--workers", type=int, default=None, help="processes (default: the section's workers)"
-    )
-    gen.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="tcp://HOST:PORT",
-        help="run the tasks on this dask scheduler's workers (default: engine.scheduler;"
-        " null there: a LocalCluster of --workers processes)",
-    )
-    gen.add_argument("--quiet", action="store_true", help="no progress bar")
     gen.set_defaults(func=_cmd_generate)
 
     scene = sub.add_parser("scene", help="work with scene files")
@@ -522,11 +513,12 @@ def build_parser() -> argparse.ArgumentParser:
     lww = sub.add_parser(
         "wander-learn", help="learning while wandering: rounds, one outcome, random walks"
     )
-    lww.add_argument("--params", default=None, help=PARAMS_HELP)
-    lww.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="dask")
-    lww.add_argument("--quiet", action="store_true", help="no progress lines")
+    _engine_options(lww, "learning_while_wandering.workers")
     lww.add_argument("--metrics", default="reports/metrics/learning_while_wandering.json")
     lww.add_argument("--table", default="reports/tables/learning_while_wandering.csv")
+    lww.add_argument(
+        "--timings", default=None, metavar="PATH", help="write the wall seconds per part here"
+    )
     lww.set_defaults(func=_cmd_wander_learn)
 
     predict = sub.add_parser(

@@ -350,8 +350,19 @@ class LearningWhileWanderingParams:
     """The one-outcome models are relearned (and scored) every this many steps: whole
     wanders of ``steps_per_room``."""
     epsilon: Share
-    """Share of steps on which the one-outcome robot executes a random one of the actions
-    instead of its decision (its exploration)."""
+    """Share of steps on which the one-outcome robot executes another action than its
+    decision (its exploration)."""
+    band: NonNegative
+    """On an exploration step, the action is drawn among those its model is unsure of,
+    ``|f| < band`` (notebook 07's curiosity band, in units of the SVM's margin), or among
+    all seven if it is sure of every one; 0: among all seven always (uniform)."""
+    margins: _increasing(Float, 0)
+    """Margins the privileged learner tries after each relearn, in runs from the starts of
+    the round's training rooms: it acts on the most cautious that keeps ``distance_share``
+    of the best distance there (``learning_while_wandering.choose_margin``). One value: no
+    choice."""
+    distance_share: Share
+    """Share of the best tuning distance a more cautious margin must keep."""
     workers: Count
     """Processes the wanders and the scoring runs go to (``traversa.engine``)."""
     models_path: NonEmpty

@@ -174,8 +174,12 @@ def test_one_seed_gives_the_same_curves_on_one_worker_and_on_two(workspace):
 
 
 def test_the_stage_runs_under_tiny_params(workspace):
+    times = "reports/metrics/learning_while_wandering_times.json"
     with contextlib.chdir(workspace):
-        assert main(["wander-learn", "--params", "params.yaml", "--quiet"]) == 0
+        assert main(["wander-learn", "--params", "params.yaml", "--quiet", "--timings", times]) == 0
+    seconds = json.loads((workspace / times).read_text())
+    assert set(seconds) == {"engine_s", "relearn_privileged_s", "tuning_s", "relearn_one_outcome_s"}
+    assert all(v >= 0 for v in seconds.values()) and seconds["engine_s"] > 0
     params = load_params(workspace / "params.yaml")
     lw = params.learning_while_wandering
     metrics = json.loads(
@@ -209,6 +213,8 @@ def test_the_stage_runs_under_tiny_params(workspace):
         ({"one_outcome_steps": 10, "relearn_every": 6, "steps_per_room": 3}, "not a multiple"),
         ({"rooms_per_round": 1}, "rooms_per_round"),
         ({"steps_per_room": 5, "relearn_every": 10, "one_outcome_steps": 10}, "the experience's"),
+        ({"margins": [1.5, 1.0]}, "strictly increasing"),
+        ({"band": -1}, "band"),
     ],
 )
 def test_the_section_refuses_what_the_rounds_cannot_do(change, message):
@@ -243,3 +249,68 @@ def test_a_ranking_made_before_stands_in_for_relieff(workspace):
     )
     other = run_on_split(*args, weights=-plain.weights)
     assert np.array_equal(other.weights, -plain.weights) and plain.weights.any()
+
+
+def test_every_walk_learned_again_is_the_deployed_models(workspace):
+    """Where the random walks beside a round are every walk, whole, the study scores the
+    deployed models in their place (``is_every_walk``): they are the same models."""
+    params = load_params(workspace / "params.yaml")
+    e = params.experience
+    lw = dataclasses.replace(
+        params.learning_while_wandering,
+        steps_per_room=e.steps_per_room,
+        relearn_every=e.steps_per_room,
+        one_outcome_steps=e.steps_per_room,
+    )
+    params = dataclasses.replace(params, learning_while_wandering=lw)
+    episodes, _, deployed, _ = inputs(workspace, params)
+    walks = load_walks(params, workspace)
+    every = wander_learning.walks_like(walks, e.n_rooms, e.steps_per_room, e.steps_per_room)
+    assert lww.is_every_walk(every, walks, params)
+    again = wander_learning.learn_privileged(episodes, every, params)
+    assert all(same_model(m, n) for m, n in zip(again.models, deployed.models, strict=True))
+    fewer = wander_learning.walks_like(walks, e.n_rooms - 1, e.steps_per_room, e.steps_per_room)
+    assert not lww.is_every_walk(fewer, walks, params)
+
+
+def test_curious_exploration_acts_only_on_an_action_its_models_are_unsure_of(workspace):
+    params = load_params(workspace / "params.yaml")
+    _, scenes_only, _, _ = inputs(workspace, params)
+    names = list(params.actions.names)
+    room = training_rooms(params)[0]
+    inner = wandering.make_controller("affordance", params, scenes_only, 3)
+    with World(params.world, params.robot) as world:
+        world.reset(room.objects, room.walls)
+        # The band's members are the actions whose full-scan decision lies inside it.
+        for band, want in ((1e9, names), (1e-9, [])):
+            exploring = lww.Exploring(inner, names, 1.0, np.random.default_rng(0), band)
+            assert exploring.unsure(world) == want
+        exploring = lww.Exploring(inner, names, 1.0, np.random.default_rng(1), 1.0)
+        seen = []
+        real = exploring.unsure
+        exploring.unsure = lambda w: seen.append(real(w)) or seen[-1]
+        executed = [exploring.decide(world).executed for _ in range(12)]
+        for name, unsure in zip(executed, seen, strict=True):
+            assert name in (unsure or names)
+        assert exploring.unsure_draws == sum(bool(u) for u in seen)
+        # Uniform exploration (band 0) never perceives for its choice.
+        uniform = lww.Exploring(inner, names, 1.0, np.random.default_rng(1), 0.0)
+        uniform.unsure = lambda w: pytest.fail("perceived with band 0")
+        assert all(uniform.decide(world).executed in names for _ in range(5))
+
+
+def test_the_margin_chosen_is_the_most_cautious_that_keeps_the_distance():
+    def runs(stops, distance):
+        return [[{"stops": stops, "distance_m": distance}]]
+
+    margins = (1.0, 1.25, 1.5)
+    # Fewer stops at a larger margin win while the distance holds ...
+    got = runs(8, 40.0) + runs(5, 39.0) + runs(3, 38.5)
+    assert lww.choose_margin(margins, got, 0.95) == 1.5
+    # ... and lose once it drops below the share kept.
+    got = runs(8, 40.0) + runs(5, 39.0) + runs(3, 20.0)
+    assert lww.choose_margin(margins, got, 0.95) == 1.25
+    assert lww.choose_margin(margins, got, 0.999) == 1.0
+    # Ties in stops go to the smaller margin.
+    got = runs(4, 40.0) + runs(4, 40.0) + runs(4, 40.0)
+    assert lww.choose_margin(margins, got, 0.95) == 1.0

@@ -26,6 +26,7 @@ import contextlib
 import dataclasses
 import json
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -33,7 +34,7 @@ import pandas as pd
 
 from traversa import engine
 from traversa.config import Params
-from traversa.control.controller import wander
+from traversa.control.controller import perceive_full, wander
 from traversa.experiments.experience import observe_state, training_rooms
 from traversa.experiments.wander_learning import (
     LabelledStates,
@@ -44,6 +45,7 @@ from traversa.experiments.wander_learning import (
 )
 from traversa.experiments.wandering import make_controller, rooms, run_room
 from traversa.fingerprints import fingerprint
+from traversa.learning import known
 from traversa.learning.models import ModelSet, params_fingerprint
 from traversa.perception import scanner
 from traversa.perception.features import compute_features
@@ -115,16 +117,35 @@ class OneOutcomeRecorder:
 
 
 class Exploring:
-    """A controller that, on a share ``epsilon`` of its steps, executes a random one of the
-    ``names`` instead of what ``inner`` decided (its veto still learns from the outcome)."""
+    """A controller that, on a share ``epsilon`` of its steps, executes another action than
+    what ``inner`` decided (its veto still learns from the outcome): one drawn among those
+    whose model is unsure, ``|f| < band`` (notebook 07's curiosity band), perceived in
+    full for the choice, or among all of ``names`` when it is sure of each or ``band`` is
+    0. Nothing is run to choose: the choice reads the state's scan, never an outcome."""
 
-    def __init__(self, inner, names, epsilon: float, rng: np.random.Generator):
+    def __init__(self, inner, names, epsilon: float, rng: np.random.Generator, band: float = 0.0):
         self.inner, self.names, self.epsilon, self.rng = inner, list(names), epsilon, rng
+        self.band = float(band)
+        self.unsure_draws = 0
+        """Exploration steps whose action was drawn inside the band."""
+
+    def unsure(self, world) -> list[str]:
+        """The actions whose model's decision on the state lies inside the band (NaN: too
+        little known to decide, unsure too), in ``names``' order."""
+        inner = self.inner
+        x = perceive_full(world, inner.scanner_params, inner.feature_params, rng=self.rng)
+        values = known.cautious_decisions(inner.models, x, inner._per_grid)
+        by_name = dict(zip(inner.models.names, values, strict=True))
+        return [n for n in self.names if not abs(by_name[n]) >= self.band]
 
     def decide(self, world):
         decision = self.inner.decide(world)
         if self.rng.random() < self.epsilon:
-            name = self.names[int(self.rng.integers(len(self.names)))]
+            names = self.names
+            if self.band > 0:
+                names = self.unsure(world) or names
+                self.unsure_draws += names is not self.names
+            name = names[int(self.rng.integers(len(names)))]
             decision = dataclasses.replace(decision, executed=name, turn=None, random_turn=False)
         return decision
 
@@ -153,7 +174,8 @@ def wander_training(world: World, params: Params, chain: str, models, room: Room
         observer = OneOutcomeRecorder(params, np.random.default_rng(scans))
         if chain == "one_outcome":
             names = [a.name for a in actions]
-            controller = Exploring(controller, names, lw.epsilon, np.random.default_rng(explore))
+            rng = np.random.default_rng(explore)
+            controller = Exploring(controller, names, lw.epsilon, rng, lw.band)
     world.reset(room.objects, room.walls)
     wander(
         world, controller, actions, lw.steps_per_room, params.actions.success_fraction, 0, observer
@@ -174,14 +196,44 @@ def _make_worker(params: Params) -> _Worker:
     return _Worker(params, World(params.world, params.robot))
 
 
+def with_margin(params: Params, margin: float | None) -> Params:
+    """``params`` whose affordance controller acts on ``margin`` (None: as given)."""
+    if margin is None or margin == params.wandering.decision_margin:
+        return params
+    return dataclasses.replace(
+        params, wandering=dataclasses.replace(params.wandering, decision_margin=margin)
+    )
+
+
 def _task(state: _Worker, task):
-    """A scoring run (``affordance`` or ``oracle`` in an evaluation room: its summary) or
-    a learner's wander of a training room."""
-    kind, models, room, seed = task
+    """A scoring or tuning run (``affordance`` or ``oracle`` in a room, the controller
+    acting on ``margin``: its summary) or a learner's wander of a training room."""
+    kind, models, room, seed, margin = task
+    params = with_margin(state.params, margin)
     if kind in CHAINS:
-        return wander_training(state.world, state.params, kind, models, room, seed)
-    log, _ = run_room(state.params, models, room, seed, kind, state.world)
+        return wander_training(state.world, params, kind, models, room, seed)
+    log, _ = run_room(params, models, room, seed, kind, state.world)
     return {k: log.summary.get(k, math.nan) for k in SCORED}
+
+
+def choose_margin(margins, runs: list[list[dict]], distance_share: float) -> float:
+    """The most cautious of ``margins`` (ascending) that keeps ``distance_share`` of the
+    best distance, ``runs[k]`` being the tuning runs at ``margins[k]``; of those, the one
+    with the fewest stops (ties: the smaller margin). The robot's own runs in training
+    rooms decide, never the evaluation rooms."""
+    distance = [sum(r["distance_m"] for r in rs) for rs in runs]
+    stops = [sum(r["stops"] for r in rs) for rs in runs]
+    keeps = [k for k, d in enumerate(distance) if d >= distance_share * max(distance)]
+    return float(margins[min(keeps, key=lambda k: (stops[k], k))])
+
+
+def is_every_walk(same: LabelledStates, walks, params: Params) -> bool:
+    """Whether ``same`` (``walks_like``) is every state of the ``walks``, whole walks in
+    order: the deployed models were learned from exactly these by the same protocol."""
+    return (
+        len(same.labels) == len(walks.features)
+        and params.learning_while_wandering.steps_per_room == params.experience.steps_per_room
+    )
 
 
 def same_room(a: Room, b: Room) -> bool:
@@ -197,6 +249,34 @@ class Study:
     wandered: list[tuple[str, int, int]]
     training: list[Room]
     models: dict[str, ModelSet] = field(default_factory=dict)
+    tuning: list[dict] = field(default_factory=list)
+    """Per relearned model set, the margin its tuning runs chose and their totals."""
+    seconds: dict[str, float] = field(default_factory=dict)
+    """Wall seconds per part of the study (the machine's, kept apart from the results)."""
+
+
+def tune_margins(run, params: Params, model_sets: dict, rooms_: list[Room], key) -> dict:
+    """Per model set, the margin ``choose_margin`` picks from runs at each of
+    ``learning_while_wandering.margins`` in ``rooms_`` (training rooms, from their starts,
+    seeded from ``key``), with the runs' totals per margin. ``run(tasks)``: the engine."""
+    lw = params.learning_while_wandering
+    seeds = _seeds(params, key, len(rooms_))
+    tasks = [
+        ("affordance", model_set, room, seed, m)
+        for model_set in model_sets.values()
+        for m in lw.margins
+        for room, seed in zip(rooms_, seeds, strict=True)
+    ]
+    results = iter(run(tasks))
+    out = {}
+    for label in model_sets:
+        runs = [[next(results) for _ in rooms_] for _ in lw.margins]
+        out[label] = {
+            "margin": choose_margin(lw.margins, runs, lw.distance_share),
+            "stops": [sum(r["stops"] for r in rs) for rs in runs],
+            "distance_m": [round(sum(r["distance_m"] for r in rs), 4) for rs in runs],
+        }
+    return out
 
 
 def run_study(
@@ -222,38 +302,28 @@ def run_study(
     checkpoints = lw.one_outcome_steps // lw.relearn_every
     per_segment = lw.relearn_every // lw.steps_per_room
     n_features = episodes.features.shape[1]
+    default = params.wandering.decision_margin
     models = dict.fromkeys(CHAINS, scenes_only)
+    margin = dict.fromkeys(CHAINS, default)
     states = LabelledStates.empty(n_features, episodes.actions)
     outcomes = {c: Outcomes.empty(n_features) for c in CHAINS[1:]}
     to_score = [
-        ("oracle", -1, 0, None),
-        ("deployed", -1, 0, deployed),
-        ("round_0", 0, 0, scenes_only),
+        ("oracle", -1, 0, None, default),
+        ("deployed", -1, 0, deployed, default),
+        ("round_0", 0, 0, scenes_only, default),
     ]
-    rows, wandered = [], []
+    rows, wandered, tuning = [], [], []
+    parts = ("engine_s", "relearn_privileged_s", "tuning_s", "relearn_one_outcome_s")
+    seconds = dict.fromkeys(parts, 0.0)
+    scored: dict = {}  # (id of a model set, margin) -> its scoring runs' summaries
     with (
         engine.session(lw.workers, params.engine.scheduler)
         if client is None
         else contextlib.nullcontext(client) as c
     ):
-        for i in range(max(lw.rounds, checkpoints) + 1):
-            if progress is not None:
-                progress(f"iteration {i}")
-            tasks, keys = [], []
-            for label, step, count, model_set in to_score:
-                kind = "oracle" if label == "oracle" else "affordance"
-                for r, (room, run_seed) in enumerate(evaluation):
-                    tasks.append((kind, model_set, room, run_seed))
-                    keys.append(("score", label, step, count, r))
-            plan = {"privileged": lw.rooms_per_round if i < lw.rounds else 0}
-            plan.update(dict.fromkeys(CHAINS[1:], per_segment if i < checkpoints else 0))
-            for k, chain in enumerate(CHAINS):
-                for j in range(plan[chain]):
-                    index = (i * plan[chain] + j) % len(training)
-                    tasks.append((chain, models[chain], training[index], (k, i, j)))
-                    keys.append(("wander", chain))
-                    wandered.append((chain, i, index))
-            results = list(
+
+        def run(tasks):
+            return list(
                 engine.run(
                     _make_worker,
                     (params,),
@@ -265,44 +335,92 @@ def run_study(
                     client=c,
                 )
             )
+
+        for i in range(max(lw.rounds, checkpoints) + 1):
+            if progress is not None:
+                progress(f"iteration {i}")
+            tasks, keys = [], []
+            # The long tasks (wanders) first, the short scoring runs fill in after them.
+            plan = {"privileged": lw.rooms_per_round if i < lw.rounds else 0}
+            plan.update(dict.fromkeys(CHAINS[1:], per_segment if i < checkpoints else 0))
+            for k, chain in enumerate(CHAINS):
+                for j in range(plan[chain]):
+                    index = (i * plan[chain] + j) % len(training)
+                    tasks.append((chain, models[chain], training[index], (k, i, j), margin[chain]))
+                    keys.append(("wander", chain))
+                    wandered.append((chain, i, index))
+            pending = set()
+            for label, _, _, model_set, m in to_score:
+                kind = "oracle" if label == "oracle" else "affordance"
+                if (id(model_set), m) in scored or (id(model_set), m) in pending:
+                    continue
+                pending.add((id(model_set), m))
+                # The model set is kept beside its runs, so that its id is never reused.
+                scored[id(model_set), m] = (model_set, [])
+                for room, run_seed in evaluation:
+                    tasks.append((kind, model_set, room, run_seed, m))
+                    keys.append(("score", id(model_set), m))
             new = {c_: [] for c_ in CHAINS}
+            t0 = time.perf_counter()
+            results = run(tasks)
+            seconds["engine_s"] += time.perf_counter() - t0
             for key, result in zip(keys, results, strict=True):
                 if key[0] == "score":
-                    _, label, step, count, r = key
-                    rows.append(
-                        {
-                            "curve": label,
-                            "step": step,
-                            "labelled_states": count,
-                            "room": r,
-                            **result,
-                        }
-                    )
+                    scored[key[1:]][1].append(result)
                 else:
                     new[key[1]].append(result)
+            for label, step, count, model_set, m in to_score:
+                for r, result in enumerate(scored[id(model_set), m][1]):
+                    row = {"curve": label, "step": step, "labelled_states": count, "room": r}
+                    rows.append({**row, "margin": m, **result})
             to_score = []
             if new["privileged"]:
                 for part in new["privileged"]:
                     states = states + part
-                models["privileged"] = learn_privileged(episodes, states, params)
-                to_score.append(("privileged", i + 1, len(states.labels), models["privileged"]))
+                t0 = time.perf_counter()
+                relearned = {"privileged": learn_privileged(episodes, states, params)}
+                counts = {"privileged": len(states.labels)}
                 if walks is not None:
                     n_walks = (i + 1) * lw.rooms_per_round
                     same = walks_like(
                         walks, n_walks, lw.steps_per_room, params.experience.steps_per_room
                     )
-                    models[WALKS] = learn_privileged(episodes, same, params)
-                    to_score.append((WALKS, i + 1, len(same.labels), models[WALKS]))
+                    # Every walk, whole: the deployed models' own states and protocol.
+                    every = is_every_walk(same, walks, params)
+                    relearned[WALKS] = (
+                        deployed if every else learn_privileged(episodes, same, params)
+                    )
+                    counts[WALKS] = len(same.labels)
+                rooms_now = [
+                    (i * lw.rooms_per_round + j) % len(training) for j in range(lw.rooms_per_round)
+                ]
+                t1 = time.perf_counter()
+                seconds["relearn_privileged_s"] += t1 - t0
+                chosen = tune_margins(
+                    run, params, relearned, [training[r] for r in rooms_now], (3, i)
+                )
+                seconds["tuning_s"] += time.perf_counter() - t1
+                for label, model_set in relearned.items():
+                    models[label], margin[label] = model_set, chosen[label]["margin"]
+                    to_score.append((label, i + 1, counts[label], model_set, margin[label]))
+                    tuning.append(
+                        {"curve": label, "step": i + 1, "rooms": rooms_now, **chosen[label]}
+                    )
             for chain in CHAINS[1:]:
                 if new[chain]:
                     for part in new[chain]:
                         outcomes[chain] = outcomes[chain] + part if len(part) else outcomes[chain]
+                    t0 = time.perf_counter()
                     models[chain] = learn_one_outcome(episodes, outcomes[chain], weights, params)
+                    seconds["relearn_one_outcome_s"] += time.perf_counter() - t0
                     steps = (i + 1) * lw.relearn_every
-                    to_score.append((chain, steps, len(outcomes[chain]), models[chain]))
+                    to_score.append(
+                        (chain, steps, len(outcomes[chain]), models[chain], margin[chain])
+                    )
             if not to_score:
                 break
-    return Study(pd.DataFrame(rows), wandered, training, models)
+    seconds = {k: round(v, 1) for k, v in seconds.items()}
+    return Study(pd.DataFrame(rows), wandered, training, models, tuning, seconds)
 
 
 def _mean(table: pd.DataFrame) -> dict:
@@ -332,7 +450,8 @@ def study_metrics(params: Params, study: Study) -> dict:
         for g in parts:
             step, count = int(g["step"].iloc[0]), int(g["labelled_states"].iloc[0])
             head = {"round": step} if what == "rounds" else {"steps": step}
-            out.append({**head, "labelled_states": count, **_mean(g)})
+            margin = float(g["margin"].iloc[0])
+            out.append({**head, "labelled_states": count, "margin": margin, **_mean(g)})
         return out
 
     lw = params.learning_while_wandering
@@ -346,6 +465,7 @@ def study_metrics(params: Params, study: Study) -> dict:
         "oracle": _mean(curve["oracle"]),
         "deployed": _mean(curve["deployed"]),
         "training_rooms_wandered": sorted({index for _, _, index in study.wandered}),
+        "margin_tuning": study.tuning,
     }
     metrics["targets"] = targets(metrics)
     return metrics
@@ -385,9 +505,12 @@ def models_fingerprint(params: Params) -> str:
     )
 
 
-def run_stage(params: Params, root, metrics_path, table_path, progress=None) -> dict:
+def run_stage(
+    params: Params, root, metrics_path, table_path, progress=None, timings_path=None
+) -> dict:
     """The stage: the episodes, the paper's and the deployed models read under ``root``,
-    the study run, its metrics, its per-run table and the last privileged models written."""
+    the study run, its metrics, its per-run table and the last privileged models written;
+    with ``timings_path``, the study's wall seconds per part there (apart from the results)."""
     from pathlib import Path
 
     from traversa.experiments.experience import load_experienced_models, load_walks
@@ -419,4 +542,8 @@ def run_stage(params: Params, root, metrics_path, table_path, progress=None) -> 
     )
     text = json.dumps(metrics, indent=2) + "\n"
     atomic_write(Path(metrics_path), lambda tmp: tmp.write_text(text))
+    if timings_path is not None:
+        seconds = json.dumps(study.seconds, indent=2) + "\n"
+        Path(timings_path).parent.mkdir(parents=True, exist_ok=True)
+        atomic_write(Path(timings_path), lambda tmp: tmp.write_text(seconds))
     return metrics

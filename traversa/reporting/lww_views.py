@@ -38,7 +38,28 @@ def curves(metrics: dict) -> pd.DataFrame:
                     "learner": learner,
                     "states_met": p["labelled_states"] if every else p["steps"],
                     "outcomes_labelled": p["labelled_states"] * (7 if every else 1),
+                    "margin": p.get("margin"),
                     **{k: p[k] for k in ("stops", "stops_std", "distance_m", "confirmed")},
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def tuning_table(metrics: dict) -> pd.DataFrame:
+    """Per relearned model set and margin tried: the tuning runs' total stops and
+    distance in the round's training rooms, and whether it was the margin chosen."""
+    rows = []
+    for entry in metrics.get("margin_tuning", []):
+        margins = metrics["params"]["margins"]
+        for m, stops, distance in zip(margins, entry["stops"], entry["distance_m"], strict=True):
+            rows.append(
+                {
+                    "learner": entry["curve"],
+                    "round": entry["step"],
+                    "margin": m,
+                    "stops": stops,
+                    "distance_m": distance,
+                    "chosen": m == entry["margin"],
                 }
             )
     return pd.DataFrame(rows)
