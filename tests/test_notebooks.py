@@ -25,7 +25,7 @@ NOTEBOOKS = Path(__file__).parent.parent / "notebooks"
 #: parameters. Any other number is a result, and a result is an output of code.
 ALLOWED_NUMBERS = {
     # notebooks, sections, figures, Table I's cases
-    *("01", "02", "03", "04", "05", "06", "0", "1", "2", "3", "4", "5", "6", "7", "15"),
+    *("01", "02", "03", "04", "05", "06", "07", "08", "0", "1", "2", "3", "4", "5", "6", "7", "15"),
     # the paper: perception (Sec. IV-A), protocol and results (Sec. V), the robot (Sec. III)
     *("360", "720", "30", "12", "18", "39", "35100", "90", "180", "64"),
     *("3000", "2000", "1000", "10", "40", "20", "93.0", "95.1", "100", "400", "1.1"),

@@ -39,7 +39,10 @@ def curves(metrics: dict) -> pd.DataFrame:
                     "states_met": p["labelled_states"] if every else p["steps"],
                     "outcomes_labelled": p["labelled_states"] * (7 if every else 1),
                     "margin": p.get("margin"),
-                    **{k: p[k] for k in ("stops", "stops_std", "distance_m", "confirmed")},
+                    **{
+                        k: p[k]
+                        for k in ("stops", "stops_std", "distance_m", "distance_m_std", "confirmed")
+                    },
                 }
             )
     return pd.DataFrame(rows)
@@ -65,24 +68,31 @@ def tuning_table(metrics: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def plot_curves(metrics: dict):
-    """Stops and distance (mean over the evaluation rooms) against the states met while
-    learning, per learner; the oracle and today's robot as horizontal lines."""
+def plot_curves(metrics: dict, n_rooms: int):
+    """Stops and distance (mean over the ``n_rooms`` evaluation rooms, a band of one
+    standard error) against the states met while learning, per learner; the oracle and
+    today's robot as horizontal lines."""
     table = curves(metrics)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    fig, axes = plt.subplots(1, 2, figsize=(10.5, 4.8), layout="constrained")
     for ax, (key, title) in zip(
         axes,
-        (("stops", "stops at an object per run"), ("distance_m", "distance per run (m)")),
+        (
+            ("stops", "stops at an object per run (band: one standard error)"),
+            ("distance_m", "distance per run (m)"),
+        ),
         strict=True,
     ):
         for learner, (label, colour) in LEARNERS.items():
             rows = table[table["learner"] == learner]
             ax.plot(rows["states_met"], rows[key], "o-", color=colour, label=label)
+            error = rows[f"{key}_std"] / n_rooms**0.5
+            low, high = rows[key] - error, rows[key] + error
+            ax.fill_between(rows["states_met"], low, high, color=colour, alpha=0.12, lw=0)
         for name, (label, colour, style) in LINES.items():
             ax.axhline(metrics[name][key], color=colour, linestyle=style, label=label)
         ax.set_xlabel("states met while learning (steps of wandering)")
         ax.set_title(title)
         ax.grid(True)
-    axes[0].legend(loc="upper center", bbox_to_anchor=(1.1, -0.18), ncol=2, frameon=False)
-    fig.tight_layout()
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=2, frameon=False)
     return fig
