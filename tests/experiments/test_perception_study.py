@@ -79,5 +79,7 @@ def test_study_command_writes_its_tables(tiny_dataset, capsys):
         times = json.loads(Path("times/study.json").read_text())["ms_per_image"]
     out = capsys.readouterr().out
     assert "central" in out and "plane 4 cm" in out
-    # The printed table's times are the file's.
-    assert f"{times['central']['0 mm']:>5.1f}" in out
+    # The printed table's times are the file's (printed to 0.1 ms from the measured value,
+    # the file rounded to 0.01 ms: the two roundings may differ by one step).
+    row = next(line for line in out.splitlines() if line.split()[:2] == ["central", "0mm"])
+    assert abs(float(row.split()[-1]) - times["central"]["0 mm"]) <= 0.05 + 0.005 + 1e-9
