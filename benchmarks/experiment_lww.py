@@ -39,7 +39,7 @@ def _score(client, params, model_sets: dict) -> dict:
     for name, models in model_sets.items():
         for r, (room, seed) in enumerate(rooms(params)):
             kind = "oracle" if models is None else "affordance"
-            tasks.append((kind, models, room, seed))
+            tasks.append((kind, models, room, seed, None))
             keys.append((name, r))
     results = engine.run(
         lww._make_worker, (params,), lww._task, tasks, 2, None, False, client=client
@@ -79,7 +79,13 @@ def collect(args, params) -> None:
         for i in range(args.rounds):
             t0 = time.perf_counter()
             tasks = [
-                ("privileged", models, training[(i * args.rooms + j) % len(training)], (0, i, j))
+                (
+                    "privileged",
+                    models,
+                    training[(i * args.rooms + j) % len(training)],
+                    (0, i, j),
+                    None,
+                )
                 for j in range(args.rooms)
             ]
             for part in engine.run(
