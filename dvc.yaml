@@ -1187,7 +1187,29 @@ stages:
       - traversa/storage/__init__.py
       - traversa/storage/atomic.py
     metrics:
-      - reports/metrics/headline:
+      - reports/metrics/headline/economy_ray_saving.json:
+          cache: false
+      - reports/metrics/headline/economy_scan_time_saving.json:
+          cache: false
+      - reports/metrics/headline/learning_accuracy_best_action.json:
+          cache: false
+      - reports/metrics/headline/learning_accuracy_mean_action.json:
+          cache: false
+      - reports/metrics/headline/learning_accuracy_worst_action.json:
+          cache: false
+      - reports/metrics/headline/learning_balanced_accuracy_worst_action.json:
+          cache: false
+      - reports/metrics/headline/sim_to_real_fig6_reality.json:
+          cache: false
+      - reports/metrics/headline/sim_to_real_office_reality.json:
+          cache: false
+      - reports/metrics/headline/wandering_distance_m_as_paper.json:
+          cache: false
+      - reports/metrics/headline/wandering_distance_m_deployed.json:
+          cache: false
+      - reports/metrics/headline/wandering_stops_as_paper.json:
+          cache: false
+      - reports/metrics/headline/wandering_stops_deployed.json:
           cache: false
 
   # The claims ledger: every claim of the paper judged by its rule in claims.yaml on the

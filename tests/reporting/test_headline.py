@@ -62,12 +62,15 @@ def dvc_yaml() -> dict:
 
 
 def test_the_headline_is_the_only_metrics_output():
+    """dvc.yaml declares each file the headline writes, and no other metrics: a file
+    written but not declared (or declared but no longer written) fails here."""
     metrics = [
         next(iter(out)) if isinstance(out, dict) else out
         for stage in dvc_yaml()["stages"].values()
         for out in stage.get("metrics", [])
     ]
-    assert metrics == ["reports/metrics/headline"]
+    rows = headline.headline(committed_metrics())
+    assert sorted(metrics) == sorted(f"reports/metrics/headline/{name}.json" for name in rows)
 
 
 def test_every_plot_reads_fields_of_a_committed_table_with_a_template_that_exists():
