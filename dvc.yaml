@@ -726,7 +726,9 @@ stages:
       - perception_study.harsh_range_noise_std_m
       - perception_study.out_dir
     outs:
-      - data/perception_study
+      # 12 KB of results, committed: a fresh clone keeps this stage (see data/README.md)
+      - data/perception_study:
+          cache: false
       # the feature times apart: a re-run writes the same results
       - reports/metrics/perception_study_times.json:
           cache: false
@@ -1077,7 +1079,9 @@ stages:
       - learning_while_wandering.distance_share
       - learning_while_wandering.models_path
     outs:
-      - data/learning_while_wandering/affordances.json
+      # 49 KB, committed: a fresh clone keeps this 17-minute stage (see data/README.md)
+      - data/learning_while_wandering/affordances.json:
+          cache: false
       - reports/tables/learning_while_wandering.csv:
           cache: false
       - reports/metrics/learning_while_wandering.json:
