@@ -292,7 +292,6 @@ def test_curious_exploration_acts_only_on_an_action_its_models_are_unsure_of(wor
         executed = [exploring.decide(world).executed for _ in range(12)]
         for name, unsure in zip(executed, seen, strict=True):
             assert name in (unsure or names)
-        assert exploring.unsure_draws == sum(bool(u) for u in seen)
         # Uniform exploration (band 0) never perceives for its choice.
         uniform = lww.Exploring(inner, names, 1.0, np.random.default_rng(1), 0.0)
         uniform.unsure = lambda w: pytest.fail("perceived with band 0")
@@ -300,17 +299,11 @@ def test_curious_exploration_acts_only_on_an_action_its_models_are_unsure_of(wor
 
 
 def test_the_margin_chosen_is_the_most_cautious_that_keeps_the_distance():
-    def runs(stops, distance):
-        return [[{"stops": stops, "distance_m": distance}]]
-
     margins = (1.0, 1.25, 1.5)
     # Fewer stops at a larger margin win while the distance holds ...
-    got = runs(8, 40.0) + runs(5, 39.0) + runs(3, 38.5)
-    assert lww.choose_margin(margins, got, 0.95) == 1.5
+    assert lww.choose_margin(margins, [8, 5, 3], [40.0, 39.0, 38.5], 0.95) == 1.5
     # ... and lose once it drops below the share kept.
-    got = runs(8, 40.0) + runs(5, 39.0) + runs(3, 20.0)
-    assert lww.choose_margin(margins, got, 0.95) == 1.25
-    assert lww.choose_margin(margins, got, 0.999) == 1.0
+    assert lww.choose_margin(margins, [8, 5, 3], [40.0, 39.0, 20.0], 0.95) == 1.25
+    assert lww.choose_margin(margins, [8, 5, 3], [40.0, 39.0, 20.0], 0.999) == 1.0
     # Ties in stops go to the smaller margin.
-    got = runs(4, 40.0) + runs(4, 40.0) + runs(4, 40.0)
-    assert lww.choose_margin(margins, got, 0.95) == 1.0
+    assert lww.choose_margin(margins, [4, 4, 4], [40.0, 40.0, 40.0], 0.95) == 1.0

@@ -353,6 +353,13 @@ class Controller:
         """The decisions' ``DecisionSweep`` plans, kept across decisions; a first request
         computes its model's grids, so each perception's own plan serves."""
 
+    def full_decisions(self, x: np.ndarray) -> dict[str, float]:
+        """Each model's cautious decision on the full feature vector ``x``, by action name
+        (NaN where too little of its grids is known): for a caller that perceived in full,
+        as curious exploration does, with the same rule as ``decide``."""
+        values = known.cautious_decisions(self.models, x, self._per_grid)
+        return dict(zip(self.models.names, values, strict=True))
+
     def decide(self, world) -> Decision:
         requested, values, afforded, rays, grids = [], [], [], [], []
         executed = None

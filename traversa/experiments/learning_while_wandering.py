@@ -45,7 +45,6 @@ from traversa.experiments.wander_learning import (
 )
 from traversa.experiments.wandering import make_controller, rooms, run_room
 from traversa.fingerprints import fingerprint
-from traversa.learning import known
 from traversa.learning.models import ModelSet, params_fingerprint
 from traversa.perception import scanner
 from traversa.perception.features import compute_features
@@ -126,16 +125,13 @@ class Exploring:
     def __init__(self, inner, names, epsilon: float, rng: np.random.Generator, band: float = 0.0):
         self.inner, self.names, self.epsilon, self.rng = inner, list(names), epsilon, rng
         self.band = float(band)
-        self.unsure_draws = 0
-        """Exploration steps whose action was drawn inside the band."""
 
     def unsure(self, world) -> list[str]:
         """The actions whose model's decision on the state lies inside the band (NaN: too
         little known to decide, unsure too), in ``names``' order."""
         inner = self.inner
         x = perceive_full(world, inner.scanner_params, inner.feature_params, rng=self.rng)
-        values = known.cautious_decisions(inner.models, x, inner._per_grid)
-        by_name = dict(zip(inner.models.names, values, strict=True))
+        by_name = inner.full_decisions(x)
         return [n for n in self.names if not abs(by_name[n]) >= self.band]
 
     def decide(self, world):
@@ -144,7 +140,6 @@ class Exploring:
             names = self.names
             if self.band > 0:
                 names = self.unsure(world) or names
-                self.unsure_draws += names is not self.names
             name = names[int(self.rng.integers(len(names)))]
             decision = dataclasses.replace(decision, executed=name, turn=None, random_turn=False)
         return decision
@@ -216,13 +211,11 @@ def _task(state: _Worker, task):
     return {k: log.summary.get(k, math.nan) for k in SCORED}
 
 
-def choose_margin(margins, runs: list[list[dict]], distance_share: float) -> float:
+def choose_margin(margins, stops, distance, distance_share: float) -> float:
     """The most cautious of ``margins`` (ascending) that keeps ``distance_share`` of the
-    best distance, ``runs[k]`` being the tuning runs at ``margins[k]``; of those, the one
-    with the fewest stops (ties: the smaller margin). The robot's own runs in training
-    rooms decide, never the evaluation rooms."""
-    distance = [sum(r["distance_m"] for r in rs) for rs in runs]
-    stops = [sum(r["stops"] for r in rs) for rs in runs]
+    best distance, ``stops[k]`` and ``distance[k]`` being the tuning runs' totals at
+    ``margins[k]``; of those, the one with the fewest stops (ties: the smaller margin).
+    The robot's own runs in training rooms decide, never the evaluation rooms."""
     keeps = [k for k, d in enumerate(distance) if d >= distance_share * max(distance)]
     return float(margins[min(keeps, key=lambda k: (stops[k], k))])
 
@@ -271,10 +264,12 @@ def tune_margins(run, params: Params, model_sets: dict, rooms_: list[Room], key)
     out = {}
     for label in model_sets:
         runs = [[next(results) for _ in rooms_] for _ in lw.margins]
+        stops = [sum(r["stops"] for r in rs) for rs in runs]
+        distance = [sum(r["distance_m"] for r in rs) for rs in runs]
         out[label] = {
-            "margin": choose_margin(lw.margins, runs, lw.distance_share),
-            "stops": [sum(r["stops"] for r in rs) for rs in runs],
-            "distance_m": [round(sum(r["distance_m"] for r in rs), 4) for rs in runs],
+            "margin": choose_margin(lw.margins, stops, distance, lw.distance_share),
+            "stops": stops,
+            "distance_m": [round(d, 4) for d in distance],
         }
     return out
 
@@ -339,7 +334,7 @@ def run_study(
         for i in range(max(lw.rounds, checkpoints) + 1):
             if progress is not None:
                 progress(f"iteration {i}")
-            tasks, keys = [], []
+            tasks, keys, wandered_now = [], [], {c_: [] for c_ in CHAINS}
             # The long tasks (wanders) first, the short scoring runs fill in after them.
             plan = {"privileged": lw.rooms_per_round if i < lw.rounds else 0}
             plan.update(dict.fromkeys(CHAINS[1:], per_segment if i < checkpoints else 0))
@@ -349,6 +344,7 @@ def run_study(
                     tasks.append((chain, models[chain], training[index], (k, i, j), margin[chain]))
                     keys.append(("wander", chain))
                     wandered.append((chain, i, index))
+                    wandered_now[chain].append(index)
             pending = set()
             for label, _, _, model_set, m in to_score:
                 kind = "oracle" if label == "oracle" else "affordance"
@@ -391,9 +387,7 @@ def run_study(
                         deployed if every else learn_privileged(episodes, same, params)
                     )
                     counts[WALKS] = len(same.labels)
-                rooms_now = [
-                    (i * lw.rooms_per_round + j) % len(training) for j in range(lw.rooms_per_round)
-                ]
+                rooms_now = wandered_now["privileged"]
                 t1 = time.perf_counter()
                 seconds["relearn_privileged_s"] += t1 - t0
                 chosen = tune_margins(
