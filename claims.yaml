@@ -413,42 +413,42 @@ claims:
     quote: "automatically learn the traversability affordance from the robot's interactions with the world"
     claim: learning from its own wandering improves the robot
     paper: not tried
-    measured: stops and distance of the deployed controller in 04's rooms after the last privileged round, against the oracle and today's robot
-    value: {path: "learning_while_wandering.privileged.rounds[-1].stops", unit: count, label: stops}
+    measured: stops and distance of the deployed controller after the last privileged round, against the oracle and today's robot, over the final rooms (04's rooms and the next of their stream)
+    value: {path: learning_while_wandering.final.privileged.stops, unit: count, label: stops}
     show:
-      - {path: "learning_while_wandering.privileged.rounds[-1].labelled_states", unit: count, label: states labelled}
-      - {path: "learning_while_wandering.privileged.rounds[-1].distance_m", unit: m, label: distance}
-      - {path: learning_while_wandering.oracle.stops, unit: count, label: oracle stops}
-      - {path: learning_while_wandering.deployed.stops, unit: count, label: today's robot}
-      - {path: "learning_while_wandering.random_walks_privileged.rounds[-1].stops", unit: count, label: random walks as many states}
+      - {path: learning_while_wandering.final.privileged.labelled_states, unit: count, label: states labelled}
+      - {path: learning_while_wandering.final.privileged.distance_m, unit: m, label: distance}
+      - {path: learning_while_wandering.final.oracle.stops, unit: count, label: oracle stops}
+      - {path: learning_while_wandering.final.deployed.stops, unit: count, label: today's robot}
+      - {path: learning_while_wandering.final.random_walks_privileged.stops, unit: count, label: random walks as many states}
     rule:
       kind: all_of
       conditions:
         - kind: at_most
           label: stops <= twice the oracle's
-          threshold: {path: learning_while_wandering.oracle.stops, factor: 2, label: twice the oracle's, unit: count}
+          threshold: {path: learning_while_wandering.final.oracle.stops, factor: 2, label: twice the oracle's, unit: count}
         - kind: at_least
           label: distance >= today's robot's
-          value: {path: "learning_while_wandering.privileged.rounds[-1].distance_m", unit: m}
-          threshold: {path: learning_while_wandering.deployed.distance_m, label: today's robot, unit: m}
+          value: {path: learning_while_wandering.final.privileged.distance_m, unit: m}
+          threshold: {path: learning_while_wandering.final.deployed.distance_m, label: today's robot, unit: m}
   - id: C30
     section: "08"
     place: Sec. I, Sec. III
     quote: "It perceives the environment, executes an action, and records the result"
     claim: so does one outcome per state, as a real robot records
     paper: not tried
-    measured: stops in 04's rooms after the last one-outcome checkpoint, against today's robot and random walks with one outcome each at the same budget
-    value: {path: "learning_while_wandering.one_outcome.checkpoints[-1].stops", unit: count, label: stops}
+    measured: stops after the last one-outcome checkpoint, against today's robot and random walks with one outcome each at the same budget, over the final rooms (04's rooms and the next of their stream)
+    value: {path: learning_while_wandering.final.one_outcome.stops, unit: count, label: stops}
     show:
-      - {path: "learning_while_wandering.one_outcome.checkpoints[-1].steps", unit: count, label: steps}
-      - {path: "learning_while_wandering.random_walks.checkpoints[-1].stops", unit: count, label: random walks}
-      - {path: learning_while_wandering.deployed.stops, unit: count, label: today's robot}
+      - {path: learning_while_wandering.final.one_outcome.steps, unit: count, label: steps}
+      - {path: learning_while_wandering.final.random_walks.stops, unit: count, label: random walks}
+      - {path: learning_while_wandering.final.deployed.stops, unit: count, label: today's robot}
     rule:
       kind: all_of
       conditions:
         - kind: at_most
           label: stops <= today's robot's
-          threshold: {path: learning_while_wandering.deployed.stops, label: today's robot, unit: count}
+          threshold: {path: learning_while_wandering.final.deployed.stops, label: today's robot, unit: count}
         - kind: at_most
           label: fewer stops than random walks
-          threshold: {path: "learning_while_wandering.random_walks.checkpoints[-1].stops", label: random walks, unit: count}
+          threshold: {path: learning_while_wandering.final.random_walks.stops, label: random walks, unit: count}

@@ -207,6 +207,7 @@ learning_while_wandering:     # beyond the paper: the robot improves from its ow
   band: 1.0                   # ... one the models are unsure of, |f| < 1 (notebook 07's band); 0: any of the seven
   margins: [1.0, 1.25, 1.5]   # after each privileged relearn, its runs in the round's training rooms at each margin ...
   distance_share: 0.95        # ... choose the most cautious that keeps 95% of the best distance (never the evaluation rooms)
+  final_rooms: 20             # the last points, the oracle and today's robot also scored in 15 more rooms (04's 5 first): the targets judged there
   workers: 2
   models_path: data/learning_while_wandering/affordances.json
 

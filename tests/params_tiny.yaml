@@ -108,5 +108,6 @@ learning_while_wandering:
   steps_per_room: 3
   one_outcome_steps: 12
   relearn_every: 6
+  final_rooms: 3
   workers: 1
   models_path: data/learning_while_wandering/affordances.json

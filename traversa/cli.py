@@ -318,11 +318,16 @@ def _cmd_wander_learn(args) -> int:
     from traversa.experiments import learning_while_wandering as lww
 
     say = None if args.quiet else (lambda text: print(text, file=sys.stderr))
-    m = lww.run_stage(params, ".", args.metrics, args.table, say, args.timings)
+    m, seconds = lww.run_stage(params, ".", args.metrics, args.table, say)
+    if args.timings:
+        _write_timings(args.timings, seconds)
     for name in ("privileged", "one_outcome", "random_walks"):
         for p in m[name]["rounds" if name == "privileged" else "checkpoints"]:
             print(f"{name:<12} {p['labelled_states']:>5} labelled: {p['stops']:.1f} stops")
     print(f"oracle {m['oracle']['stops']:.1f} stops; deployed {m['deployed']['stops']:.1f} stops")
+    final = m["final"]
+    last = ", ".join(f"{name} {final[name]['stops']:.1f}" for name in ("privileged", "one_outcome"))
+    print(f"in {final['rooms']} rooms: {last}; oracle {final['oracle']['stops']:.1f} stops")
     return 0
 
 
@@ -417,12 +422,8 @@ def _engine_options(parser: argparse.ArgumentParser, workers_default: str) -> No
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="traversa", description="Learning traversability affordances (Ugur et al. 2007)."
-    )
-    sub = parser.add_subparsers(dest="command", required=True)
-
+def _add_generate(sub) -> None:
+    """``traversa generate``: the datasets of the three sections."""
     gen = sub.add_parser("generate", help="make the labeled episode dataset")
     _engine_options(gen, "the section's workers")
     gen.add_argument(
@@ -436,6 +437,9 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--out", default=None, help="output folder (default: the section's out_dir)")
     gen.set_defaults(func=_cmd_generate)
 
+
+def _add_scene(sub) -> None:
+    """``traversa scene run``: the seven actions in a scene file."""
     scene = sub.add_parser("scene", help="work with scene files")
     scene_sub = scene.add_subparsers(dest="scene_command", required=True)
     run = scene_sub.add_parser("run", help="run every action in a scene and print the outcomes")
@@ -449,6 +453,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--json", action="store_true", help="print JSON")
     run.set_defaults(func=_cmd_scene_run)
 
+
+def _add_learn(sub) -> None:
+    """``traversa learn``: the paper's protocol, on the episodes or with the walks."""
     learn = sub.add_parser("learn", help="the paper's protocol: ReliefF, threshold, SVM per action")
     learn.add_argument("--params", default=None, help=PARAMS_HELP)
     learn.add_argument("--data", default=None, help="dataset folder (default: episodes.out_dir)")
@@ -468,6 +475,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     learn.set_defaults(func=_cmd_learn)
 
+
+def _add_studies(sub) -> None:
+    """The studies beyond one protocol: ``sweep``, ``study``, ``missing``, ``wander-learn``."""
     sweep = sub.add_parser(
         "sweep", help="the scenes' reach swept: a dataset and the protocol per distance_max_m"
     )
@@ -521,6 +531,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     lww.set_defaults(func=_cmd_wander_learn)
 
+
+def _add_predict(sub) -> None:
+    """``traversa predict``: each action's answer for a scene, range image or cloud."""
     predict = sub.add_parser(
         "predict",
         help="predict each action's affordance from a scene, range image or point cloud",
@@ -577,6 +590,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     predict.add_argument("--json", action="store_true", help="print JSON")
     predict.set_defaults(func=_cmd_predict)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="traversa", description="Learning traversability affordances (Ugur et al. 2007)."
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    for add in (_add_generate, _add_scene, _add_learn, _add_studies, _add_predict):
+        add(sub)
     return parser
 
 

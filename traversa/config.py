@@ -353,6 +353,12 @@ class Params:
             f"the experience's {e.n_rooms} walks of {e.steps_per_room} to compare them with",
         )
         _require(
+            lw.final_rooms >= self.wandering.n_rooms,
+            "learning_while_wandering.final_rooms",
+            f"{lw.final_rooms} is fewer than wandering.n_rooms ({self.wandering.n_rooms}):"
+            " the last points are scored in 04's rooms and more",
+        )
+        _require(
             self.generalization.action in self.actions.names,
             "generalization.action",
             f"{clip(self.generalization.action)} is not one of actions.names {list(self.actions.names)}",

@@ -363,6 +363,12 @@ class LearningWhileWanderingParams:
     choice."""
     distance_share: Share
     """Share of the best tuning distance a more cautious margin must keep."""
+    final_rooms: Count
+    """Rooms the last point of each learner, the oracle and today's robot are scored in,
+    the first ``final_rooms`` of ``wandering.seed``'s stream (notebook 04's
+    ``wandering.n_rooms`` first, their runs reused): the targets are judged there, since
+    one room's streak of stops moves a mean over a few rooms by more than the learners
+    differ. The curves stay on 04's rooms."""
     workers: Count
     """Processes the wanders and the scoring runs go to (``traversa.engine``)."""
     models_path: NonEmpty

@@ -27,6 +27,7 @@ from traversa.experiments.experience import (
 from traversa.learning.models import load_models
 from traversa.learning.protocol_files import load_protocol
 from traversa.learning.training import run_on_split, split_indices
+from traversa.reporting import lww_views
 from traversa.storage.dataset import load_dataset
 from traversa.world.sim import World
 
@@ -82,12 +83,20 @@ def test_a_round_never_labels_a_state_of_the_evaluation_rooms(workspace, monkeyp
     assert chains.count("privileged") == lw.rounds * lw.rooms_per_round
     assert chains.count("one_outcome") == lw.one_outcome_steps // lw.steps_per_room
     training = training_rooms(params)
-    evaluation = [room for room, _ in wandering.rooms(params)]
+    final = [room for room, _ in wandering.rooms(lww.with_rooms(params, lw.final_rooms))]
+    assert lw.final_rooms > params.wandering.n_rooms
     for _, room in wandered:
         assert any(lww.same_room(room, t) for t in training)
-        assert not any(lww.same_room(room, e) for e in evaluation)
-    # ... and the scoring runs are the evaluation rooms', from notebook 04's seeds.
-    assert sorted(study.runs["room"].unique()) == list(range(params.wandering.n_rooms))
+        assert not any(lww.same_room(room, e) for e in final)
+    # ... and the scoring runs are the evaluation rooms', from notebook 04's seeds: every
+    # point in 04's rooms, the last point of each curve in the final rooms too.
+    runs = study.runs
+    assert sorted(runs["room"].unique()) == list(range(lw.final_rooms))
+    beyond = runs[runs["room"] >= params.wandering.n_rooms]
+    assert set(beyond["curve"]) == {"oracle", "deployed", *lww.CHAINS}
+    for curve, rows in beyond.groupby("curve"):
+        assert set(rows["step"]) == {runs[runs["curve"] == curve]["step"].max()}
+        assert sorted(rows["room"]) == list(range(params.wandering.n_rooms, lw.final_rooms))
 
 
 class SpyWorld(World):
@@ -178,7 +187,13 @@ def test_the_stage_runs_under_tiny_params(workspace):
     with contextlib.chdir(workspace):
         assert main(["wander-learn", "--params", "params.yaml", "--quiet", "--timings", times]) == 0
     seconds = json.loads((workspace / times).read_text())
-    assert set(seconds) == {"engine_s", "relearn_privileged_s", "tuning_s", "relearn_one_outcome_s"}
+    assert set(seconds) == {
+        "engine_s",
+        "relearn_privileged_s",
+        "tuning_s",
+        "relearn_one_outcome_s",
+        "final_rooms_s",
+    }
     assert all(v >= 0 for v in seconds.values()) and seconds["engine_s"] > 0
     params = load_params(workspace / "params.yaml")
     lw = params.learning_while_wandering
@@ -200,6 +215,21 @@ def test_the_stage_runs_under_tiny_params(workspace):
     assert [r["labelled_states"] for r in beside] == [r["labelled_states"] for r in rounds]
     table = pd.read_csv(workspace / "reports" / "tables" / "learning_while_wandering.csv")
     assert set(table["curve"]) == {"oracle", "deployed", "round_0", *lww.CHAINS, lww.WALKS}
+    # The curves are means over 04's rooms; the final points over the final rooms, and
+    # the targets are judged on those.
+    n, final = params.wandering.n_rooms, metrics["final"]
+    last = table[(table["curve"] == "privileged") & (table["step"] == lw.rounds)]
+    assert rounds[-1]["stops"] == round(last[last["room"] < n]["stops"].mean(), 4)
+    assert final["rooms"] == lw.final_rooms == len(last)
+    assert final["privileged"]["stops"] == round(last["stops"].mean(), 4)
+    oracle = table[table["curve"] == "oracle"]
+    assert final["oracle"]["stops"] == round(oracle["stops"].mean(), 4) and len(oracle) == len(last)
+    assert metrics["targets"] == lww.targets(final)
+    view = lww_views.final_table(metrics).set_index("learner")
+    assert set(view.index) == {*lww.CHAINS, lww.WALKS, "oracle", "deployed"}
+    assert view.loc["privileged", f"stops, {lw.final_rooms} rooms"] == final["privileged"]["stops"]
+    assert view.loc["privileged", f"stops, {n} rooms"] == rounds[-1]["stops"]
+    assert view.loc["oracle", f"stops, {n} rooms"] == metrics["oracle"]["stops"]
     load_models(
         workspace / lw.models_path, params, lww.models_fingerprint(params)
     )  # the last round's models, checked against their parameters
@@ -215,6 +245,7 @@ def test_the_stage_runs_under_tiny_params(workspace):
         ({"steps_per_room": 5, "relearn_every": 10, "one_outcome_steps": 10}, "the experience's"),
         ({"margins": [1.5, 1.0]}, "strictly increasing"),
         ({"band": -1}, "band"),
+        ({"final_rooms": 1}, "fewer than wandering.n_rooms"),
     ],
 )
 def test_the_section_refuses_what_the_rounds_cannot_do(change, message):

@@ -191,6 +191,14 @@ def _make_worker(params: Params) -> _Worker:
     return _Worker(params, World(params.world, params.robot))
 
 
+def with_rooms(params: Params, n_rooms: int) -> Params:
+    """``params`` with ``n_rooms`` evaluation rooms: the first rooms of ``wandering.seed``'s
+    stream are the same whatever their number."""
+    return dataclasses.replace(
+        params, wandering=dataclasses.replace(params.wandering, n_rooms=n_rooms)
+    )
+
+
 def with_margin(params: Params, margin: float | None) -> Params:
     """``params`` whose affordance controller acts on ``margin`` (None: as given)."""
     if margin is None or margin == params.wandering.decision_margin:
@@ -274,6 +282,31 @@ def tune_margins(run, params: Params, model_sets: dict, rooms_: list[Room], key)
     return out
 
 
+def score_beyond(run, last: dict, extra: list, first: int) -> list[dict]:
+    """The rows of each curve's last point (``last``: per curve, its step, count, model set
+    and margin; round 0 left out) in the ``extra`` rooms, numbered from ``first``; a model
+    set at a margin is run once, whichever curves share it. ``run(tasks)``: the engine."""
+    sets = {}
+    for label, (_, _, model_set, m) in last.items():
+        if label != "round_0":
+            sets.setdefault((id(model_set), m), (label, model_set, m))
+    tasks = [
+        ("oracle" if label == "oracle" else "affordance", model_set, room, seed, m)
+        for label, model_set, m in sets.values()
+        for room, seed in extra
+    ]
+    results = iter(run(tasks))
+    runs = {key: [next(results) for _ in extra] for key in sets}
+    rows = []
+    for label, (step, count, model_set, m) in last.items():
+        if label == "round_0":
+            continue
+        for r, result in enumerate(runs[id(model_set), m], start=first):
+            row = {"curve": label, "step": step, "labelled_states": count, "room": r}
+            rows.append({**row, "margin": m, **result})
+    return rows
+
+
 def run_study(
     params: Params,
     episodes,
@@ -292,7 +325,8 @@ def run_study(
     ``progress(text)`` is called as each iteration starts."""
     lw = params.learning_while_wandering
     training, evaluation = training_rooms(params), rooms(params)
-    if any(same_room(t, e) for t in training for e, _ in evaluation):
+    final = rooms(with_rooms(params, lw.final_rooms))
+    if any(same_room(t, e) for t in training for e, _ in final):
         raise ValueError("a training room is an evaluation room: experience.seed = wandering.seed?")
     checkpoints = lw.one_outcome_steps // lw.relearn_every
     per_segment = lw.relearn_every // lw.steps_per_room
@@ -308,6 +342,7 @@ def run_study(
         ("round_0", 0, 0, scenes_only, default),
     ]
     rows, wandered, tuning = [], [], []
+    last: dict = {}  # per curve, its last scored (step, count, model set, margin)
     parts = ("engine_s", "relearn_privileged_s", "tuning_s", "relearn_one_outcome_s")
     seconds = dict.fromkeys(parts, 0.0)
     scored: dict = {}  # (id of a model set, margin) -> its scoring runs' summaries
@@ -366,6 +401,7 @@ def run_study(
                 else:
                     new[key[1]].append(result)
             for label, step, count, model_set, m in to_score:
+                last[label] = (step, count, model_set, m)
                 for r, result in enumerate(scored[id(model_set), m][1]):
                     row = {"curve": label, "step": step, "labelled_states": count, "room": r}
                     rows.append({**row, "margin": m, **result})
@@ -413,6 +449,9 @@ def run_study(
                     )
             if not to_score:
                 break
+        t0 = time.perf_counter()
+        rows += score_beyond(run, last, final[len(evaluation) :], len(evaluation))
+        seconds["final_rooms_s"] = time.perf_counter() - t0
     seconds = {k: round(v, 1) for k, v in seconds.items()}
     return Study(pd.DataFrame(rows), wandered, training, models, tuning, seconds)
 
@@ -429,10 +468,17 @@ def _mean(table: pd.DataFrame) -> dict:
 
 def study_metrics(params: Params, study: Study) -> dict:
     """The content of ``learning_while_wandering.json``: per learner its curve (mean over
-    the evaluation rooms at each round or checkpoint), the oracle and today's robot."""
+    the evaluation rooms at each round or checkpoint), the oracle and today's robot there;
+    under ``final`` the last point of each and the two references over ``final_rooms``
+    rooms, where the targets are judged."""
     runs = study.runs
-    curve = {c: g for c, g in runs.groupby("curve", sort=False)}
+    curve = {c: g for c, g in runs[runs["room"] < params.wandering.n_rooms].groupby("curve")}
     start = curve["round_0"]
+
+    def point(g: pd.DataFrame, what: str) -> dict:
+        step, count = int(g["step"].iloc[0]), int(g["labelled_states"].iloc[0])
+        head = {"round": step} if what == "rounds" else {"steps": step}
+        return {**head, "labelled_states": count, "margin": float(g["margin"].iloc[0]), **_mean(g)}
 
     def points(chain: str, what: str) -> list[dict]:
         parts = (
@@ -440,13 +486,11 @@ def study_metrics(params: Params, study: Study) -> dict:
             if chain in curve
             else [start]
         )
-        out = []
-        for g in parts:
-            step, count = int(g["step"].iloc[0]), int(g["labelled_states"].iloc[0])
-            head = {"round": step} if what == "rounds" else {"steps": step}
-            margin = float(g["margin"].iloc[0])
-            out.append({**head, "labelled_states": count, "margin": margin, **_mean(g)})
-        return out
+        return [point(g, what) for g in parts]
+
+    def last_point(chain: str, what: str) -> dict:
+        of = runs[runs["curve"] == chain]
+        return point(of[of["step"] == of["step"].max()], what)
 
     lw = params.learning_while_wandering
     metrics = {
@@ -458,22 +502,31 @@ def study_metrics(params: Params, study: Study) -> dict:
         "random_walks": {"checkpoints": points("random_walks", "checkpoints")},
         "oracle": _mean(curve["oracle"]),
         "deployed": _mean(curve["deployed"]),
+        "final": {
+            "rooms": lw.final_rooms,
+            **{
+                chain: last_point(chain, "rounds" if chain == "privileged" else "checkpoints")
+                for chain in CHAINS
+            },
+            WALKS: last_point(WALKS, "rounds") if WALKS in curve else None,
+            "oracle": _mean(runs[runs["curve"] == "oracle"]),
+            "deployed": _mean(runs[runs["curve"] == "deployed"]),
+        },
         "training_rooms_wandered": sorted({index for _, _, index in study.wandered}),
         "margin_tuning": study.tuning,
     }
-    metrics["targets"] = targets(metrics)
+    metrics["targets"] = targets(metrics["final"])
     return metrics
 
 
-def targets(m: dict) -> dict:
-    """The issue's targets, judged on the last point of each curve."""
-    last = {k: m[k]["rounds" if k == "privileged" else "checkpoints"][-1] for k in CHAINS}
-    oracle, deployed = m["oracle"]["stops"], m["deployed"]
+def targets(final: dict) -> dict:
+    """The issue's targets, judged on the last point of each curve over the final rooms."""
+    last = {k: final[k] for k in CHAINS}
+    oracle, deployed = final["oracle"]["stops"], final["deployed"]
     beside = {}
-    if m.get(WALKS):
-        walks = m[WALKS]["rounds"][-1]
+    if final.get(WALKS):
         beside["privileged_fewer_stops_than_random_walks_privileged"] = bool(
-            last["privileged"]["stops"] < walks["stops"]
+            last["privileged"]["stops"] < final[WALKS]["stops"]
         )
     return beside | {
         "privileged_stops_within_2x_oracle": bool(last["privileged"]["stops"] <= 2 * oracle),
@@ -499,12 +552,11 @@ def models_fingerprint(params: Params) -> str:
     )
 
 
-def run_stage(
-    params: Params, root, metrics_path, table_path, progress=None, timings_path=None
-) -> dict:
+def run_stage(params: Params, root, metrics_path, table_path, progress=None) -> tuple[dict, dict]:
     """The stage: the episodes, the paper's and the deployed models read under ``root``,
-    the study run, its metrics, its per-run table and the last privileged models written;
-    with ``timings_path``, the study's wall seconds per part there (apart from the results)."""
+    the study run, its metrics, its per-run table and the last privileged models written.
+    Returns the metrics and the study's wall seconds per part (the machine's: the caller
+    keeps them apart from the results)."""
     from pathlib import Path
 
     from traversa.experiments.experience import load_experienced_models, load_walks
@@ -536,8 +588,4 @@ def run_stage(
     )
     text = json.dumps(metrics, indent=2) + "\n"
     atomic_write(Path(metrics_path), lambda tmp: tmp.write_text(text))
-    if timings_path is not None:
-        seconds = json.dumps(study.seconds, indent=2) + "\n"
-        Path(timings_path).parent.mkdir(parents=True, exist_ok=True)
-        atomic_write(Path(timings_path), lambda tmp: tmp.write_text(seconds))
-    return metrics
+    return metrics, study.seconds

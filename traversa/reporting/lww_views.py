@@ -48,6 +48,33 @@ def curves(metrics: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def final_table(metrics: dict) -> pd.DataFrame:
+    """The last point of each learner, the oracle and today's robot: mean stops and
+    distance over 04's rooms (the curves' last point) and over the final rooms, where the
+    targets are judged, with the standard deviation over those rooms."""
+    final, n = metrics["final"], metrics["evaluation"]["n_rooms"]
+    rows = []
+    for name in (*LEARNERS, *LINES):
+        entry, point = final.get(name), metrics.get(name)
+        if entry is None:
+            continue
+        if name in LEARNERS:
+            point = point["rounds" if "rounds" in point else "checkpoints"][-1]
+        rows.append(
+            {
+                "learner": name,
+                "margin": entry.get("margin"),
+                f"stops, {n} rooms": point["stops"],
+                f"stops, {final['rooms']} rooms": entry["stops"],
+                "stops_std": entry["stops_std"],
+                f"distance_m, {n} rooms": point["distance_m"],
+                f"distance_m, {final['rooms']} rooms": entry["distance_m"],
+                "distance_m_std": entry["distance_m_std"],
+            }
+        )
+    return pd.DataFrame(rows)
+
+
 def tuning_table(metrics: dict) -> pd.DataFrame:
     """Per relearned model set and margin tried: the tuning runs' total stops and
     distance in the round's training rooms, and whether it was the margin chosen."""
