@@ -21,7 +21,7 @@ from traversa import engine
 from traversa.config import load_params
 from traversa.experiments import learning_while_wandering as lww
 from traversa.experiments.experience import load_experienced_models, load_walks, training_rooms
-from traversa.experiments.wander_learning import LabelledStates, learn_privileged
+from traversa.experiments.wander_learning import LabelledStates, learn_privileged, walks_like
 from traversa.experiments.wandering import rooms
 from traversa.learning.models import load_models
 from traversa.storage.dataset import load_dataset
@@ -104,9 +104,15 @@ def collect(args, params) -> None:
 
 
 def score(args, params) -> None:
-    episodes, scenes_only, deployed, _ = _load(Path(args.root), params)
+    episodes, scenes_only, deployed, walks = _load(Path(args.root), params)
     saved = np.load(Path(args.save) / f"round_{args.round}.npz")
     states = LabelledStates(saved["features"], saved["labels"], tuple(episodes.actions))
+    if args.with_walks:
+        # Beyond the budget: the on-policy states and every one of today's random walks.
+        steps = params.experience.steps_per_room
+        every = walks_like(walks, len(walks.features) // steps, steps, steps)
+        states = states + every
+        print(f"{len(states.labels)} states: on-policy and every random walk", flush=True)
     lw = dataclasses.replace(
         params.learning_while_wandering,
         steps_per_room=args.steps,
@@ -144,6 +150,9 @@ def main() -> None:
     parser.add_argument("--test-shares", type=float, nargs="+", default=[0.3])
     parser.add_argument("--margins", type=float, nargs="+", default=[1.0])
     parser.add_argument("--deployed", action="store_true")
+    parser.add_argument(
+        "--with-walks", action="store_true", help="score: add every random walk to the states"
+    )
     args = parser.parse_args()
     params = load_params(args.params)
     (collect if args.what == "collect" else score)(args, params)
