@@ -107,12 +107,11 @@ def score(args, params) -> None:
     episodes, scenes_only, deployed, walks = _load(Path(args.root), params)
     saved = np.load(Path(args.save) / f"round_{args.round}.npz")
     states = LabelledStates(saved["features"], saved["labels"], tuple(episodes.actions))
-    if args.with_walks:
-        # Beyond the budget: the on-policy states and every one of today's random walks.
+    if args.walks:
+        # The on-policy states and the first ``--walks`` of today's random walks, whole.
         steps = params.experience.steps_per_room
-        every = walks_like(walks, len(walks.features) // steps, steps, steps)
-        states = states + every
-        print(f"{len(states.labels)} states: on-policy and every random walk", flush=True)
+        states = states + walks_like(walks, args.walks, steps, steps)
+        print(f"{len(states.labels)} states: on-policy and {args.walks} random walks", flush=True)
     lw = dataclasses.replace(
         params.learning_while_wandering,
         steps_per_room=args.steps,
@@ -151,7 +150,7 @@ def main() -> None:
     parser.add_argument("--margins", type=float, nargs="+", default=[1.0])
     parser.add_argument("--deployed", action="store_true")
     parser.add_argument(
-        "--with-walks", action="store_true", help="score: add every random walk to the states"
+        "--walks", type=int, default=0, help="score: add this many of today's random walks"
     )
     args = parser.parse_args()
     params = load_params(args.params)
