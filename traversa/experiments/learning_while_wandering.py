@@ -191,21 +191,21 @@ def _make_worker(params: Params) -> _Worker:
     return _Worker(params, World(params.world, params.robot))
 
 
+def _with_wandering(params: Params, **changes) -> Params:
+    return dataclasses.replace(params, wandering=dataclasses.replace(params.wandering, **changes))
+
+
 def with_rooms(params: Params, n_rooms: int) -> Params:
     """``params`` with ``n_rooms`` evaluation rooms: the first rooms of ``wandering.seed``'s
     stream are the same whatever their number."""
-    return dataclasses.replace(
-        params, wandering=dataclasses.replace(params.wandering, n_rooms=n_rooms)
-    )
+    return _with_wandering(params, n_rooms=n_rooms)
 
 
 def with_margin(params: Params, margin: float | None) -> Params:
     """``params`` whose affordance controller acts on ``margin`` (None: as given)."""
     if margin is None or margin == params.wandering.decision_margin:
         return params
-    return dataclasses.replace(
-        params, wandering=dataclasses.replace(params.wandering, decision_margin=margin)
-    )
+    return _with_wandering(params, decision_margin=margin)
 
 
 def _task(state: _Worker, task):
@@ -282,16 +282,29 @@ def tune_margins(run, params: Params, model_sets: dict, rooms_: list[Room], key)
     return out
 
 
+def _kind(label: str) -> str:
+    """The controller a scored curve runs."""
+    return "oracle" if label == "oracle" else "affordance"
+
+
+def _rows(label: str, step: int, count: int, margin, results, first: int = 0) -> list[dict]:
+    """The per-run rows of one point of a curve, its rooms numbered from ``first``."""
+    head = {"curve": label, "step": step, "labelled_states": count}
+    return [
+        {**head, "room": r, "margin": margin, **result}
+        for r, result in enumerate(results, start=first)
+    ]
+
+
 def score_beyond(run, last: dict, extra: list, first: int) -> list[dict]:
     """The rows of each curve's last point (``last``: per curve, its step, count, model set
-    and margin; round 0 left out) in the ``extra`` rooms, numbered from ``first``; a model
-    set at a margin is run once, whichever curves share it. ``run(tasks)``: the engine."""
+    and margin) in the ``extra`` rooms, numbered from ``first``; a model set at a margin is
+    run once, whichever curves share it. ``run(tasks)``: the engine."""
     sets = {}
     for label, (_, _, model_set, m) in last.items():
-        if label != "round_0":
-            sets.setdefault((id(model_set), m), (label, model_set, m))
+        sets.setdefault((id(model_set), m), (label, model_set, m))
     tasks = [
-        ("oracle" if label == "oracle" else "affordance", model_set, room, seed, m)
+        (_kind(label), model_set, room, seed, m)
         for label, model_set, m in sets.values()
         for room, seed in extra
     ]
@@ -299,11 +312,7 @@ def score_beyond(run, last: dict, extra: list, first: int) -> list[dict]:
     runs = {key: [next(results) for _ in extra] for key in sets}
     rows = []
     for label, (step, count, model_set, m) in last.items():
-        if label == "round_0":
-            continue
-        for r, result in enumerate(runs[id(model_set), m], start=first):
-            row = {"curve": label, "step": step, "labelled_states": count, "room": r}
-            rows.append({**row, "margin": m, **result})
+        rows += _rows(label, step, count, m, runs[id(model_set), m], first)
     return rows
 
 
@@ -369,7 +378,7 @@ def run_study(
         for i in range(max(lw.rounds, checkpoints) + 1):
             if progress is not None:
                 progress(f"iteration {i}")
-            tasks, keys, wandered_now = [], [], {c_: [] for c_ in CHAINS}
+            tasks, keys = [], []
             # The long tasks (wanders) first, the short scoring runs fill in after them.
             plan = {"privileged": lw.rooms_per_round if i < lw.rounds else 0}
             plan.update(dict.fromkeys(CHAINS[1:], per_segment if i < checkpoints else 0))
@@ -379,17 +388,13 @@ def run_study(
                     tasks.append((chain, models[chain], training[index], (k, i, j), margin[chain]))
                     keys.append(("wander", chain))
                     wandered.append((chain, i, index))
-                    wandered_now[chain].append(index)
-            pending = set()
             for label, _, _, model_set, m in to_score:
-                kind = "oracle" if label == "oracle" else "affordance"
-                if (id(model_set), m) in scored or (id(model_set), m) in pending:
+                if (id(model_set), m) in scored:
                     continue
-                pending.add((id(model_set), m))
                 # The model set is kept beside its runs, so that its id is never reused.
                 scored[id(model_set), m] = (model_set, [])
                 for room, run_seed in evaluation:
-                    tasks.append((kind, model_set, room, run_seed, m))
+                    tasks.append((_kind(label), model_set, room, run_seed, m))
                     keys.append(("score", id(model_set), m))
             new = {c_: [] for c_ in CHAINS}
             t0 = time.perf_counter()
@@ -402,9 +407,7 @@ def run_study(
                     new[key[1]].append(result)
             for label, step, count, model_set, m in to_score:
                 last[label] = (step, count, model_set, m)
-                for r, result in enumerate(scored[id(model_set), m][1]):
-                    row = {"curve": label, "step": step, "labelled_states": count, "room": r}
-                    rows.append({**row, "margin": m, **result})
+                rows += _rows(label, step, count, m, scored[id(model_set), m][1])
             to_score = []
             if new["privileged"]:
                 for part in new["privileged"]:
@@ -423,7 +426,7 @@ def run_study(
                         deployed if every else learn_privileged(episodes, same, params)
                     )
                     counts[WALKS] = len(same.labels)
-                rooms_now = wandered_now["privileged"]
+                rooms_now = [r for chain, at, r in wandered if chain == "privileged" and at == i]
                 t1 = time.perf_counter()
                 seconds["relearn_privileged_s"] += t1 - t0
                 chosen = tune_margins(
@@ -450,6 +453,7 @@ def run_study(
             if not to_score:
                 break
         t0 = time.perf_counter()
+        last.pop("round_0")
         rows += score_beyond(run, last, final[len(evaluation) :], len(evaluation))
         seconds["final_rooms_s"] = time.perf_counter() - t0
     seconds = {k: round(v, 1) for k, v in seconds.items()}
@@ -521,23 +525,22 @@ def study_metrics(params: Params, study: Study) -> dict:
 
 def targets(final: dict) -> dict:
     """The issue's targets, judged on the last point of each curve over the final rooms."""
-    last = {k: final[k] for k in CHAINS}
     oracle, deployed = final["oracle"]["stops"], final["deployed"]
     beside = {}
     if final.get(WALKS):
         beside["privileged_fewer_stops_than_random_walks_privileged"] = bool(
-            last["privileged"]["stops"] < final[WALKS]["stops"]
+            final["privileged"]["stops"] < final[WALKS]["stops"]
         )
     return beside | {
-        "privileged_stops_within_2x_oracle": bool(last["privileged"]["stops"] <= 2 * oracle),
+        "privileged_stops_within_2x_oracle": bool(final["privileged"]["stops"] <= 2 * oracle),
         "privileged_distance_at_least_deployed": bool(
-            last["privileged"]["distance_m"] >= deployed["distance_m"]
+            final["privileged"]["distance_m"] >= deployed["distance_m"]
         ),
         "one_outcome_stops_at_most_deployed": bool(
-            last["one_outcome"]["stops"] <= deployed["stops"]
+            final["one_outcome"]["stops"] <= deployed["stops"]
         ),
         "one_outcome_fewer_stops_than_random_walks": bool(
-            last["one_outcome"]["stops"] < last["random_walks"]["stops"]
+            final["one_outcome"]["stops"] < final["random_walks"]["stops"]
         ),
     }
 

@@ -55,11 +55,15 @@ def final_table(metrics: dict) -> pd.DataFrame:
     final, n = metrics["final"], metrics["evaluation"]["n_rooms"]
     rows = []
     for name in (*LEARNERS, *LINES):
-        entry, point = final.get(name), metrics.get(name)
+        entry = final.get(name)
         if entry is None:
             continue
-        if name in LEARNERS:
-            point = point["rounds" if "rounds" in point else "checkpoints"][-1]
+        curve = metrics[name]
+        point = (
+            curve["rounds" if "rounds" in curve else "checkpoints"][-1]
+            if name in LEARNERS
+            else curve
+        )
         rows.append(
             {
                 "learner": name,
